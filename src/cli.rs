@@ -1,0 +1,159 @@
+//! Command-line arguments (clap) and their conversion into validated configurations.
+
+use clap::{Args, Parser, Subcommand};
+use llnf_track::config::{Preset, TrackerConfig};
+use llnf_track::evaluator::Backend;
+use llnf_track::features::HueMode;
+use llnf_track::model::ClustererKind;
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(name = "llnf-track", version, about = "Single-object video tracker: evolutionary clustering + LLNF model + predictor swarm, on the CPU or any GPU (wgpu)")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Track the target through one OTB sequence folder (img/ + groundtruth_rect.txt).
+    Track(TrackArgs),
+    /// Generate the synthetic set in memory, track every sequence, print the scores.
+    Demo(DemoArgs),
+    /// Write the synthetic set as OTB sequence folders.
+    Synth(SynthArgs),
+    /// Score the tracker on OTB sequences (or the built-in synthetic set), with ablations.
+    Eval(EvalArgs),
+}
+
+/// Options shared by every command that runs the tracker.
+#[derive(Args, Debug, Clone)]
+pub struct TrackerArgs {
+    /// Evaluator of the hot path: a GPU when there is one (auto), the CPU, or any GPU.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// Clusterer of the first frame's samples (default: the preset's).
+    #[arg(long, value_enum)]
+    pub clusterer: Option<ClustererKind>,
+    /// Hue averaging of the features (default: the preset's).
+    #[arg(long, value_enum)]
+    pub hue: Option<HueMode>,
+    /// Parameter set: the paper as written, or the product's tuned default.
+    #[arg(long, value_enum, default_value_t = Preset::Default)]
+    pub preset: Preset,
+    /// Quiet: no progress, no backend notes.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct TrackArgs {
+    /// OTB sequence folder: img/ with .jpg/.png frames sorted by name, groundtruth_rect.txt.
+    pub seq_dir: PathBuf,
+    /// Initial box x,y,w,h (OTB 1-based pixels); default: the first ground-truth line.
+    #[arg(long, value_name = "x,y,w,h")]
+    pub init: Option<String>,
+    /// Write one x,y,w,h line per frame here (default: stdout). Found/score go to
+    /// FILE's stem + ".scores.csv" next to it.
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
+    /// Write per-frame `frame,found,score` here (default: next to --output).
+    #[arg(long)]
+    pub scores: Option<PathBuf>,
+    /// Write run statistics (frames, backend, adapter, init_ms, tracker_fps, decode_fps, e2e_fps) as JSON.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Stop at the first corrupt or mis-sized frame instead of warning and holding the box.
+    #[arg(long)]
+    pub strict: bool,
+    #[command(flatten)]
+    pub tracker: TrackerArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct DemoArgs {
+    /// One scenario, or all.
+    #[arg(long, default_value = "all")]
+    pub scenario: String,
+    /// Seed of the generator and the tracker.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub tracker: TrackerArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct SynthArgs {
+    /// Output folder; one OTB sequence folder per scenario is written in it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// One scenario, or all.
+    #[arg(long, default_value = "all")]
+    pub scenario: String,
+    /// Seed of the generator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// OTB sequence folders, or folders of them. May be empty with --synth.
+    pub inputs: Vec<PathBuf>,
+    /// Also evaluate the built-in synthetic set (generated in memory with the run's seed).
+    #[arg(long)]
+    pub synth: bool,
+    /// Presets to compare, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "default")]
+    pub preset: Vec<Preset>,
+    /// Clusterers to compare, comma-separated (default: each preset's).
+    #[arg(long, value_delimiter = ',')]
+    pub clusterer: Vec<ClustererKind>,
+    /// Hue variants to compare, comma-separated (default: each preset's).
+    #[arg(long, value_delimiter = ',')]
+    pub hue: Vec<HueMode>,
+    /// Seeds, comma-separated: several give mean and spread.
+    #[arg(long, value_delimiter = ',', default_value = "0")]
+    pub seed: Vec<u64>,
+    /// Evaluator of the hot path.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// Write the scores as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write our boxes as DIR/<sequence>.txt (OTB format) and DIR/<sequence>.scores.csv.
+    #[arg(long)]
+    pub results: Option<PathBuf>,
+    /// Sequences tracked in parallel (default: the number of cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Quiet: no progress, no backend notes.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+impl TrackerArgs {
+    /// The tracker configuration these flags select.
+    pub fn config(&self, seed: u64) -> TrackerConfig {
+        let mut cfg = TrackerConfig::preset(self.preset);
+        cfg.seed = seed;
+        if let Some(c) = self.clusterer {
+            cfg.clusterer = c;
+        }
+        if let Some(h) = self.hue {
+            cfg.features.hue = h;
+        }
+        cfg
+    }
+}
+
+/// Parse `x,y,w,h` (OTB 1-based) from `--init`.
+pub fn parse_init(s: &str) -> anyhow::Result<llnf_track::BBox> {
+    match llnf_track::eval::formats::parse_box_line(s) {
+        Ok(Some(b)) => Ok(b),
+        Ok(None) => anyhow::bail!("--init {s:?}: the box is empty (NaN or zero size)"),
+        Err(e) => anyhow::bail!("--init {s:?}: {e}"),
+    }
+}

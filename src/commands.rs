@@ -1,0 +1,437 @@
+//! The subcommands. Each returns the exit code, or an error for `main` to print.
+
+use crate::cli::{Cli, Command, DemoArgs, EvalArgs, SynthArgs, TrackArgs, parse_init};
+use anyhow::{Context, Result, bail};
+use llnf_track::config::TrackerConfig;
+use llnf_track::eval::formats::{Sequence, format_box, open_otb};
+use llnf_track::eval::metrics::{Scores, score};
+use llnf_track::eval::runner::{FrameSource, RunOptions, RunResult, run as run_seq};
+use llnf_track::eval::synth::{self, SCENARIOS};
+use llnf_track::frame::Frame;
+use llnf_track::geometry::BBox;
+use serde_json::json;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+pub fn run(cli: Cli) -> Result<i32> {
+    match cli.command {
+        Command::Track(a) => track(a),
+        Command::Demo(a) => demo(a),
+        Command::Synth(a) => synth_cmd(a),
+        Command::Eval(a) => eval(a),
+    }
+}
+
+/// Create (truncate) a file for writing, failing early with the path in the message.
+fn create(path: &Path) -> Result<std::fs::File> {
+    std::fs::File::create(path).with_context(|| format!("{}: cannot write", path.display()))
+}
+
+fn scores_path(output: &Path) -> PathBuf {
+    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "track".into());
+    output.with_file_name(format!("{stem}.scores.csv"))
+}
+
+fn write_tracks(boxes: &mut dyn Write, scores: Option<&mut dyn Write>, res: &RunResult) -> std::io::Result<()> {
+    for t in &res.tracks {
+        writeln!(boxes, "{}", format_box(&t.bbox))?;
+    }
+    if let Some(s) = scores {
+        writeln!(s, "frame,found,score")?;
+        for (i, t) in res.tracks.iter().enumerate() {
+            writeln!(s, "{},{},{:.4}", i + 1, t.found as u8, t.score)?;
+        }
+    }
+    Ok(())
+}
+
+fn progress_printer(label: String, total: usize, quiet: bool) -> impl FnMut(usize) {
+    let tty = std::io::stderr().is_terminal() && !quiet;
+    move |i| {
+        if tty && (i % 10 == 0 || i == total) {
+            eprint!("\r{label}: frame {i}/{total}");
+            if i == total {
+                eprintln!();
+            }
+        }
+    }
+}
+
+fn track(a: TrackArgs) -> Result<i32> {
+    let seq = open_otb(&a.seq_dir)?;
+    let init = match &a.init {
+        Some(s) => parse_init(s)?,
+        None => match seq.groundtruth.first() {
+            Some(Some(b)) => *b,
+            Some(None) => bail!("{}: the first ground-truth line marks the target absent; give --init x,y,w,h", seq.dir.join("groundtruth_rect.txt").display()),
+            None => bail!("{}: no groundtruth_rect.txt; give the initial box with --init x,y,w,h", seq.dir.display()),
+        },
+    };
+    // open every output before the run, so an unwritable path fails at once
+    let mut out_file = a.output.as_deref().map(create).transpose()?;
+    let scores_p = a.scores.clone().or_else(|| a.output.as_deref().map(scores_path));
+    let mut scores_file = scores_p.as_deref().map(create).transpose()?;
+    let mut stats_file = a.stats.as_deref().map(create).transpose()?;
+    let cfg = a.tracker.config(a.seed);
+    let n = seq.frames.len();
+    let opts = RunOptions { backend: a.tracker.backend, strict: a.strict, quiet: a.tracker.quiet };
+    let res = run_seq(&cfg, init, FrameSource::disk(seq.frames.clone(), 8), opts, progress_printer(seq.name.clone(), n, a.tracker.quiet))?;
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    let boxes: &mut dyn Write = match out_file.as_mut() {
+        Some(f) => f,
+        None => &mut lock,
+    };
+    write_tracks(boxes, scores_file.as_mut().map(|f| f as &mut dyn Write), &res).context("writing the results")?;
+    let gt_scores = (!seq.groundtruth.is_empty()).then(|| score(&seq.groundtruth, &res.reported(), &res.boxes()));
+    if let Some(f) = stats_file.as_mut() {
+        let mut v = stats_json(&res, &cfg);
+        if let Some(s) = gt_scores {
+            v["mean_iou"] = json!(s.mean_iou);
+            v["auc"] = json!(s.auc);
+            v["precision_20px"] = json!(s.precision_20px);
+        }
+        serde_json::to_writer_pretty(&mut *f, &v).context("writing --stats")?;
+        writeln!(f)?;
+    }
+    if !a.tracker.quiet {
+        let lost = res.tracks.iter().filter(|t| !t.found).count();
+        let mut line = format!(
+            "{}: {} frames, {} not found, init {:.1} ms, tracker {:.0} fps, e2e {:.0} fps ({})",
+            seq.name,
+            res.tracks.len(),
+            lost,
+            res.init_ms,
+            res.tracker_fps(),
+            res.e2e_fps(),
+            res.backend
+        );
+        if let Some(s) = gt_scores {
+            line += &format!(", mean IoU {:.1} %, AUC {:.3}, P@20 {:.3}", 100.0 * s.mean_iou, s.auc, s.precision_20px);
+        }
+        eprintln!("{line}");
+    }
+    if !res.bad_frames.is_empty() {
+        eprintln!("llnf-track: {} frame(s) could not be used (see the warnings above); their boxes were held", res.bad_frames.len());
+        return Ok(1);
+    }
+    Ok(0)
+}
+
+fn stats_json(res: &RunResult, cfg: &TrackerConfig) -> serde_json::Value {
+    json!({
+        "frames": res.tracks.len(),
+        "backend": res.backend,
+        "adapter": res.adapter,
+        "init_ms": res.init_ms,
+        "tracker_fps": res.tracker_fps(),
+        "decode_fps": res.decode_fps(),
+        "e2e_fps": res.e2e_fps(),
+        "preset": cfg.preset,
+        "clusterer": cfg.clusterer,
+        "seed": cfg.seed,
+        "rules": res.rules,
+        "not_found": res.tracks.iter().filter(|t| !t.found).count(),
+        "bad_frames": res.bad_frames,
+    })
+}
+
+fn scenarios(name: &str) -> Result<Vec<&'static str>> {
+    if name == "all" {
+        return Ok(SCENARIOS.to_vec());
+    }
+    match SCENARIOS.iter().find(|s| **s == name) {
+        Some(s) => Ok(vec![*s]),
+        None => bail!("--scenario {name:?}: unknown; one of all, {}", SCENARIOS.join(", ")),
+    }
+}
+
+fn demo(a: DemoArgs) -> Result<i32> {
+    let cfg = a.tracker.config(a.seed);
+    println!("llnf-track demo: synthetic set (seed {}), preset {}, clusterer {}", a.seed, cfg.preset, cfg.clusterer);
+    println!("{:<14} {:>8} {:>7} {:>7} {:>6} {:>9} {:>9}", "sequence", "meanIoU%", "AUC", "P@20", "fails", "init ms", "trk fps");
+    let mut all = Vec::new();
+    for name in scenarios(&a.scenario)? {
+        let s = synth::generate(name, a.seed).expect("known scenario");
+        let init = s.groundtruth[0].expect("synthetic sequences start visible");
+        let opts = RunOptions { backend: a.tracker.backend, strict: true, quiet: a.tracker.quiet };
+        let res = run_seq(&cfg, init, FrameSource::memory(&s.frames), opts, |_| {})?;
+        let sc = score(&s.groundtruth, &res.reported(), &res.boxes());
+        println!(
+            "{:<14} {:>8.1} {:>7.3} {:>7.3} {:>6} {:>9.1} {:>9.0}",
+            name,
+            100.0 * sc.mean_iou,
+            sc.auc,
+            sc.precision_20px,
+            sc.failures,
+            res.init_ms,
+            res.tracker_fps()
+        );
+        all.push(sc);
+    }
+    let m = mean_scores(&all);
+    println!("{:<14} {:>8.1} {:>7.3} {:>7.3} {:>6}", "mean", 100.0 * m.mean_iou, m.auc, m.precision_20px, m.failures);
+    Ok(0)
+}
+
+fn synth_cmd(a: SynthArgs) -> Result<i32> {
+    for name in scenarios(&a.scenario)? {
+        let s = synth::generate(name, a.seed).expect("known scenario");
+        s.write_otb(&a.out)?;
+        eprintln!("wrote {}", a.out.join(name).display());
+    }
+    Ok(0)
+}
+
+fn mean_scores(v: &[Scores]) -> Scores {
+    let n = v.len().max(1) as f64;
+    Scores {
+        mean_iou: v.iter().map(|s| s.mean_iou).sum::<f64>() / n,
+        auc: v.iter().map(|s| s.auc).sum::<f64>() / n,
+        precision_20px: v.iter().map(|s| s.precision_20px).sum::<f64>() / n,
+        failures: v.iter().map(|s| s.failures).sum(),
+        bobot: v.iter().map(|s| s.bobot).sum::<f64>() / n,
+        visible: v.iter().map(|s| s.visible).sum(),
+    }
+}
+
+/// Every sequence folder under the inputs: a folder with img/ (or ground truth) is one,
+/// else each such subfolder is one.
+fn collect_sequences(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in inputs {
+        if !p.is_dir() {
+            bail!("{}: no such folder", p.display());
+        }
+        if p.join("img").is_dir() || p.join("groundtruth_rect.txt").is_file() {
+            out.push(p.clone());
+            continue;
+        }
+        let mut subs: Vec<PathBuf> = std::fs::read_dir(p)
+            .with_context(|| format!("{}: cannot list", p.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|q| q.join("img").is_dir())
+            .collect();
+        subs.sort();
+        if subs.is_empty() {
+            bail!("{}: neither an OTB sequence (img/) nor a folder of them", p.display());
+        }
+        out.extend(subs);
+    }
+    Ok(out)
+}
+
+enum Data {
+    Disk(Sequence),
+    Memory(String, Vec<Frame>, Vec<Option<BBox>>),
+}
+
+impl Data {
+    fn name(&self) -> &str {
+        match self {
+            Data::Disk(s) => &s.name,
+            Data::Memory(n, ..) => n,
+        }
+    }
+    fn groundtruth(&self) -> &[Option<BBox>] {
+        match self {
+            Data::Disk(s) => &s.groundtruth,
+            Data::Memory(_, _, g) => g,
+        }
+    }
+}
+
+struct Variant {
+    name: String,
+    cfg: TrackerConfig,
+}
+
+fn eval(a: EvalArgs) -> Result<i32> {
+    if a.inputs.is_empty() && !a.synth {
+        bail!("give OTB sequence folders (or folders of them), or --synth for the built-in synthetic set");
+    }
+    let t_start = std::time::Instant::now();
+    let mut variants = Vec::new();
+    for &p in &a.preset {
+        let base = TrackerConfig::preset(p);
+        let clus = if a.clusterer.is_empty() { vec![base.clusterer] } else { a.clusterer.clone() };
+        let hues = if a.hue.is_empty() { vec![base.features.hue] } else { a.hue.clone() };
+        for &c in &clus {
+            for &h in &hues {
+                let mut cfg = base.clone();
+                cfg.clusterer = c;
+                cfg.features.hue = h;
+                variants.push(Variant { name: format!("{p}/{c}/{h:?}").to_lowercase(), cfg });
+            }
+        }
+    }
+    // data: per seed (the synthetic set depends on the seed; disk sequences do not)
+    let mut errors = Vec::new();
+    let mut disk = Vec::new();
+    for p in collect_sequences(&a.inputs)? {
+        match open_otb(&p) {
+            Ok(s) if s.groundtruth.first().copied().flatten().is_some() => disk.push(s),
+            Ok(s) => errors.push(format!("{}: no visible first ground-truth box", s.dir.display())),
+            Err(e) => errors.push(e.to_string()),
+        }
+    }
+    let mut data: Vec<(u64, std::sync::Arc<Data>)> = Vec::new();
+    for &seed in &a.seed {
+        for s in &disk {
+            data.push((seed, std::sync::Arc::new(Data::Disk(s.clone()))));
+        }
+        if a.synth {
+            for name in SCENARIOS {
+                let s = synth::generate(name, seed).expect("known");
+                data.push((seed, std::sync::Arc::new(Data::Memory(format!("synth-{name}"), s.frames, s.groundtruth))));
+            }
+        }
+    }
+    if let Some(d) = &a.results {
+        std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create --results folder", d.display()))?;
+    }
+    let mut json_file = a.json.as_deref().map(create).transpose()?;
+    let jobs: Vec<(usize, usize)> = (0..variants.len()).flat_map(|v| (0..data.len()).map(move |d| (v, d))).collect();
+    let threads = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<(usize, usize, std::result::Result<(RunResult, Scores), String>)>> = Mutex::new(Vec::new());
+    let tty = std::io::stderr().is_terminal() && !a.quiet;
+    std::thread::scope(|sc| {
+        for _ in 0..threads.min(jobs.len()) {
+            sc.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(&(v, d)) = jobs.get(k) else { break };
+                    let (seed, seq) = &data[d];
+                    let mut cfg = variants[v].cfg.clone();
+                    cfg.seed = *seed;
+                    let gt = seq.groundtruth();
+                    let init = gt[0].expect("checked");
+                    let opts = RunOptions { backend: a.backend, strict: false, quiet: true };
+                    let src = match seq.as_ref() {
+                        Data::Disk(s) => FrameSource::disk(s.frames.clone(), 8),
+                        Data::Memory(_, f, _) => FrameSource::memory(f),
+                    };
+                    let r = run_seq(&cfg, init, src, opts, |_| {}).map_err(|e| format!("{}: {e}", seq.name()));
+                    let r = r.map(|res| {
+                        let s = score(gt, &res.reported(), &res.boxes());
+                        (res, s)
+                    });
+                    let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                    if tty {
+                        eprint!("\reval: {n}/{} runs", jobs.len());
+                    }
+                    results.lock().expect("no panics while held").push((v, d, r));
+                }
+            });
+        }
+    });
+    if tty {
+        eprintln!();
+    }
+    let mut results = results.into_inner().expect("threads joined");
+    results.sort_by_key(|r| (r.0, r.1));
+    // report
+    let mut seq_json = Vec::new();
+    let mut variant_json = Vec::new();
+    let names: Vec<String> = {
+        let mut n: Vec<String> = data.iter().map(|(_, d)| d.name().to_string()).collect();
+        n.dedup();
+        let mut seen = std::collections::BTreeSet::new();
+        n.retain(|x| seen.insert(x.clone()));
+        n
+    };
+    println!("mean IoU % per sequence (mean over seeds {:?}, [min-max])", a.seed);
+    for (vi, var) in variants.iter().enumerate() {
+        println!("\n{}", var.name);
+        let mut all = Vec::new();
+        let mut per_seed_means: std::collections::BTreeMap<u64, Vec<f64>> = Default::default();
+        let mut fps = Vec::new();
+        for name in &names {
+            let mut ious = Vec::new();
+            let mut scs = Vec::new();
+            for (v, d, r) in results.iter() {
+                if *v != vi || data[*d].1.name() != name {
+                    continue;
+                }
+                match r {
+                    Ok((res, s)) => {
+                        ious.push(s.mean_iou);
+                        scs.push(*s);
+                        all.push(*s);
+                        fps.push(res.tracker_fps());
+                        per_seed_means.entry(data[*d].0).or_default().push(s.mean_iou);
+                        if let Some(dir) = &a.results {
+                            let stem = if a.seed.len() > 1 || variants.len() > 1 {
+                                format!("{}.{}.seed{}", name, var.name.replace('/', "-"), data[*d].0)
+                            } else {
+                                name.clone()
+                            };
+                            let mut bf = create(&dir.join(format!("{stem}.txt")))?;
+                            let mut sf = create(&dir.join(format!("{stem}.scores.csv")))?;
+                            write_tracks(&mut bf, Some(&mut sf), res)?;
+                        }
+                        seq_json.push(json!({
+                            "name": name, "variant": var.name, "seed": data[*d].0, "frames": res.tracks.len(),
+                            "mean_iou": s.mean_iou, "auc": s.auc, "precision_20px": s.precision_20px,
+                            "failures": s.failures, "bobot": s.bobot, "tracker_fps": res.tracker_fps(),
+                            "e2e_fps": res.e2e_fps(), "init_ms": res.init_ms,
+                        }));
+                    }
+                    Err(e) => errors.push(e.clone()),
+                }
+            }
+            if ious.is_empty() {
+                continue;
+            }
+            let m = ious.iter().sum::<f64>() / ious.len() as f64;
+            let lo = ious.iter().cloned().fold(f64::INFINITY, f64::min);
+            let hi = ious.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let ms = mean_scores(&scs);
+            println!(
+                "  {:<20} {:>6.1} [{:>5.1}-{:>5.1}]  AUC {:.3}  P@20 {:.3}  fails {:>4}",
+                name,
+                100.0 * m,
+                100.0 * lo,
+                100.0 * hi,
+                ms.auc,
+                ms.precision_20px,
+                ms.failures
+            );
+        }
+        let m = mean_scores(&all);
+        let seed_means: Vec<f64> = per_seed_means.values().map(|v| v.iter().sum::<f64>() / v.len() as f64).collect();
+        let lo = seed_means.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = seed_means.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let mfps = fps.iter().sum::<f64>() / fps.len().max(1) as f64;
+        println!(
+            "  {:<20} {:>6.1} [{:>5.1}-{:>5.1}]  AUC {:.3}  P@20 {:.3}  fails {:>4}  tracker {:.0} fps",
+            "MEAN",
+            100.0 * m.mean_iou,
+            100.0 * lo,
+            100.0 * hi,
+            m.auc,
+            m.precision_20px,
+            m.failures,
+            mfps
+        );
+        variant_json.push(json!({"variant": var.name, "mean": {
+            "mean_iou": m.mean_iou, "auc": m.auc, "precision_20px": m.precision_20px, "failures": m.failures,
+            "bobot": m.bobot, "tracker_fps": mfps, "seed_min_mean_iou": lo, "seed_max_mean_iou": hi}}));
+    }
+    let secs = t_start.elapsed().as_secs_f64();
+    println!("\neval took {secs:.1} s ({} runs, {threads} threads)", jobs.len());
+    if let Some(f) = json_file.as_mut() {
+        let first = variant_json.first().map(|v| v["mean"].clone()).unwrap_or(json!({}));
+        let v = json!({"sequences": seq_json, "mean": first, "variants": variant_json, "errors": errors, "seconds": secs});
+        serde_json::to_writer_pretty(&mut *f, &v).context("writing --json")?;
+    }
+    for e in &errors {
+        eprintln!("llnf-track: error: {e}");
+    }
+    Ok(if errors.is_empty() { 0 } else { 1 })
+}
+

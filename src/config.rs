@@ -1,0 +1,274 @@
+//! `TrackerConfig`: every knob of the method, its unit, range and the paper's value, with
+//! the two presets and `validate()`.
+//!
+//! - [`Preset::Paper`] follows the paper as written; the open choices are filled in the
+//!   simplest way (see each field): whole-frame sampling, PSO without inertia, Σ from the
+//!   maximum deviation, plain hue mean, `y > 0.5`, `M = 1000` random samples in twice the
+//!   predicted box, the box from the centroid and spread of the object samples, and the
+//!   predictor swarm of eq. 10–11 as written.
+//! - [`Preset::Default`] is built from the same parts with the changes that measured to
+//!   pay (DESIGN.md §1b and the README's ablation): balanced context sampling, k-means,
+//!   Σ from the 90 % quantile, circular hue, a dense LLNF map over the search region, the
+//!   box chosen by a search over positions and scales scored by inside-vs-ring contrast,
+//!   loss detection with re-detection, and a predictor swarm that explores (mutation).
+
+use crate::error::{Error, Result};
+use crate::features::{FeatureParams, HueMode};
+use crate::model::ClustererKind;
+use crate::model::fitness::FitnessWeights;
+use crate::model::ga::Ga;
+use crate::model::kmeans::KMeans;
+use crate::model::llnf::{Consequents, SigmaMode};
+use crate::model::pso::Pso;
+use crate::model::sampling::SamplingMode;
+use crate::predictor::PredictorConfig;
+
+/// A named set of defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// The paper's method as written.
+    Paper,
+    /// The product's default: the same parts, tuned by measurement.
+    Default,
+}
+
+impl std::fmt::Display for Preset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Preset::Paper => "paper",
+            Preset::Default => "default",
+        })
+    }
+}
+
+/// How the box of a frame is formed from the LLNF outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Estimator {
+    /// `M` random samples in the search region; the box centre is the mean position of the
+    /// object samples (`y > threshold`), its size `√12 ·` their standard deviation per axis
+    /// (the width of a uniform spread). The simplest reading of the paper.
+    Centroid,
+    /// A dense grid of about `M` points over the search region; every grid position × every
+    /// scale is scored by the mean output inside the box minus the mean in a ring around it,
+    /// times `scale^area_gamma`, minus a motion prior and a scale prior.
+    Search,
+}
+
+/// Every parameter of the tracker. `Default` is [`Preset::Default`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TrackerConfig {
+    /// Which preset these values came from (informational).
+    pub preset: Preset,
+    /// Seed of the one RNG behind every random draw. Same seed, same boxes.
+    pub seed: u64,
+    /// eq. 3: neighbourhood half-width `d` (pixels, 0..=15; paper: unspecified, we use 2)
+    /// and hue averaging (paper: plain mean).
+    pub features: FeatureParams,
+    /// eq. 4: number of initial samples `N` (16..=200 000; paper: 5000).
+    pub init_samples: usize,
+    /// eq. 4: where the initial samples are drawn (paper: whole frame).
+    pub sampling: SamplingMode,
+    /// Number of clusters / LLNF rules `R` (2..=64; paper: 10).
+    pub clusters: usize,
+    /// Which clusterer (paper: PSO).
+    pub clusterer: ClustererKind,
+    /// eq. 5 parameters (paper: 30 particles, 20 iterations, no inertia).
+    pub pso: Pso,
+    /// GA parameters (paper: not used in its results).
+    pub ga: Ga,
+    /// k-means parameters.
+    pub kmeans: KMeans,
+    /// eq. 6 weights (count-normalised by default).
+    pub fitness: FitnessWeights,
+    /// How Σ_r is set from the cluster spread (paper: the maximum deviation).
+    pub sigma: SigmaMode,
+    /// Smallest standard deviation of a rule along any dimension (feature units, > 0).
+    pub sigma_floor: f32,
+    /// eq. 7 consequents (paper: constant `a_0r`).
+    pub consequents: Consequents,
+    /// Decision threshold on `y` for "object" (0..1; paper: 0.5).
+    pub threshold: f32,
+    /// Sample points per frame `M` (16..=1 000 000; paper: 1000). For the search estimator,
+    /// the size of the dense grid.
+    pub frame_samples: usize,
+    /// Search region: the predicted box scaled by this factor (≥ 1; paper: unspecified, 2).
+    pub search_scale: f32,
+    /// Extra margin of the search region, pixels (≥ 0), for fast motion.
+    pub search_margin: f32,
+    /// Growth of the search region per lost frame (≥ 1), until it covers the frame.
+    pub lost_growth: f32,
+    /// How the box is formed.
+    pub estimator: Estimator,
+    /// Search estimator: scales tried per frame (odd, 1..=31), geometric from
+    /// `scale_min` to `scale_max`.
+    pub scale_steps: usize,
+    /// Smallest scale change per frame (0 < scale_min ≤ 1).
+    pub scale_min: f32,
+    /// Largest scale change per frame (≥ 1).
+    pub scale_max: f32,
+    /// Search estimator: weight of the log-scale prior `λ_s · (ln s)²` (≥ 0).
+    pub scale_prior: f32,
+    /// Search estimator: score multiplier `s^area_gamma` against shrinking onto the most
+    /// confident part (0..=2).
+    pub area_gamma: f32,
+    /// Search estimator: the ring is the box scaled by this (> 1).
+    pub ring_scale: f32,
+    /// Search estimator: weight of the motion prior `λ_m · d² / (2 σ²)` (≥ 0), with
+    /// `σ = motion_sigma · √(w·h)` (pixels).
+    pub motion_prior: f32,
+    /// Search estimator: width of the motion prior relative to the box size (> 0).
+    pub motion_sigma: f32,
+    /// Lost when the confidence falls below this share of the first frame's (0..1).
+    pub lost_ratio: f32,
+    /// Centroid estimator: lost with fewer object samples than this (≥ 1).
+    pub min_object_samples: usize,
+    /// eq. 10–11 swarm.
+    pub predictor: PredictorConfig,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        TrackerConfig::preset(Preset::Default)
+    }
+}
+
+impl TrackerConfig {
+    /// The values of a preset.
+    pub fn preset(p: Preset) -> Self {
+        let paper = TrackerConfig {
+            preset: Preset::Paper,
+            seed: 0,
+            features: FeatureParams { radius: 2, hue: HueMode::Plain },
+            init_samples: 5000,
+            sampling: SamplingMode::WholeFrame,
+            clusters: 10,
+            clusterer: ClustererKind::Pso,
+            pso: Pso::default(),
+            ga: Ga::default(),
+            kmeans: KMeans::default(),
+            fitness: FitnessWeights::default(),
+            sigma: SigmaMode::Max,
+            sigma_floor: 0.01,
+            consequents: Consequents::Constant,
+            threshold: 0.5,
+            frame_samples: 1000,
+            search_scale: 2.0,
+            search_margin: 0.0,
+            lost_growth: 1.5,
+            estimator: Estimator::Centroid,
+            scale_steps: 1,
+            scale_min: 1.0,
+            scale_max: 1.0,
+            scale_prior: 0.0,
+            area_gamma: 0.0,
+            ring_scale: 1.5,
+            motion_prior: 0.0,
+            motion_sigma: 1.0,
+            lost_ratio: 0.0,
+            min_object_samples: 5,
+            predictor: PredictorConfig::default(),
+        };
+        match p {
+            Preset::Paper => paper,
+            Preset::Default => TrackerConfig {
+                preset: Preset::Default,
+                features: FeatureParams { radius: 2, hue: HueMode::Circular },
+                sampling: SamplingMode::Balanced { factor: 3.0, inside: 0.5 },
+                clusters: 10,
+                clusterer: ClustererKind::Kmeans,
+                fitness: FitnessWeights { separation_nonempty: true, ..FitnessWeights::default() },
+                sigma: SigmaMode::Quantile(0.9),
+                sigma_floor: 0.02,
+                threshold: 0.5,
+                frame_samples: 4096,
+                search_scale: 2.0,
+                search_margin: 24.0,
+                estimator: Estimator::Search,
+                scale_steps: 7,
+                scale_min: 0.85,
+                scale_max: 1.18,
+                scale_prior: 2.0,
+                area_gamma: 0.5,
+                ring_scale: 1.6,
+                motion_prior: 0.1,
+                motion_sigma: 1.0,
+                lost_ratio: 0.4,
+                predictor: PredictorConfig { mutation: 0.05, velocity_gain: 0.7, ..PredictorConfig::default() },
+                ..paper
+            },
+        }
+    }
+
+    /// The scale factors the search estimator tries, geometric from `scale_min` to `scale_max`.
+    pub fn scales(&self) -> Vec<f32> {
+        let n = self.scale_steps.max(1);
+        if n == 1 {
+            return vec![1.0];
+        }
+        let (a, b) = (self.scale_min.ln(), self.scale_max.ln());
+        (0..n).map(|k| (a + (b - a) * k as f32 / (n - 1) as f32).exp()).collect()
+    }
+
+    /// Check every field; the error names the field and its allowed range.
+    pub fn validate(&self) -> Result<()> {
+        fn check(ok: bool, msg: &str) -> Result<()> {
+            if ok { Ok(()) } else { Err(Error::Config(msg.to_string())) }
+        }
+        let finite_in = |v: f32, lo: f32, hi: f32| v.is_finite() && v >= lo && v <= hi;
+        check(self.features.radius <= 15, "features.radius must be 0..=15")?;
+        check((16..=200_000).contains(&self.init_samples), "init_samples must be 16..=200000")?;
+        check((2..=64).contains(&self.clusters), "clusters must be 2..=64")?;
+        check(self.clusters <= self.init_samples, "clusters must not exceed init_samples")?;
+        check((16..=1_000_000).contains(&self.frame_samples), "frame_samples must be 16..=1000000")?;
+        check(finite_in(self.threshold, 0.0, 1.0), "threshold must be in 0..1")?;
+        check(finite_in(self.sigma_floor, 1e-6, 1.0), "sigma_floor must be in 1e-6..1")?;
+        if let SigmaMode::Quantile(q) = self.sigma {
+            check(finite_in(q, 0.0, 1.0), "sigma quantile must be in 0..1")?;
+        }
+        match self.sampling {
+            SamplingMode::WholeFrame => {}
+            SamplingMode::Context { factor } => check(finite_in(factor, 1.0, 100.0), "sampling factor must be in 1..100")?,
+            SamplingMode::Balanced { factor, inside } => {
+                check(finite_in(factor, 1.2, 100.0), "sampling factor must be in 1.2..100 for balanced sampling")?;
+                check(finite_in(inside, 0.01, 0.99), "sampling inside share must be in 0.01..0.99")?;
+            }
+        }
+        check(self.pso.particles >= 1 && self.pso.iterations <= 10_000, "pso.particles ≥ 1, pso.iterations ≤ 10000")?;
+        check(self.ga.population >= 2 && self.ga.generations <= 10_000, "ga.population ≥ 2, ga.generations ≤ 10000")?;
+        check(finite_in(self.search_scale, 1.0, 100.0), "search_scale must be in 1..100")?;
+        check(finite_in(self.search_margin, 0.0, 10_000.0), "search_margin must be ≥ 0")?;
+        check(finite_in(self.lost_growth, 1.0, 10.0), "lost_growth must be in 1..10")?;
+        check(self.scale_steps % 2 == 1 && self.scale_steps <= 31, "scale_steps must be odd, 1..=31")?;
+        check(finite_in(self.scale_min, 0.1, 1.0) && finite_in(self.scale_max, 1.0, 10.0), "scale_min in 0.1..1, scale_max in 1..10")?;
+        check(finite_in(self.scale_prior, 0.0, 1e6) && finite_in(self.motion_prior, 0.0, 1e6), "priors must be ≥ 0")?;
+        check(finite_in(self.area_gamma, 0.0, 2.0), "area_gamma must be in 0..2")?;
+        check(finite_in(self.ring_scale, 1.05, 10.0), "ring_scale must be in 1.05..10")?;
+        check(finite_in(self.motion_sigma, 1e-3, 100.0), "motion_sigma must be > 0")?;
+        check(finite_in(self.lost_ratio, 0.0, 1.0), "lost_ratio must be in 0..1")?;
+        check(self.min_object_samples >= 1, "min_object_samples must be ≥ 1")?;
+        check((1..=256).contains(&self.predictor.count), "predictor.count must be 1..=256")?;
+        check(finite_in(self.predictor.error_memory, 0.0, 1.0), "predictor.error_memory must be in 0..1")?;
+        check(finite_in(self.predictor.max_scale_step, 1.0, 10.0), "predictor.max_scale_step must be in 1..10")?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate_and_bad_fields_are_named() {
+        TrackerConfig::preset(Preset::Paper).validate().unwrap();
+        TrackerConfig::default().validate().unwrap();
+        let bad = TrackerConfig { threshold: f32::NAN, ..Default::default() };
+        assert!(bad.validate().unwrap_err().to_string().contains("threshold"));
+        let bad = TrackerConfig { clusters: 1, ..Default::default() };
+        assert!(bad.validate().unwrap_err().to_string().contains("clusters"));
+        let s = TrackerConfig::default().scales();
+        assert_eq!(s.len(), 7);
+        assert!((s[0] - 0.85).abs() < 1e-5 && (s[6] - 1.18).abs() < 1e-5 && (s[3] - 1.0).abs() < 0.01);
+    }
+}

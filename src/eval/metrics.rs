@@ -1,0 +1,106 @@
+//! Tracking metrics as the field uses them (DESIGN.md §3, OTB):
+//!
+//! - mean overlap: mean IoU over the frames where the target is visible;
+//! - success AUC: mean over the 21 thresholds `t = 0, 0.05, …, 1` of the share of visible
+//!   frames with `IoU > t`;
+//! - precision@20: share of visible frames whose centre error is ≤ 20 px;
+//! - failures: visible frames with IoU = 0;
+//! - BoBoT overlap: as mean overlap, but a frame where exactly one of the two boxes is empty
+//!   (target absent but reported, or present but not reported) scores 0 and counts, and a
+//!   frame where both are empty scores 1.
+
+use crate::geometry::BBox;
+use serde::Serialize;
+
+/// Scores of one sequence (fractions in [0, 1]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Scores {
+    pub mean_iou: f64,
+    pub auc: f64,
+    pub precision_20px: f64,
+    pub failures: usize,
+    pub bobot: f64,
+    pub visible: usize,
+}
+
+/// The 21 OTB success thresholds.
+pub fn thresholds() -> [f64; 21] {
+    std::array::from_fn(|k| k as f64 * 0.05)
+}
+
+/// Score predictions against ground truth. `pred[i] = None` means "reported not found".
+/// Frames beyond the shorter list are ignored.
+pub fn score(gt: &[Option<BBox>], pred: &[Option<BBox>], pred_box_when_lost: &[BBox]) -> Scores {
+    let n = gt.len().min(pred.len()).min(pred_box_when_lost.len());
+    let mut ious = Vec::with_capacity(n);
+    let mut prec = 0usize;
+    let mut bobot = 0.0;
+    let mut bobot_n = 0usize;
+    for i in 0..n {
+        let shown = pred_box_when_lost[i];
+        match gt[i] {
+            Some(g) => {
+                let iou = g.iou(&shown) as f64;
+                ious.push(iou);
+                if g.center_distance(&shown) <= 20.0 {
+                    prec += 1;
+                }
+                bobot += if pred[i].is_some() { iou } else { 0.0 };
+                bobot_n += 1;
+            }
+            None => {
+                bobot += if pred[i].is_none() { 1.0 } else { 0.0 };
+                bobot_n += 1;
+            }
+        }
+    }
+    let v = ious.len();
+    if v == 0 {
+        return Scores { bobot: if bobot_n > 0 { bobot / bobot_n as f64 } else { 0.0 }, ..Default::default() };
+    }
+    let auc = thresholds().iter().map(|&t| ious.iter().filter(|&&x| x > t).count() as f64 / v as f64).sum::<f64>() / 21.0;
+    Scores {
+        mean_iou: ious.iter().sum::<f64>() / v as f64,
+        auc,
+        precision_20px: prec as f64 / v as f64,
+        failures: ious.iter().filter(|&&x| x == 0.0).count(),
+        bobot: bobot / bobot_n as f64,
+        visible: v,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn perfect_disjoint_absent_and_auc() {
+        let a = BBox::new(0.0, 0.0, 10.0, 10.0);
+        let far = BBox::new(100.0, 100.0, 10.0, 10.0);
+        let gt = [Some(a), Some(a), None];
+        let s = score(&gt, &[Some(a), Some(a), None], &[a, a, a]);
+        assert_eq!(s.mean_iou, 1.0);
+        // IoU 1 > t for every t < 1; not for t = 1: 20/21
+        assert!((s.auc - 20.0 / 21.0).abs() < 1e-12);
+        assert_eq!(s.visible, 2);
+        assert_eq!(s.bobot, 1.0);
+        let s = score(&gt, &[Some(far), Some(a), Some(a)], &[far, a, a]);
+        assert_eq!(s.failures, 1);
+        assert_eq!(s.mean_iou, 0.5);
+        assert_eq!(s.precision_20px, 0.5);
+        // BoBoT: 0 + 1 + 0 (reported while absent) over 3
+        assert!((s.bobot - 1.0 / 3.0).abs() < 1e-12);
+    }
+
+    /// A known curve: IoUs 0.5 on all frames → success 1 for t < 0.5 (t = 0..0.45: 10
+    /// thresholds), 0 from t = 0.5: AUC = 10/21.
+    #[test]
+    fn auc_of_constant_half_overlap() {
+        let g = BBox::new(0.0, 0.0, 10.0, 10.0);
+        let p = BBox::new(0.0, 0.0, 20.0, 5.0); // inter 50, union 150 → 1/3
+        let s = score(&[Some(g)], &[Some(p)], &[p]);
+        assert!((s.mean_iou - 1.0 / 3.0).abs() < 1e-6);
+        // 1/3 > t for t = 0, .05, ..., .30 → 7 thresholds
+        assert!((s.auc - 7.0 / 21.0).abs() < 1e-12);
+    }
+}

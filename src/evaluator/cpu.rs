@@ -1,0 +1,42 @@
+//! The CPU evaluator: the reference implementation of the hot path, and the shipped CPU
+//! backend. Features by [`crate::features::feature_at`] (twin of `shaders/features.wgsl`),
+//! outputs by [`Llnf::eval`] (twin of `shaders/llnf.wgsl`).
+
+use super::Evaluator;
+use crate::error::Result;
+use crate::features::{Feature, FeatureParams, feature_at, features_at};
+use crate::frame::Frame;
+use crate::geometry::Point;
+use crate::model::llnf::Llnf;
+
+/// The CPU evaluator. Holds the model; allocation-free per frame once `out` has grown.
+#[derive(Debug, Default, Clone)]
+pub struct CpuEvaluator {
+    model: Llnf,
+}
+
+impl Evaluator for CpuEvaluator {
+    fn backend_name(&self) -> &'static str {
+        "cpu"
+    }
+
+    fn adapter(&self) -> Option<String> {
+        None
+    }
+
+    fn features(&mut self, frame: &Frame, points: &[Point], params: &FeatureParams, out: &mut Vec<Feature>) -> Result<()> {
+        features_at(frame, points, params, out);
+        Ok(())
+    }
+
+    fn set_model(&mut self, model: &Llnf) -> Result<()> {
+        self.model.clone_from(model);
+        Ok(())
+    }
+
+    fn evaluate(&mut self, frame: &Frame, points: &[Point], params: &FeatureParams, out: &mut Vec<f32>) -> Result<()> {
+        out.clear();
+        out.extend(points.iter().map(|&p| self.model.eval(&feature_at(frame, p, params))));
+        Ok(())
+    }
+}

@@ -1,0 +1,190 @@
+//! Local colour features, paper §4.1, eq. 3 — the CPU twin of `shaders/features.wgsl`.
+//!
+//! For a pixel `(x, y)` the neighbourhood is the square
+//! `D(x, y) = {(x+i, y+j) : −d ≤ i, j ≤ d}` (eq. 3), clamped at the frame border: pixels
+//! outside the frame are left out, so the window shrinks there (the mean is over the pixels
+//! that exist). The feature vector is the mean of `r, g, b, h, s, v` over `D`, every channel
+//! in `[0, 1]`:
+//!
+//! `f(x, y) = (1/|D|) Σ_{(u,v) ∈ D} (r, g, b, h, s, v)(u, v)`
+//!
+//! Hue is circular (h ≈ 0 ≈ 1 is red), so a plain mean of hue is wrong around red.
+//! [`HueMode::Plain`] is the paper's plain mean; [`HueMode::Circular`] averages the unit
+//! vectors `(cos 2πh, sin 2πh)` and folds the mean angle back to a hue in `[0, 1)`
+//! (0 when the vectors cancel).
+//!
+//! The HSV conversion picks its branch on the integer channel values, so the CPU and the
+//! GPU always take the same branch; keep the arithmetic in the same order as the shader.
+
+use crate::frame::Frame;
+use crate::geometry::Point;
+
+/// Number of feature dimensions (r, g, b, h, s, v).
+pub const FEAT_DIM: usize = 6;
+/// One feature vector.
+pub type Feature = [f32; FEAT_DIM];
+
+/// How hue is averaged over the neighbourhood.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HueMode {
+    /// The paper's plain arithmetic mean of hue.
+    Plain,
+    /// Mean of `(cos 2πh, sin 2πh)`, folded back to a hue.
+    Circular,
+}
+
+/// Parameters of eq. 3.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct FeatureParams {
+    /// Half-width `d` of the square neighbourhood (window `(2d+1)²`), pixels, 0..=15.
+    pub radius: u32,
+    /// How hue is averaged.
+    pub hue: HueMode,
+}
+
+impl Default for FeatureParams {
+    fn default() -> Self {
+        FeatureParams { radius: 2, hue: HueMode::Circular }
+    }
+}
+
+/// HSV of one 8-bit RGB pixel, each in `[0, 1]` (h in `[0, 1)`).
+/// Twin of `rgb_to_hsv` in `shaders/features.wgsl`.
+#[inline]
+pub fn rgb_to_hsv(p: [u8; 3]) -> [f32; 3] {
+    let (r, g, b) = (p[0] as i32, p[1] as i32, p[2] as i32);
+    let mx = r.max(g).max(b);
+    let mn = r.min(g).min(b);
+    let delta = mx - mn;
+    let v = mx as f32 / 255.0;
+    let s = if mx > 0 { delta as f32 / mx as f32 } else { 0.0 };
+    let mut h = 0.0f32;
+    if delta > 0 {
+        let dl = 6.0 * delta as f32;
+        if mx == r {
+            h = (g - b) as f32 / dl;
+            if h < 0.0 {
+                h += 1.0;
+            }
+        } else if mx == g {
+            h = (b - r) as f32 / dl + 1.0 / 3.0;
+        } else {
+            h = (r - g) as f32 / dl + 2.0 / 3.0;
+        }
+    }
+    [h, s, v]
+}
+
+/// Fold a mean unit vector of hue angles back to a hue in `[0, 1)`.
+#[inline]
+pub fn circular_hue(c: f32, s: f32) -> f32 {
+    if c * c + s * s < 1e-12 {
+        return 0.0;
+    }
+    let mut h = s.atan2(c) / std::f32::consts::TAU;
+    if h < 0.0 {
+        h += 1.0;
+    }
+    if h >= 1.0 { 0.0 } else { h }
+}
+
+/// The feature vector at one point (eq. 3). Twin of `features_at` in `shaders/features.wgsl`.
+pub fn feature_at(frame: &Frame, p: Point, params: &FeatureParams) -> Feature {
+    let d = params.radius as i64;
+    let (w, h) = (frame.width as i64, frame.height as i64);
+    let x0 = (p[0] as i64 - d).max(0);
+    let x1 = (p[0] as i64 + d).min(w - 1);
+    let y0 = (p[1] as i64 - d).max(0);
+    let y1 = (p[1] as i64 + d).min(h - 1);
+    let mut acc = [0.0f32; 7]; // r g b hue(plain or cos) hue-sin s v
+    for y in y0..=y1 {
+        let row = &frame.rgb[(y * w) as usize * 3..((y + 1) * w) as usize * 3];
+        for x in x0..=x1 {
+            let px = [row[x as usize * 3], row[x as usize * 3 + 1], row[x as usize * 3 + 2]];
+            let hsv = rgb_to_hsv(px);
+            acc[0] += px[0] as f32;
+            acc[1] += px[1] as f32;
+            acc[2] += px[2] as f32;
+            match params.hue {
+                HueMode::Plain => acc[3] += hsv[0],
+                HueMode::Circular => {
+                    let a = hsv[0] * std::f32::consts::TAU;
+                    acc[3] += a.cos();
+                    acc[4] += a.sin();
+                }
+            }
+            acc[5] += hsv[1];
+            acc[6] += hsv[2];
+        }
+    }
+    let n = ((x1 - x0 + 1) * (y1 - y0 + 1)) as f32;
+    let hue = match params.hue {
+        HueMode::Plain => acc[3] / n,
+        HueMode::Circular => circular_hue(acc[3] / n, acc[4] / n),
+    };
+    [acc[0] / (255.0 * n), acc[1] / (255.0 * n), acc[2] / (255.0 * n), hue, acc[5] / n, acc[6] / n]
+}
+
+/// Features at every point, into `out` (cleared first; its capacity is reused).
+pub fn features_at(frame: &Frame, points: &[Point], params: &FeatureParams, out: &mut Vec<Feature>) {
+    out.clear();
+    out.extend(points.iter().map(|&p| feature_at(frame, p, params)));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f32, b: f32) -> bool {
+        (a - b).abs() < 1e-6
+    }
+
+    #[test]
+    fn hsv_of_primaries_and_grey() {
+        assert_eq!(rgb_to_hsv([255, 0, 0]), [0.0, 1.0, 1.0]);
+        let g = rgb_to_hsv([0, 255, 0]);
+        assert!(close(g[0], 1.0 / 3.0) && close(g[1], 1.0));
+        let b = rgb_to_hsv([0, 0, 255]);
+        assert!(close(b[0], 2.0 / 3.0));
+        // magenta-ish red: r max, b > g → hue just below 1
+        let m = rgb_to_hsv([255, 0, 51]);
+        assert!(close(m[0], 1.0 - 51.0 / (6.0 * 255.0)));
+        assert_eq!(rgb_to_hsv([128, 128, 128]), [0.0, 0.0, 128.0 / 255.0]);
+        assert_eq!(rgb_to_hsv([0, 0, 0]), [0.0, 0.0, 0.0]);
+    }
+
+    /// A 3x3 frame by hand: window of the centre (d = 1) is the whole frame; at a corner
+    /// the window is clamped to 2x2.
+    #[test]
+    fn eq3_neighbourhood_mean_and_border_clamp() {
+        let mut rgb = vec![0u8; 27];
+        for i in 0..9 {
+            rgb[3 * i] = (i * 10) as u8; // r = 0,10,...,80
+        }
+        let f = Frame::from_rgb(3, 3, rgb).unwrap();
+        let params = FeatureParams { radius: 1, hue: HueMode::Plain };
+        let c = feature_at(&f, [1, 1], &params);
+        assert!(close(c[0], 40.0 / 255.0), "{c:?}");
+        // top-left corner: pixels 0,1,3,4 → r = (0+10+30+40)/4 = 20
+        let tl = feature_at(&f, [0, 0], &params);
+        assert!(close(tl[0], 20.0 / 255.0), "{tl:?}");
+        // pure reds: hue 0, s = 1 except the black pixel (s = 0): 3 of 4 have s = 1
+        assert!(close(tl[4], 0.75), "{tl:?}");
+        assert!(close(tl[5], 20.0 / 255.0));
+    }
+
+    /// Around red the plain mean of hue is wrong: half h≈0.02, half h≈0.98 average to 0.5
+    /// (cyan) in plain mode, to ≈0 (red) in circular mode.
+    #[test]
+    fn circular_hue_wraps_around_red() {
+        let a = [255u8, 30, 0]; // h ≈ 0.0196
+        let b = [255u8, 0, 30]; // h ≈ 0.9804
+        let rgb: Vec<u8> = [a, b].iter().flatten().copied().collect();
+        let f = Frame::from_rgb(2, 1, rgb).unwrap();
+        let plain = feature_at(&f, [0, 0], &FeatureParams { radius: 1, hue: HueMode::Plain });
+        let circ = feature_at(&f, [0, 0], &FeatureParams { radius: 1, hue: HueMode::Circular });
+        assert!(close(plain[3], 0.5), "{plain:?}");
+        assert!(circ[3] < 1e-4 || circ[3] > 1.0 - 1e-4, "{circ:?}");
+    }
+}

@@ -1,0 +1,312 @@
+//! The locally linear neuro-fuzzy model, paper §5–6, eq. 7–9 — CPU twin of
+//! `shaders/llnf.wgsl`.
+//!
+//! One rule (neuron) per non-empty cluster `r`:
+//!
+//! - eq. 7, the rule's linear consequent: `A_r(x) = a_r · x + a_0r`
+//! - eq. 8, its validity: `w_r(x) = exp(−(x − c_r)ᵀ Σ_r⁻¹ (x − c_r))`, `Σ_r` diagonal
+//! - eq. 9, the output: `y(x) = Σ_r w_r A_r / Σ_r w_r`
+//!
+//! Built from a clustering (§6): `c_r` is the cluster centre; `Σ_r[i]` the square of the
+//! largest distance along dimension `i` from the centre within the cluster (or of a
+//! quantile of those distances, see [`SigmaMode`]), floored so that no entry is zero;
+//! `a_r = 0` and `a_0r` the mean label of the cluster. Optionally `a_r, a_0r` are fitted by
+//! weighted least squares on the normalised validities (Nelles' local estimation).
+//!
+//! Guards: the sum is evaluated as `exp(−(q_r − q_min))` so that it never underflows, which
+//! is eq. 9 exactly; and when even the nearest rule is far (`q_min >` [`Q_FAR`], i.e. every
+//! `w_r < e^−Q_FAR`) the point is far from every centre and the output is 0 (background).
+
+use crate::features::{FEAT_DIM, Feature};
+
+/// Beyond this Mahalanobis distance of the nearest rule, `Σ w_r → 0`: the output is 0.
+/// Keep in sync with `Q_FAR` in `shaders/llnf.wgsl`.
+pub const Q_FAR: f32 = 60.0;
+
+/// How each rule's Σ is set from the cluster's spread.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum SigmaMode {
+    /// The paper: square of the largest deviation in the cluster.
+    Max,
+    /// Square of the given quantile (0..1) of the absolute deviations.
+    Quantile(f32),
+}
+
+/// How the consequents of eq. 7 are set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Consequents {
+    /// The paper: `a_r = 0`, `a_0r` = mean label of the cluster.
+    Constant,
+    /// `a_r`, `a_0r` by weighted least squares (ridge-regularised).
+    Linear,
+}
+
+/// One rule. Keep in sync with `struct Rule` in `shaders/llnf.wgsl` (see `evaluator::gpu`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rule {
+    /// Centre `c_r`.
+    pub centre: Feature,
+    /// Diagonal of `Σ_r⁻¹`.
+    pub inv_var: Feature,
+    /// Slope `a_r`.
+    pub a: Feature,
+    /// Offset `a_0r`.
+    pub a0: f32,
+}
+
+/// The model: its rules.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Llnf {
+    pub rules: Vec<Rule>,
+}
+
+impl Llnf {
+    /// eq. 7–9 at one feature vector, with the guards of the module docs.
+    /// Twin of `llnf_eval` in `shaders/llnf.wgsl`.
+    pub fn eval(&self, x: &Feature) -> f32 {
+        let mut q_min = f32::INFINITY;
+        // Pass 1: Mahalanobis distances, nearest rule.
+        for r in &self.rules {
+            q_min = q_min.min(mahalanobis(x, r));
+        }
+        if self.rules.is_empty() || q_min > Q_FAR {
+            return 0.0;
+        }
+        // Pass 2: normalised weighted sum (eq. 9).
+        let mut num = 0.0f32;
+        let mut den = 0.0f32;
+        for r in &self.rules {
+            let w = (-(mahalanobis(x, r) - q_min)).exp();
+            let mut a = r.a0;
+            for i in 0..FEAT_DIM {
+                a += r.a[i] * x[i];
+            }
+            num += w * a;
+            den += w;
+        }
+        num / den
+    }
+
+    /// Build the model from a clustering (§6).
+    ///
+    /// `centres`: cluster centres; `assign[i]`: cluster of sample `i`; `labels[i]` in {0, 1}.
+    /// Empty clusters give no rule. `sigma_floor` is the smallest standard deviation allowed
+    /// along any dimension.
+    pub fn from_clusters(
+        feats: &[Feature],
+        labels: &[f32],
+        centres: &[Feature],
+        assign: &[usize],
+        sigma: SigmaMode,
+        sigma_floor: f32,
+        consequents: Consequents,
+    ) -> Llnf {
+        let r_count = centres.len();
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); r_count];
+        for (i, &a) in assign.iter().enumerate() {
+            members[a].push(i);
+        }
+        let mut rules = Vec::new();
+        let mut devs: Vec<f32> = Vec::new();
+        for (r, m) in members.iter().enumerate() {
+            if m.is_empty() {
+                continue;
+            }
+            let c = centres[r];
+            let mut inv_var = [0.0; FEAT_DIM];
+            for d in 0..FEAT_DIM {
+                devs.clear();
+                devs.extend(m.iter().map(|&i| (feats[i][d] - c[d]).abs()));
+                let spread = match sigma {
+                    SigmaMode::Max => devs.iter().cloned().fold(0.0, f32::max),
+                    SigmaMode::Quantile(q) => quantile(&mut devs, q),
+                };
+                let s = spread.max(sigma_floor);
+                inv_var[d] = 1.0 / (s * s);
+            }
+            let a0 = m.iter().map(|&i| labels[i]).sum::<f32>() / m.len() as f32;
+            rules.push(Rule { centre: c, inv_var, a: [0.0; FEAT_DIM], a0 });
+        }
+        let mut model = Llnf { rules };
+        if consequents == Consequents::Linear {
+            model.fit_linear_consequents(feats, labels, 1e-3);
+        }
+        model
+    }
+
+    /// Local weighted least squares for every rule (Nelles): minimise
+    /// `Σ_i Φ_r(x_i) (y_i − a_r·x_i − a_0r)² + λ |a_r|²` with `Φ_r` the normalised validity.
+    pub fn fit_linear_consequents(&mut self, feats: &[Feature], labels: &[f32], lambda: f32) {
+        const P: usize = FEAT_DIM + 1;
+        let n_rules = self.rules.len();
+        let mut ata = vec![[[0.0f64; P]; P]; n_rules];
+        let mut aty = vec![[0.0f64; P]; n_rules];
+        let mut phi = vec![0.0f32; n_rules];
+        for (x, &y) in feats.iter().zip(labels) {
+            let q: Vec<f32> = self.rules.iter().map(|r| mahalanobis(x, r)).collect();
+            let q_min = q.iter().cloned().fold(f32::INFINITY, f32::min);
+            if q_min > Q_FAR {
+                continue;
+            }
+            let mut den = 0.0;
+            for (p, &qr) in phi.iter_mut().zip(&q) {
+                *p = (-(qr - q_min)).exp();
+                den += *p;
+            }
+            let z: [f64; P] = std::array::from_fn(|k| if k == 0 { 1.0 } else { x[k - 1] as f64 });
+            for r in 0..n_rules {
+                let wgt = (phi[r] / den) as f64;
+                if wgt < 1e-6 {
+                    continue;
+                }
+                for a in 0..P {
+                    aty[r][a] += wgt * z[a] * y as f64;
+                    for b in 0..P {
+                        ata[r][a][b] += wgt * z[a] * z[b];
+                    }
+                }
+            }
+        }
+        for (r, rule) in self.rules.iter_mut().enumerate() {
+            let mut m = ata[r];
+            for (k, row) in m.iter_mut().enumerate().skip(1) {
+                row[k] += lambda as f64;
+            }
+            m[0][0] += 1e-9;
+            if let Some(theta) = solve(m, aty[r]) {
+                rule.a0 = theta[0] as f32;
+                for d in 0..FEAT_DIM {
+                    rule.a[d] = theta[d + 1] as f32;
+                }
+            }
+        }
+    }
+}
+
+/// `(x − c)ᵀ Σ⁻¹ (x − c)` for a diagonal Σ.
+#[inline]
+pub fn mahalanobis(x: &Feature, r: &Rule) -> f32 {
+    let mut q = 0.0f32;
+    for i in 0..FEAT_DIM {
+        let t = x[i] - r.centre[i];
+        q += t * t * r.inv_var[i];
+    }
+    q
+}
+
+/// The `q`-quantile (nearest rank) of `v`; reorders `v`.
+fn quantile(v: &mut [f32], q: f32) -> f32 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let k = ((q.clamp(0.0, 1.0) * (v.len() - 1) as f32).round() as usize).min(v.len() - 1);
+    let (_, kth, _) = v.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+    *kth
+}
+
+/// Gaussian elimination with partial pivoting on a small dense system.
+fn solve<const P: usize>(mut a: [[f64; P]; P], mut b: [f64; P]) -> Option<[f64; P]> {
+    for col in 0..P {
+        let piv = (col..P).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[piv][col].abs() < 1e-12 {
+            return None;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        for row in col + 1..P {
+            let f = a[row][col] / a[col][col];
+            for k in col..P {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; P];
+    for row in (0..P).rev() {
+        let mut s = b[row];
+        for k in row + 1..P {
+            s -= a[row][k] * x[k];
+        }
+        x[row] = s / a[row][row];
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rule(c: f32, var: f32, a0: f32) -> Rule {
+        Rule { centre: [c; FEAT_DIM], inv_var: [1.0 / var; FEAT_DIM], a: [0.0; FEAT_DIM], a0 }
+    }
+
+    /// eq. 8–9 by hand: two rules at 0 and 1 (var 1), labels 0 and 1, x = 0.25 in every
+    /// dimension: q0 = 6·0.0625 = 0.375, q1 = 6·0.5625 = 3.375;
+    /// y = e^−3.375 / (e^−0.375 + e^−3.375) = 1 / (1 + e^3).
+    #[test]
+    fn eq9_by_hand() {
+        let m = Llnf { rules: vec![rule(0.0, 1.0, 0.0), rule(1.0, 1.0, 1.0)] };
+        let y = m.eval(&[0.25; FEAT_DIM]);
+        let want = 1.0 / (1.0 + 3.0f32.exp());
+        assert!((y - want).abs() < 1e-6, "{y} vs {want}");
+        // midway: exactly 0.5
+        assert!((m.eval(&[0.5; FEAT_DIM]) - 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn eq7_linear_consequent() {
+        let mut r = rule(0.0, 1.0, 0.1);
+        r.a[0] = 2.0;
+        let m = Llnf { rules: vec![r] };
+        let mut x = [0.0; FEAT_DIM];
+        x[0] = 0.2;
+        assert!((m.eval(&x) - 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn guards_far_point_and_empty_model() {
+        let m = Llnf { rules: vec![rule(0.0, 1e-4, 1.0)] };
+        // q = 6 · 1 / 1e-4 = 60000 > Q_FAR: background, not NaN
+        assert_eq!(m.eval(&[1.0; FEAT_DIM]), 0.0);
+        assert_eq!(Llnf::default().eval(&[0.0; FEAT_DIM]), 0.0);
+        // far from both, but one is nearer: without the q_min shift this would be 0/0
+        let m2 = Llnf { rules: vec![rule(0.0, 0.01, 1.0), rule(0.2, 0.01, 0.0)] };
+        let y = m2.eval(&[0.07; FEAT_DIM]);
+        assert!(y.is_finite() && y > 0.5);
+    }
+
+    #[test]
+    fn from_clusters_sigma_and_labels() {
+        // cluster 0: features 0.1, 0.3 (centre 0.2, max dev 0.1) labels 1, 1
+        // cluster 1: features 0.8, 0.9, 1.0 (centre 0.9) labels 0, 0, 1; cluster 2 empty
+        let feats: Vec<Feature> = [0.1, 0.3, 0.8, 0.9, 1.0].iter().map(|&v| [v; FEAT_DIM]).collect();
+        let labels = [1.0, 1.0, 0.0, 0.0, 1.0];
+        let centres = [[0.2; FEAT_DIM], [0.9; FEAT_DIM], [0.5; FEAT_DIM]];
+        let assign = [0, 0, 1, 1, 1];
+        let m = Llnf::from_clusters(&feats, &labels, &centres, &assign, SigmaMode::Max, 0.01, Consequents::Constant);
+        assert_eq!(m.rules.len(), 2, "empty cluster gives no rule");
+        assert!((m.rules[0].a0 - 1.0).abs() < 1e-6);
+        assert!((m.rules[1].a0 - 1.0 / 3.0).abs() < 1e-6);
+        assert!((m.rules[0].inv_var[0] - 100.0).abs() < 1e-2, "{:?}", m.rules[0].inv_var);
+        // floor: a one-point cluster has zero spread → floored to sigma_floor
+        let m1 = Llnf::from_clusters(&feats[..1], &labels[..1], &[[0.1; FEAT_DIM]], &[0], SigmaMode::Max, 0.05, Consequents::Constant);
+        assert!((m1.rules[0].inv_var[0] - 400.0).abs() < 1e-2);
+    }
+
+    #[test]
+    fn weighted_least_squares_fits_a_line() {
+        // one rule, labels y = 0.5 · x0 + 0.1 exactly
+        let feats: Vec<Feature> = (0..50).map(|i| {
+            let mut f = [0.3; FEAT_DIM];
+            f[0] = i as f32 / 50.0;
+            f
+        }).collect();
+        let labels: Vec<f32> = feats.iter().map(|f| 0.5 * f[0] + 0.1).collect();
+        let mut m = Llnf { rules: vec![rule(0.5, 1.0, 0.0)] };
+        m.fit_linear_consequents(&feats, &labels, 1e-6);
+        for (f, y) in feats.iter().zip(&labels) {
+            assert!((m.eval(f) - y).abs() < 1e-3);
+        }
+    }
+}

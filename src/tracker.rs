@@ -1,0 +1,392 @@
+//! The tracker: `init` learns the object model on the first frame, `update` runs
+//! predict → evaluate → estimate box → update swarm on every following frame.
+//!
+//! **init** (paper §4–6): `N` labelled samples (eq. 4) → features (eq. 3, through the
+//! [`Evaluator`]) → clustering (eq. 5–6, PSO / GA / k-means) → one LLNF rule per non-empty
+//! cluster (eq. 7–9) → the predictor swarm (eq. 10) starts at the box.
+//!
+//! **update**: the swarm predicts the box; the search region is the predicted box scaled by
+//! `search_scale` plus `search_margin` pixels, grown by `lost_growth` per lost frame until it
+//! covers the frame. The evaluator computes the LLNF output at sample points in the region,
+//! and the box estimator forms the box:
+//!
+//! - [`Estimator::Centroid`] (paper preset): `M` random points; the object points are those
+//!   with `y > threshold`; the centre is their mean position and the size `√12 · std` per
+//!   axis (the width of a uniform spread), kept within ½…2× the last size. Fewer than
+//!   `min_object_samples` object points ⇒ not found. Simple, but it drifts onto
+//!   similar-coloured background and its size feeds back on itself (DESIGN.md §1b).
+//! - [`Estimator::Search`] (default): a dense grid of about `M` points over the region
+//!   (stride `s` pixels), its outputs summed in an integral image. Every grid position ×
+//!   every scale `s_k` of the last size is a candidate box `B`, scored
+//!   `(mean_B y − mean_ring y) · (s_k²)^γ − λ_m d²/(2σ²) − λ_s (ln s_k)²` with the ring
+//!   `= ring_scale · B` minus `B`, `d` the distance to the predicted centre. Comparing means
+//!   (not sums) means the box cannot win by growing over background; the `s^2γ` factor
+//!   stops it from shrinking onto the most confident part; the priors break ties towards
+//!   the prediction and the last size. The confidence is the contrast `mean_B − mean_ring`
+//!   of the winner; below `lost_ratio ×` the first frame's contrast the target is lost: the
+//!   box is held, the swarm coasts, the motion prior is switched off and the region grows
+//!   until the target is found again.
+//!
+//! The swarm's prediction sets the position of the search; its size is the last estimate's
+//! (a velocity on the size amplifies noise).
+
+use crate::Rng;
+use crate::config::{Estimator, TrackerConfig};
+use crate::error::{Error, Result};
+use crate::evaluator::{Evaluator, cpu::CpuEvaluator};
+use crate::features::Feature;
+use crate::frame::Frame;
+use crate::geometry::{BBox, Point};
+use crate::model::ga::Ga;
+use crate::model::kmeans::KMeans;
+use crate::model::llnf::Llnf;
+use crate::model::pso::Pso;
+use crate::model::sampling::initial_samples;
+use crate::model::{ClusterData, Clusterer, ClustererKind, assign};
+use crate::predictor::PredictorSwarm;
+use rand::{Rng as _, SeedableRng};
+
+/// The result of one `update`: "not found" is a result, not an error.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Track {
+    /// The box (held at the last estimate while the target is lost).
+    pub bbox: BBox,
+    /// Whether the target was found in this frame.
+    pub found: bool,
+    /// Confidence: the inside-vs-ring contrast (search estimator) or the share of object
+    /// samples (centroid estimator).
+    pub score: f32,
+}
+
+/// What `init` learnt, for reports.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct InitInfo {
+    /// Rules in the LLNF (non-empty clusters).
+    pub rules: usize,
+    /// Share of the initial samples inside the box.
+    pub inside_share: f32,
+    /// Contrast of the first frame at the given box (search estimator).
+    pub init_score: f32,
+    /// Milliseconds spent on features, clustering, the rest.
+    pub features_ms: f64,
+    pub cluster_ms: f64,
+    pub total_ms: f64,
+}
+
+/// The grid of the search estimator and its integral image (reused, never reallocated
+/// once grown).
+#[derive(Debug, Default)]
+struct Grid {
+    x0: f32,
+    y0: f32,
+    stride: f32,
+    gw: usize,
+    gh: usize,
+    integral: Vec<f64>,
+}
+
+impl Grid {
+    fn build(&mut self, region: &BBox, m: usize, points: &mut Vec<Point>) {
+        let area = (region.w * region.h).max(1.0);
+        let stride = (area / m as f32).sqrt().ceil().max(1.0);
+        self.x0 = region.x.floor();
+        self.y0 = region.y.floor();
+        self.stride = stride;
+        let x1 = (region.x + region.w).ceil();
+        let y1 = (region.y + region.h).ceil();
+        self.gw = (((x1 - self.x0) / stride).ceil() as usize).max(1);
+        self.gh = (((y1 - self.y0) / stride).ceil() as usize).max(1);
+        points.clear();
+        let half = (stride * 0.5).floor();
+        for j in 0..self.gh {
+            let y = (self.y0 + j as f32 * stride + half).min(y1 - 1.0).max(0.0) as u32;
+            for i in 0..self.gw {
+                let x = (self.x0 + i as f32 * stride + half).min(x1 - 1.0).max(0.0) as u32;
+                points.push([x, y]);
+            }
+        }
+    }
+
+    fn integrate(&mut self, ys: &[f32]) {
+        let w1 = self.gw + 1;
+        self.integral.clear();
+        self.integral.resize(w1 * (self.gh + 1), 0.0);
+        for j in 0..self.gh {
+            let mut row = 0.0f64;
+            for i in 0..self.gw {
+                row += ys[j * self.gw + i] as f64;
+                self.integral[(j + 1) * w1 + i + 1] = self.integral[j * w1 + i + 1] + row;
+            }
+        }
+    }
+
+    /// Cells whose centre lies inside `b`: `[i0, i1) × [j0, j1)`.
+    fn cells(&self, b: &BBox) -> (usize, usize, usize, usize) {
+        let f = |v: f32, o: f32, n: usize| (((v - o) / self.stride - 0.5).ceil().max(0.0) as usize).min(n);
+        (f(b.x, self.x0, self.gw), f(b.x + b.w, self.x0, self.gw), f(b.y, self.y0, self.gh), f(b.y + b.h, self.y0, self.gh))
+    }
+
+    /// Sum and count of the outputs of the cells inside `b`.
+    fn sum(&self, b: &BBox) -> (f64, usize) {
+        let (i0, i1, j0, j1) = self.cells(b);
+        if i1 <= i0 || j1 <= j0 {
+            return (0.0, 0);
+        }
+        let w1 = self.gw + 1;
+        let s = self.integral[j1 * w1 + i1] - self.integral[j0 * w1 + i1] - self.integral[j1 * w1 + i0] + self.integral[j0 * w1 + i0];
+        (s, (i1 - i0) * (j1 - j0))
+    }
+
+    /// `mean inside b − mean in the ring (ring·b minus b)`.
+    fn contrast(&self, b: &BBox, ring: f32) -> f32 {
+        let (si, ni) = self.sum(b);
+        if ni == 0 {
+            return -1.0;
+        }
+        let (so, no) = self.sum(&b.scaled(ring));
+        let mean_in = si / ni as f64;
+        let nr = no.saturating_sub(ni);
+        let mean_ring = if nr == 0 { 0.0 } else { (so - si) / nr as f64 };
+        (mean_in - mean_ring) as f32
+    }
+
+    fn center(&self, i: usize, j: usize) -> (f32, f32) {
+        (self.x0 + (i as f32 + 0.5) * self.stride, self.y0 + (j as f32 + 0.5) * self.stride)
+    }
+}
+
+/// The tracker. See the module docs for what `init` and `update` do.
+pub struct Tracker {
+    cfg: TrackerConfig,
+    rng: Rng,
+    eval: Box<dyn Evaluator>,
+    model: Llnf,
+    swarm: Option<PredictorSwarm>,
+    width: u32,
+    height: u32,
+    bbox: BBox,
+    init_score: f32,
+    lost_frames: u32,
+    scales: Vec<f32>,
+    points: Vec<Point>,
+    ys: Vec<f32>,
+    grid: Grid,
+    info: InitInfo,
+}
+
+impl Tracker {
+    /// A tracker on the CPU evaluator. Validates the configuration.
+    pub fn new(cfg: TrackerConfig) -> Result<Tracker> {
+        Tracker::with_evaluator(cfg, Box::new(CpuEvaluator::default()))
+    }
+
+    /// A tracker whose hot path runs on `eval` (CPU or GPU).
+    pub fn with_evaluator(cfg: TrackerConfig, eval: Box<dyn Evaluator>) -> Result<Tracker> {
+        cfg.validate()?;
+        Ok(Tracker {
+            rng: Rng::seed_from_u64(cfg.seed),
+            scales: cfg.scales(),
+            cfg,
+            eval,
+            model: Llnf::default(),
+            swarm: None,
+            width: 0,
+            height: 0,
+            bbox: BBox::new(0.0, 0.0, 0.0, 0.0),
+            init_score: 0.0,
+            lost_frames: 0,
+            points: Vec::new(),
+            ys: Vec::new(),
+            grid: Grid::default(),
+            info: InitInfo::default(),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrackerConfig {
+        &self.cfg
+    }
+
+    /// The learnt model (after `init`).
+    pub fn model(&self) -> &Llnf {
+        &self.model
+    }
+
+    /// What `init` learnt and how long it took.
+    pub fn init_info(&self) -> &InitInfo {
+        &self.info
+    }
+
+    /// `"cpu"` or `"gpu"`.
+    pub fn backend_name(&self) -> &'static str {
+        self.eval.backend_name()
+    }
+
+    /// The GPU adapter's name, if any.
+    pub fn adapter(&self) -> Option<String> {
+        self.eval.adapter()
+    }
+
+    /// Learn the object model from the first frame and the target's box. A box partly
+    /// outside the frame is clipped; one of zero, negative or NaN size, or wholly outside,
+    /// is an error.
+    pub fn init(&mut self, frame: &Frame, bbox: BBox) -> Result<()> {
+        let t0 = std::time::Instant::now();
+        if !bbox.is_valid() {
+            return Err(Error::InitBox { bbox: bbox.to_string(), reason: "width and height must be positive finite numbers".into() });
+        }
+        let b = bbox.clip_to(frame.width, frame.height);
+        if b.w < 1.0 || b.h < 1.0 {
+            return Err(Error::InitBox {
+                bbox: bbox.to_string(),
+                reason: format!("the box lies outside the {}x{} frame (less than one pixel inside)", frame.width, frame.height),
+            });
+        }
+        self.width = frame.width;
+        self.height = frame.height;
+        self.rng = Rng::seed_from_u64(self.cfg.seed);
+        let cfg = &self.cfg;
+        let (pts, labels) = initial_samples(frame.width, frame.height, &b, cfg.init_samples, cfg.sampling, &mut self.rng);
+        let mut feats: Vec<Feature> = Vec::with_capacity(pts.len());
+        self.eval.features(frame, &pts, &cfg.features, &mut feats)?;
+        let t_feat = t0.elapsed().as_secs_f64() * 1e3;
+        let data = ClusterData { feats: &feats, labels: &labels, r: cfg.clusters, weights: cfg.fitness };
+        let clusterer: &dyn Clusterer = match cfg.clusterer {
+            ClustererKind::Pso => &cfg.pso as &Pso,
+            ClustererKind::Ga => &cfg.ga as &Ga,
+            ClustererKind::Kmeans => &cfg.kmeans as &KMeans,
+        };
+        let centres = clusterer.cluster(&data, &mut self.rng);
+        let t_cluster = t0.elapsed().as_secs_f64() * 1e3 - t_feat;
+        let asg = assign(&feats, &centres);
+        self.model = Llnf::from_clusters(&feats, &labels, &centres, &asg, cfg.sigma, cfg.sigma_floor, cfg.consequents);
+        self.eval.set_model(&self.model)?;
+        self.swarm = Some(PredictorSwarm::new(cfg.predictor, &b, frame.width, frame.height, &mut self.rng));
+        self.bbox = b;
+        self.lost_frames = 0;
+        self.init_score = 0.0;
+        if self.cfg.estimator == Estimator::Search {
+            let region = self.search_region(&b);
+            self.grid.build(&region, self.cfg.frame_samples, &mut self.points);
+            self.eval.evaluate(frame, &self.points, &self.cfg.features, &mut self.ys)?;
+            self.grid.integrate(&self.ys);
+            self.init_score = self.grid.contrast(&b, self.cfg.ring_scale);
+        }
+        self.info = InitInfo {
+            rules: self.model.rules.len(),
+            inside_share: labels.iter().sum::<f32>() / labels.len() as f32,
+            init_score: self.init_score,
+            features_ms: t_feat,
+            cluster_ms: t_cluster,
+            total_ms: t0.elapsed().as_secs_f64() * 1e3,
+        };
+        Ok(())
+    }
+
+    /// The search region around a predicted box, grown while the target is lost.
+    fn search_region(&self, pred: &BBox) -> BBox {
+        let grow = self.cfg.lost_growth.powi(self.lost_frames.min(64) as i32);
+        let s = self.cfg.search_scale * grow;
+        let m = self.cfg.search_margin * grow;
+        let r = BBox::from_center(pred.cx(), pred.cy(), pred.w * s + 2.0 * m, pred.h * s + 2.0 * m);
+        let c = r.clip_to(self.width, self.height);
+        if c.w < 1.0 || c.h < 1.0 { BBox::new(0.0, 0.0, self.width as f32, self.height as f32) } else { c }
+    }
+
+    /// Track the target into the next frame.
+    pub fn update(&mut self, frame: &Frame) -> Result<Track> {
+        let Some(swarm) = self.swarm.as_mut() else {
+            return Err(Error::NotInitialised);
+        };
+        if frame.width != self.width || frame.height != self.height {
+            return Err(Error::Config(format!(
+                "frame is {}x{}, but the tracker was initialised on {}x{}",
+                frame.width, frame.height, self.width, self.height
+            )));
+        }
+        let predicted = swarm.predict();
+        // position from the swarm, size from the last estimate
+        let pred = BBox::from_center(predicted.cx(), predicted.cy(), self.bbox.w, self.bbox.h);
+        let region = self.search_region(&pred);
+        let (estimate, score, found) = match self.cfg.estimator {
+            Estimator::Centroid => self.estimate_centroid(frame, &region)?,
+            Estimator::Search => self.estimate_search(frame, &region, &pred)?,
+        };
+        let swarm = self.swarm.as_mut().expect("initialised above");
+        if found {
+            self.bbox = estimate;
+            self.lost_frames = 0;
+            swarm.observe(Some(&estimate), &mut self.rng);
+        } else {
+            self.lost_frames += 1;
+            swarm.observe(None, &mut self.rng);
+        }
+        Ok(Track { bbox: self.bbox, found, score })
+    }
+
+    fn estimate_centroid(&mut self, frame: &Frame, region: &BBox) -> Result<(BBox, f32, bool)> {
+        let m = self.cfg.frame_samples;
+        self.points.clear();
+        let (x0, y0) = (region.x.floor() as u32, region.y.floor() as u32);
+        let x1 = ((region.x + region.w).ceil() as u32).clamp(x0 + 1, self.width);
+        let y1 = ((region.y + region.h).ceil() as u32).clamp(y0 + 1, self.height);
+        for _ in 0..m {
+            self.points.push([self.rng.random_range(x0..x1), self.rng.random_range(y0..y1)]);
+        }
+        self.eval.evaluate(frame, &self.points, &self.cfg.features, &mut self.ys)?;
+        let (mut n, mut sx, mut sy, mut sxx, mut syy) = (0usize, 0f64, 0f64, 0f64, 0f64);
+        for (p, &y) in self.points.iter().zip(&self.ys) {
+            if y > self.cfg.threshold {
+                let (px, py) = (p[0] as f64 + 0.5, p[1] as f64 + 0.5);
+                n += 1;
+                sx += px;
+                sy += py;
+                sxx += px * px;
+                syy += py * py;
+            }
+        }
+        let score = n as f32 / m as f32;
+        if n < self.cfg.min_object_samples {
+            return Ok((self.bbox, score, false));
+        }
+        let nf = n as f64;
+        let (mx, my) = (sx / nf, sy / nf);
+        let sdx = (sxx / nf - mx * mx).max(0.0).sqrt() as f32;
+        let sdy = (syy / nf - my * my).max(0.0).sqrt() as f32;
+        let w = (12f32.sqrt() * sdx).clamp(0.5 * self.bbox.w, 2.0 * self.bbox.w).max(1.0);
+        let h = (12f32.sqrt() * sdy).clamp(0.5 * self.bbox.h, 2.0 * self.bbox.h).max(1.0);
+        Ok((BBox::from_center(mx as f32, my as f32, w, h), score, true))
+    }
+
+    fn estimate_search(&mut self, frame: &Frame, region: &BBox, pred: &BBox) -> Result<(BBox, f32, bool)> {
+        let cfg = &self.cfg;
+        self.grid.build(region, cfg.frame_samples, &mut self.points);
+        self.eval.evaluate(frame, &self.points, &cfg.features, &mut self.ys)?;
+        self.grid.integrate(&self.ys);
+        let lost = self.lost_frames > 0;
+        let sigma = cfg.motion_sigma * (pred.w * pred.h).sqrt().max(1.0);
+        let inv2s2 = if lost { 0.0 } else { cfg.motion_prior / (2.0 * sigma * sigma) };
+        let mut best = (f32::NEG_INFINITY, self.bbox, -1.0f32);
+        for &s in &self.scales {
+            let (w, h) = (self.bbox.w * s, self.bbox.h * s);
+            let scale_term = (s * s).powf(cfg.area_gamma);
+            let scale_pen = cfg.scale_prior * s.ln().powi(2);
+            for j in 0..self.grid.gh {
+                for i in 0..self.grid.gw {
+                    let (cx, cy) = self.grid.center(i, j);
+                    let b = BBox::from_center(cx, cy, w, h);
+                    let c = self.grid.contrast(&b, cfg.ring_scale);
+                    let d2 = (cx - pred.cx()).powi(2) + (cy - pred.cy()).powi(2);
+                    let score = c * scale_term - inv2s2 * d2 - scale_pen;
+                    if score > best.0 {
+                        best = (score, b, c);
+                    }
+                }
+            }
+        }
+        let (_, b, contrast) = best;
+        let found = contrast > 0.0 && contrast >= cfg.lost_ratio * self.init_score;
+        let b = b.keep_center_inside(self.width, self.height);
+        Ok((b, contrast, found))
+    }
+}
