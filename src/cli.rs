@@ -41,6 +41,9 @@ pub struct TrackerArgs {
     /// Parameter set: the paper as written, or the product's tuned default.
     #[arg(long, value_enum, default_value_t = Preset::Default)]
     pub preset: Preset,
+    /// Override one numeric field of the configuration, e.g. `--set threshold=0.7` (repeatable).
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub set: Vec<String>,
     /// Quiet: no progress, no backend notes.
     #[arg(long, short)]
     pub quiet: bool,
@@ -120,6 +123,9 @@ pub struct EvalArgs {
     /// Evaluator of the hot path.
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
+    /// Override one numeric field of every variant, e.g. `--set threshold=0.7` (repeatable).
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub set: Vec<String>,
     /// Write the scores as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -136,8 +142,9 @@ pub struct EvalArgs {
 
 impl TrackerArgs {
     /// The tracker configuration these flags select.
-    pub fn config(&self, seed: u64) -> TrackerConfig {
+    pub fn config(&self, seed: u64) -> anyhow::Result<TrackerConfig> {
         let mut cfg = TrackerConfig::preset(self.preset);
+        apply_sets(&mut cfg, &self.set)?;
         cfg.seed = seed;
         if let Some(c) = self.clusterer {
             cfg.clusterer = c;
@@ -145,8 +152,20 @@ impl TrackerArgs {
         if let Some(h) = self.hue {
             cfg.features.hue = h;
         }
-        cfg
+        cfg.validate()?;
+        Ok(cfg)
     }
+}
+
+/// Apply `--set FIELD=VALUE` overrides.
+pub fn apply_sets(cfg: &mut TrackerConfig, sets: &[String]) -> anyhow::Result<()> {
+    for s in sets {
+        let Some((k, v)) = s.split_once('=') else {
+            anyhow::bail!("--set {s:?}: expected FIELD=VALUE");
+        };
+        cfg.set(k.trim(), v)?;
+    }
+    Ok(())
 }
 
 /// Parse `x,y,w,h` (OTB 1-based) from `--init`.

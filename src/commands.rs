@@ -1,6 +1,6 @@
 //! The subcommands. Each returns the exit code, or an error for `main` to print.
 
-use crate::cli::{Cli, Command, DemoArgs, EvalArgs, SynthArgs, TrackArgs, parse_init};
+use crate::cli::{Cli, Command, DemoArgs, EvalArgs, SynthArgs, TrackArgs, apply_sets, parse_init};
 use anyhow::{Context, Result, bail};
 use llnf_track::config::TrackerConfig;
 use llnf_track::eval::formats::{Sequence, format_box, open_otb};
@@ -74,7 +74,7 @@ fn track(a: TrackArgs) -> Result<i32> {
     let scores_p = a.scores.clone().or_else(|| a.output.as_deref().map(scores_path));
     let mut scores_file = scores_p.as_deref().map(create).transpose()?;
     let mut stats_file = a.stats.as_deref().map(create).transpose()?;
-    let cfg = a.tracker.config(a.seed);
+    let cfg = a.tracker.config(a.seed)?;
     let n = seq.frames.len();
     let opts = RunOptions { backend: a.tracker.backend, strict: a.strict, quiet: a.tracker.quiet };
     let res = run_seq(&cfg, init, FrameSource::disk(seq.frames.clone(), 8), opts, progress_printer(seq.name.clone(), n, a.tracker.quiet))?;
@@ -149,7 +149,7 @@ fn scenarios(name: &str) -> Result<Vec<&'static str>> {
 }
 
 fn demo(a: DemoArgs) -> Result<i32> {
-    let cfg = a.tracker.config(a.seed);
+    let cfg = a.tracker.config(a.seed)?;
     println!("llnf-track demo: synthetic set (seed {}), preset {}, clusterer {}", a.seed, cfg.preset, cfg.clusterer);
     println!("{:<14} {:>8} {:>7} {:>7} {:>6} {:>9} {:>9}", "sequence", "meanIoU%", "AUC", "P@20", "fails", "init ms", "trk fps");
     let mut all = Vec::new();
@@ -263,6 +263,8 @@ fn eval(a: EvalArgs) -> Result<i32> {
                 let mut cfg = base.clone();
                 cfg.clusterer = c;
                 cfg.features.hue = h;
+                apply_sets(&mut cfg, &a.set)?;
+                cfg.validate()?;
                 variants.push(Variant { name: format!("{p}/{c}/{h:?}").to_lowercase(), cfg });
             }
         }

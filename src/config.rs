@@ -189,8 +189,8 @@ impl TrackerConfig {
                 scale_steps: 7,
                 scale_min: 0.85,
                 scale_max: 1.18,
-                scale_prior: 2.0,
-                area_gamma: 0.5,
+                scale_prior: 10.0,
+                area_gamma: 0.0,
                 ring_scale: 1.6,
                 motion_prior: 0.1,
                 motion_sigma: 1.0,
@@ -209,6 +209,55 @@ impl TrackerConfig {
         }
         let (a, b) = (self.scale_min.ln(), self.scale_max.ln());
         (0..n).map(|k| (a + (b - a) * k as f32 / (n - 1) as f32).exp()).collect()
+    }
+
+    /// Set one numeric field by name (`--set name=value` on the command line), for
+    /// ablations without a rebuild. The error names the field.
+    pub fn set(&mut self, name: &str, value: &str) -> Result<()> {
+        let v: f64 = value.trim().parse().map_err(|_| Error::Config(format!("--set {name}={value}: not a number")))?;
+        let f = v as f32;
+        let u = v as usize;
+        match name {
+            "seed" => self.seed = v as u64,
+            "radius" => self.features.radius = v as u32,
+            "init_samples" => self.init_samples = u,
+            "clusters" => self.clusters = u,
+            "sigma_floor" => self.sigma_floor = f,
+            "sigma_quantile" => self.sigma = if f >= 1.0 { SigmaMode::Max } else { SigmaMode::Quantile(f) },
+            "threshold" => self.threshold = f,
+            "frame_samples" => self.frame_samples = u,
+            "search_scale" => self.search_scale = f,
+            "search_margin" => self.search_margin = f,
+            "lost_growth" => self.lost_growth = f,
+            "scale_steps" => self.scale_steps = u,
+            "scale_min" => self.scale_min = f,
+            "scale_max" => self.scale_max = f,
+            "scale_prior" => self.scale_prior = f,
+            "area_gamma" => self.area_gamma = f,
+            "ring_scale" => self.ring_scale = f,
+            "motion_prior" => self.motion_prior = f,
+            "motion_sigma" => self.motion_sigma = f,
+            "lost_ratio" => self.lost_ratio = f,
+            "min_object_samples" => self.min_object_samples = u,
+            "pso_inertia" => self.pso.inertia = if f > 0.0 { Some(f) } else { None },
+            "pso_particles" => self.pso.particles = u,
+            "pso_iterations" => self.pso.iterations = u,
+            "predictor_mutation" => self.predictor.mutation = f,
+            "predictor_velocity_gain" => self.predictor.velocity_gain = f,
+            "predictor_count" => self.predictor.count = u,
+            "sampling_factor" | "sampling_inside" => {
+                let (mut fac, mut ins) = match self.sampling {
+                    SamplingMode::WholeFrame => (1.0, 0.0),
+                    SamplingMode::Context { factor } => (factor, 0.0),
+                    SamplingMode::Balanced { factor, inside } => (factor, inside),
+                };
+                if name == "sampling_factor" { fac = f } else { ins = f }
+                self.sampling = if ins > 0.0 { SamplingMode::Balanced { factor: fac, inside: ins } } else if fac > 1.0 { SamplingMode::Context { factor: fac } } else { SamplingMode::WholeFrame };
+            }
+            "linear_consequents" => self.consequents = if f > 0.0 { Consequents::Linear } else { Consequents::Constant },
+            _ => return Err(Error::Config(format!("--set {name}: unknown field (see TrackerConfig in the docs)"))),
+        }
+        Ok(())
     }
 
     /// Check every field; the error names the field and its allowed range.

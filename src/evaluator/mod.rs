@@ -49,6 +49,10 @@ pub trait Evaluator: Send {
     fn set_model(&mut self, model: &Llnf) -> Result<()>;
     /// eq. 3 then eq. 7–9 at every point, into `out` (cleared first).
     fn evaluate(&mut self, frame: &Frame, points: &[Point], params: &FeatureParams, out: &mut Vec<f32>) -> Result<()>;
+    /// GPU only: how many buffers, bind groups and pipelines were ever created.
+    fn resource_creations(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// Make the evaluator for a backend choice. `Auto` takes a GPU only when a real (discrete
