@@ -8,7 +8,11 @@ use llnf_track::model::ClustererKind;
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
-#[command(name = "llnf-track", version, about = "Single-object video tracker: evolutionary clustering + LLNF model + predictor swarm, on the CPU or any GPU (wgpu)")]
+#[command(
+    name = "llnf-track",
+    version,
+    about = "Single-object video tracker: evolutionary clustering + LLNF model + predictor swarm, on the CPU or any GPU (wgpu)"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -54,7 +58,7 @@ pub struct TrackArgs {
     /// OTB sequence folder: img/ with .jpg/.png frames sorted by name, groundtruth_rect.txt.
     pub seq_dir: PathBuf,
     /// Initial box x,y,w,h (OTB 1-based pixels); default: the first ground-truth line.
-    #[arg(long, value_name = "x,y,w,h")]
+    #[arg(long, value_name = "x,y,w,h", allow_hyphen_values = true)]
     pub init: Option<String>,
     /// Write one x,y,w,h line per frame here (default: stdout). Found/score go to
     /// FILE's stem + ".scores.csv" next to it.

@@ -30,11 +30,18 @@ fn create(path: &Path) -> Result<std::fs::File> {
 }
 
 fn scores_path(output: &Path) -> PathBuf {
-    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "track".into());
+    let stem = output
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "track".into());
     output.with_file_name(format!("{stem}.scores.csv"))
 }
 
-fn write_tracks(boxes: &mut dyn Write, scores: Option<&mut dyn Write>, res: &RunResult) -> std::io::Result<()> {
+fn write_tracks(
+    boxes: &mut dyn Write,
+    scores: Option<&mut dyn Write>,
+    res: &RunResult,
+) -> std::io::Result<()> {
     for t in &res.tracks {
         writeln!(boxes, "{}", format_box(&t.bbox))?;
     }
@@ -65,27 +72,52 @@ fn track(a: TrackArgs) -> Result<i32> {
         Some(s) => parse_init(s)?,
         None => match seq.groundtruth.first() {
             Some(Some(b)) => *b,
-            Some(None) => bail!("{}: the first ground-truth line marks the target absent; give --init x,y,w,h", seq.dir.join("groundtruth_rect.txt").display()),
-            None => bail!("{}: no groundtruth_rect.txt; give the initial box with --init x,y,w,h", seq.dir.display()),
+            Some(None) => bail!(
+                "{}: the first ground-truth line marks the target absent; give --init x,y,w,h",
+                seq.dir.join("groundtruth_rect.txt").display()
+            ),
+            None => bail!(
+                "{}: no groundtruth_rect.txt; give the initial box with --init x,y,w,h",
+                seq.dir.display()
+            ),
         },
     };
     // open every output before the run, so an unwritable path fails at once
     let mut out_file = a.output.as_deref().map(create).transpose()?;
-    let scores_p = a.scores.clone().or_else(|| a.output.as_deref().map(scores_path));
+    let scores_p = a
+        .scores
+        .clone()
+        .or_else(|| a.output.as_deref().map(scores_path));
     let mut scores_file = scores_p.as_deref().map(create).transpose()?;
     let mut stats_file = a.stats.as_deref().map(create).transpose()?;
     let cfg = a.tracker.config(a.seed)?;
     let n = seq.frames.len();
-    let opts = RunOptions { backend: a.tracker.backend, strict: a.strict, quiet: a.tracker.quiet };
-    let res = run_seq(&cfg, init, FrameSource::disk(seq.frames.clone(), 8), opts, progress_printer(seq.name.clone(), n, a.tracker.quiet))?;
+    let opts = RunOptions {
+        backend: a.tracker.backend,
+        strict: a.strict,
+        quiet: a.tracker.quiet,
+    };
+    let res = run_seq(
+        &cfg,
+        init,
+        FrameSource::disk(seq.frames.clone(), 8),
+        opts,
+        progress_printer(seq.name.clone(), n, a.tracker.quiet),
+    )?;
     let stdout = std::io::stdout();
     let mut lock = stdout.lock();
     let boxes: &mut dyn Write = match out_file.as_mut() {
         Some(f) => f,
         None => &mut lock,
     };
-    write_tracks(boxes, scores_file.as_mut().map(|f| f as &mut dyn Write), &res).context("writing the results")?;
-    let gt_scores = (!seq.groundtruth.is_empty()).then(|| score(&seq.groundtruth, &res.reported(), &res.boxes()));
+    write_tracks(
+        boxes,
+        scores_file.as_mut().map(|f| f as &mut dyn Write),
+        &res,
+    )
+    .context("writing the results")?;
+    let gt_scores = (!seq.groundtruth.is_empty())
+        .then(|| score(&seq.groundtruth, &res.reported(), &res.boxes()));
     if let Some(f) = stats_file.as_mut() {
         let mut v = stats_json(&res, &cfg);
         if let Some(s) = gt_scores {
@@ -109,12 +141,20 @@ fn track(a: TrackArgs) -> Result<i32> {
             res.backend
         );
         if let Some(s) = gt_scores {
-            line += &format!(", mean IoU {:.1} %, AUC {:.3}, P@20 {:.3}", 100.0 * s.mean_iou, s.auc, s.precision_20px);
+            line += &format!(
+                ", mean IoU {:.1} %, AUC {:.3}, P@20 {:.3}",
+                100.0 * s.mean_iou,
+                s.auc,
+                s.precision_20px
+            );
         }
         eprintln!("{line}");
     }
     if !res.bad_frames.is_empty() {
-        eprintln!("llnf-track: {} frame(s) could not be used (see the warnings above); their boxes were held", res.bad_frames.len());
+        eprintln!(
+            "llnf-track: {} frame(s) could not be used (see the warnings above); their boxes were held",
+            res.bad_frames.len()
+        );
         return Ok(1);
     }
     Ok(0)
@@ -144,19 +184,32 @@ fn scenarios(name: &str) -> Result<Vec<&'static str>> {
     }
     match SCENARIOS.iter().find(|s| **s == name) {
         Some(s) => Ok(vec![*s]),
-        None => bail!("--scenario {name:?}: unknown; one of all, {}", SCENARIOS.join(", ")),
+        None => bail!(
+            "--scenario {name:?}: unknown; one of all, {}",
+            SCENARIOS.join(", ")
+        ),
     }
 }
 
 fn demo(a: DemoArgs) -> Result<i32> {
     let cfg = a.tracker.config(a.seed)?;
-    println!("llnf-track demo: synthetic set (seed {}), preset {}, clusterer {}", a.seed, cfg.preset, cfg.clusterer);
-    println!("{:<14} {:>8} {:>7} {:>7} {:>6} {:>9} {:>9}", "sequence", "meanIoU%", "AUC", "P@20", "fails", "init ms", "trk fps");
+    println!(
+        "llnf-track demo: synthetic set (seed {}), preset {}, clusterer {}",
+        a.seed, cfg.preset, cfg.clusterer
+    );
+    println!(
+        "{:<14} {:>8} {:>7} {:>7} {:>6} {:>9} {:>9}",
+        "sequence", "meanIoU%", "AUC", "P@20", "fails", "init ms", "trk fps"
+    );
     let mut all = Vec::new();
     for name in scenarios(&a.scenario)? {
         let s = synth::generate(name, a.seed).expect("known scenario");
         let init = s.groundtruth[0].expect("synthetic sequences start visible");
-        let opts = RunOptions { backend: a.tracker.backend, strict: true, quiet: a.tracker.quiet };
+        let opts = RunOptions {
+            backend: a.tracker.backend,
+            strict: true,
+            quiet: a.tracker.quiet,
+        };
         let res = run_seq(&cfg, init, FrameSource::memory(&s.frames), opts, |_| {})?;
         let sc = score(&s.groundtruth, &res.reported(), &res.boxes());
         println!(
@@ -172,7 +225,14 @@ fn demo(a: DemoArgs) -> Result<i32> {
         all.push(sc);
     }
     let m = mean_scores(&all);
-    println!("{:<14} {:>8.1} {:>7.3} {:>7.3} {:>6}", "mean", 100.0 * m.mean_iou, m.auc, m.precision_20px, m.failures);
+    println!(
+        "{:<14} {:>8.1} {:>7.3} {:>7.3} {:>6}",
+        "mean",
+        100.0 * m.mean_iou,
+        m.auc,
+        m.precision_20px,
+        m.failures
+    );
     Ok(0)
 }
 
@@ -216,7 +276,10 @@ fn collect_sequences(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
             .collect();
         subs.sort();
         if subs.is_empty() {
-            bail!("{}: neither an OTB sequence (img/) nor a folder of them", p.display());
+            bail!(
+                "{}: neither an OTB sequence (img/) nor a folder of them",
+                p.display()
+            );
         }
         out.extend(subs);
     }
@@ -243,6 +306,13 @@ impl Data {
     }
 }
 
+/// (variant index, data index, outcome) of one run.
+type JobResult = (
+    usize,
+    usize,
+    std::result::Result<(RunResult, Scores), String>,
+);
+
 struct Variant {
     name: String,
     cfg: TrackerConfig,
@@ -250,14 +320,24 @@ struct Variant {
 
 fn eval(a: EvalArgs) -> Result<i32> {
     if a.inputs.is_empty() && !a.synth {
-        bail!("give OTB sequence folders (or folders of them), or --synth for the built-in synthetic set");
+        bail!(
+            "give OTB sequence folders (or folders of them), or --synth for the built-in synthetic set"
+        );
     }
     let t_start = std::time::Instant::now();
     let mut variants = Vec::new();
     for &p in &a.preset {
         let base = TrackerConfig::preset(p);
-        let clus = if a.clusterer.is_empty() { vec![base.clusterer] } else { a.clusterer.clone() };
-        let hues = if a.hue.is_empty() { vec![base.features.hue] } else { a.hue.clone() };
+        let clus = if a.clusterer.is_empty() {
+            vec![base.clusterer]
+        } else {
+            a.clusterer.clone()
+        };
+        let hues = if a.hue.is_empty() {
+            vec![base.features.hue]
+        } else {
+            a.hue.clone()
+        };
         for &c in &clus {
             for &h in &hues {
                 let mut cfg = base.clone();
@@ -265,7 +345,10 @@ fn eval(a: EvalArgs) -> Result<i32> {
                 cfg.features.hue = h;
                 apply_sets(&mut cfg, &a.set)?;
                 cfg.validate()?;
-                variants.push(Variant { name: format!("{p}/{c}/{h:?}").to_lowercase(), cfg });
+                variants.push(Variant {
+                    name: format!("{p}/{c}/{h:?}").to_lowercase(),
+                    cfg,
+                });
             }
         }
     }
@@ -275,7 +358,10 @@ fn eval(a: EvalArgs) -> Result<i32> {
     for p in collect_sequences(&a.inputs)? {
         match open_otb(&p) {
             Ok(s) if s.groundtruth.first().copied().flatten().is_some() => disk.push(s),
-            Ok(s) => errors.push(format!("{}: no visible first ground-truth box", s.dir.display())),
+            Ok(s) => errors.push(format!(
+                "{}: no visible first ground-truth box",
+                s.dir.display()
+            )),
             Err(e) => errors.push(e.to_string()),
         }
     }
@@ -287,19 +373,36 @@ fn eval(a: EvalArgs) -> Result<i32> {
         if a.synth {
             for name in SCENARIOS {
                 let s = synth::generate(name, seed).expect("known");
-                data.push((seed, std::sync::Arc::new(Data::Memory(format!("synth-{name}"), s.frames, s.groundtruth))));
+                data.push((
+                    seed,
+                    std::sync::Arc::new(Data::Memory(
+                        format!("synth-{name}"),
+                        s.frames,
+                        s.groundtruth,
+                    )),
+                ));
             }
         }
     }
     if let Some(d) = &a.results {
-        std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create --results folder", d.display()))?;
+        std::fs::create_dir_all(d)
+            .with_context(|| format!("{}: cannot create --results folder", d.display()))?;
     }
     let mut json_file = a.json.as_deref().map(create).transpose()?;
-    let jobs: Vec<(usize, usize)> = (0..variants.len()).flat_map(|v| (0..data.len()).map(move |d| (v, d))).collect();
-    let threads = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    let jobs: Vec<(usize, usize)> = (0..variants.len())
+        .flat_map(|v| (0..data.len()).map(move |d| (v, d)))
+        .collect();
+    let threads = a
+        .jobs
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .max(1);
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<(usize, usize, std::result::Result<(RunResult, Scores), String>)>> = Mutex::new(Vec::new());
+    let results: Mutex<Vec<JobResult>> = Mutex::new(Vec::new());
     let tty = std::io::stderr().is_terminal() && !a.quiet;
     std::thread::scope(|sc| {
         for _ in 0..threads.min(jobs.len()) {
@@ -312,12 +415,17 @@ fn eval(a: EvalArgs) -> Result<i32> {
                     cfg.seed = *seed;
                     let gt = seq.groundtruth();
                     let init = gt[0].expect("checked");
-                    let opts = RunOptions { backend: a.backend, strict: false, quiet: true };
+                    let opts = RunOptions {
+                        backend: a.backend,
+                        strict: false,
+                        quiet: true,
+                    };
                     let src = match seq.as_ref() {
                         Data::Disk(s) => FrameSource::disk(s.frames.clone(), 8),
                         Data::Memory(_, f, _) => FrameSource::memory(f),
                     };
-                    let r = run_seq(&cfg, init, src, opts, |_| {}).map_err(|e| format!("{}: {e}", seq.name()));
+                    let r = run_seq(&cfg, init, src, opts, |_| {})
+                        .map_err(|e| format!("{}: {e}", seq.name()));
                     let r = r.map(|res| {
                         let s = score(gt, &res.reported(), &res.boxes());
                         (res, s)
@@ -326,7 +434,10 @@ fn eval(a: EvalArgs) -> Result<i32> {
                     if tty {
                         eprint!("\reval: {n}/{} runs", jobs.len());
                     }
-                    results.lock().expect("no panics while held").push((v, d, r));
+                    results
+                        .lock()
+                        .expect("no panics while held")
+                        .push((v, d, r));
                 }
             });
         }
@@ -346,7 +457,10 @@ fn eval(a: EvalArgs) -> Result<i32> {
         n.retain(|x| seen.insert(x.clone()));
         n
     };
-    println!("mean IoU % per sequence (mean over seeds {:?}, [min-max])", a.seed);
+    println!(
+        "mean IoU % per sequence (mean over seeds {:?}, [min-max])",
+        a.seed
+    );
     for (vi, var) in variants.iter().enumerate() {
         println!("\n{}", var.name);
         let mut all = Vec::new();
@@ -365,10 +479,18 @@ fn eval(a: EvalArgs) -> Result<i32> {
                         scs.push(*s);
                         all.push(*s);
                         fps.push(res.tracker_fps());
-                        per_seed_means.entry(data[*d].0).or_default().push(s.mean_iou);
+                        per_seed_means
+                            .entry(data[*d].0)
+                            .or_default()
+                            .push(s.mean_iou);
                         if let Some(dir) = &a.results {
                             let stem = if a.seed.len() > 1 || variants.len() > 1 {
-                                format!("{}.{}.seed{}", name, var.name.replace('/', "-"), data[*d].0)
+                                format!(
+                                    "{}.{}.seed{}",
+                                    name,
+                                    var.name.replace('/', "-"),
+                                    data[*d].0
+                                )
                             } else {
                                 name.clone()
                             };
@@ -405,7 +527,10 @@ fn eval(a: EvalArgs) -> Result<i32> {
             );
         }
         let m = mean_scores(&all);
-        let seed_means: Vec<f64> = per_seed_means.values().map(|v| v.iter().sum::<f64>() / v.len() as f64).collect();
+        let seed_means: Vec<f64> = per_seed_means
+            .values()
+            .map(|v| v.iter().sum::<f64>() / v.len() as f64)
+            .collect();
         let lo = seed_means.iter().cloned().fold(f64::INFINITY, f64::min);
         let hi = seed_means.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         let mfps = fps.iter().sum::<f64>() / fps.len().max(1) as f64;
@@ -425,9 +550,15 @@ fn eval(a: EvalArgs) -> Result<i32> {
             "bobot": m.bobot, "tracker_fps": mfps, "seed_min_mean_iou": lo, "seed_max_mean_iou": hi}}));
     }
     let secs = t_start.elapsed().as_secs_f64();
-    println!("\neval took {secs:.1} s ({} runs, {threads} threads)", jobs.len());
+    println!(
+        "\neval took {secs:.1} s ({} runs, {threads} threads)",
+        jobs.len()
+    );
     if let Some(f) = json_file.as_mut() {
-        let first = variant_json.first().map(|v| v["mean"].clone()).unwrap_or(json!({}));
+        let first = variant_json
+            .first()
+            .map(|v| v["mean"].clone())
+            .unwrap_or(json!({}));
         let v = json!({"sequences": seq_json, "mean": first, "variants": variant_json, "errors": errors, "seconds": secs});
         serde_json::to_writer_pretty(&mut *f, &v).context("writing --json")?;
     }
@@ -436,4 +567,3 @@ fn eval(a: EvalArgs) -> Result<i32> {
     }
     Ok(if errors.is_empty() { 0 } else { 1 })
 }
-

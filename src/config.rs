@@ -122,6 +122,8 @@ pub struct TrackerConfig {
     pub motion_sigma: f32,
     /// Lost when the confidence falls below this share of the first frame's (0..1).
     pub lost_ratio: f32,
+    /// While lost, found again only above this share of the first frame's confidence (0..1).
+    pub reacquire_ratio: f32,
     /// Centroid estimator: lost with fewer object samples than this (≥ 1).
     pub min_object_samples: usize,
     /// eq. 10–11 swarm.
@@ -140,7 +142,10 @@ impl TrackerConfig {
         let paper = TrackerConfig {
             preset: Preset::Paper,
             seed: 0,
-            features: FeatureParams { radius: 2, hue: HueMode::Plain },
+            features: FeatureParams {
+                radius: 2,
+                hue: HueMode::Plain,
+            },
             init_samples: 5000,
             sampling: SamplingMode::WholeFrame,
             clusters: 10,
@@ -167,6 +172,7 @@ impl TrackerConfig {
             motion_prior: 0.0,
             motion_sigma: 1.0,
             lost_ratio: 0.0,
+            reacquire_ratio: 0.0,
             min_object_samples: 5,
             predictor: PredictorConfig::default(),
         };
@@ -174,11 +180,20 @@ impl TrackerConfig {
             Preset::Paper => paper,
             Preset::Default => TrackerConfig {
                 preset: Preset::Default,
-                features: FeatureParams { radius: 2, hue: HueMode::Circular },
-                sampling: SamplingMode::Balanced { factor: 3.0, inside: 0.5 },
+                features: FeatureParams {
+                    radius: 2,
+                    hue: HueMode::Plain,
+                },
+                sampling: SamplingMode::Balanced {
+                    factor: 3.0,
+                    inside: 0.5,
+                },
                 clusters: 10,
                 clusterer: ClustererKind::Kmeans,
-                fitness: FitnessWeights { separation_nonempty: true, ..FitnessWeights::default() },
+                fitness: FitnessWeights {
+                    separation_nonempty: true,
+                    ..FitnessWeights::default()
+                },
                 sigma: SigmaMode::Quantile(0.9),
                 sigma_floor: 0.02,
                 threshold: 0.5,
@@ -195,7 +210,12 @@ impl TrackerConfig {
                 motion_prior: 0.1,
                 motion_sigma: 1.0,
                 lost_ratio: 0.4,
-                predictor: PredictorConfig { mutation: 0.05, velocity_gain: 0.7, ..PredictorConfig::default() },
+                reacquire_ratio: 0.6,
+                predictor: PredictorConfig {
+                    mutation: 0.05,
+                    velocity_gain: 0.7,
+                    ..PredictorConfig::default()
+                },
                 ..paper
             },
         }
@@ -208,13 +228,18 @@ impl TrackerConfig {
             return vec![1.0];
         }
         let (a, b) = (self.scale_min.ln(), self.scale_max.ln());
-        (0..n).map(|k| (a + (b - a) * k as f32 / (n - 1) as f32).exp()).collect()
+        (0..n)
+            .map(|k| (a + (b - a) * k as f32 / (n - 1) as f32).exp())
+            .collect()
     }
 
     /// Set one numeric field by name (`--set name=value` on the command line), for
     /// ablations without a rebuild. The error names the field.
     pub fn set(&mut self, name: &str, value: &str) -> Result<()> {
-        let v: f64 = value.trim().parse().map_err(|_| Error::Config(format!("--set {name}={value}: not a number")))?;
+        let v: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| Error::Config(format!("--set {name}={value}: not a number")))?;
         let f = v as f32;
         let u = v as usize;
         match name {
@@ -223,7 +248,13 @@ impl TrackerConfig {
             "init_samples" => self.init_samples = u,
             "clusters" => self.clusters = u,
             "sigma_floor" => self.sigma_floor = f,
-            "sigma_quantile" => self.sigma = if f >= 1.0 { SigmaMode::Max } else { SigmaMode::Quantile(f) },
+            "sigma_quantile" => {
+                self.sigma = if f >= 1.0 {
+                    SigmaMode::Max
+                } else {
+                    SigmaMode::Quantile(f)
+                }
+            }
             "threshold" => self.threshold = f,
             "frame_samples" => self.frame_samples = u,
             "search_scale" => self.search_scale = f,
@@ -238,6 +269,8 @@ impl TrackerConfig {
             "motion_prior" => self.motion_prior = f,
             "motion_sigma" => self.motion_sigma = f,
             "lost_ratio" => self.lost_ratio = f,
+            "reacquire_ratio" => self.reacquire_ratio = f,
+            "predictor_coast" => self.predictor.coast = f,
             "min_object_samples" => self.min_object_samples = u,
             "pso_inertia" => self.pso.inertia = if f > 0.0 { Some(f) } else { None },
             "pso_particles" => self.pso.particles = u,
@@ -251,11 +284,34 @@ impl TrackerConfig {
                     SamplingMode::Context { factor } => (factor, 0.0),
                     SamplingMode::Balanced { factor, inside } => (factor, inside),
                 };
-                if name == "sampling_factor" { fac = f } else { ins = f }
-                self.sampling = if ins > 0.0 { SamplingMode::Balanced { factor: fac, inside: ins } } else if fac > 1.0 { SamplingMode::Context { factor: fac } } else { SamplingMode::WholeFrame };
+                if name == "sampling_factor" {
+                    fac = f
+                } else {
+                    ins = f
+                }
+                self.sampling = if ins > 0.0 {
+                    SamplingMode::Balanced {
+                        factor: fac,
+                        inside: ins,
+                    }
+                } else if fac > 1.0 {
+                    SamplingMode::Context { factor: fac }
+                } else {
+                    SamplingMode::WholeFrame
+                };
             }
-            "linear_consequents" => self.consequents = if f > 0.0 { Consequents::Linear } else { Consequents::Constant },
-            _ => return Err(Error::Config(format!("--set {name}: unknown field (see TrackerConfig in the docs)"))),
+            "linear_consequents" => {
+                self.consequents = if f > 0.0 {
+                    Consequents::Linear
+                } else {
+                    Consequents::Constant
+                }
+            }
+            _ => {
+                return Err(Error::Config(format!(
+                    "--set {name}: unknown field (see TrackerConfig in the docs)"
+                )));
+            }
         }
         Ok(())
     }
@@ -263,43 +319,127 @@ impl TrackerConfig {
     /// Check every field; the error names the field and its allowed range.
     pub fn validate(&self) -> Result<()> {
         fn check(ok: bool, msg: &str) -> Result<()> {
-            if ok { Ok(()) } else { Err(Error::Config(msg.to_string())) }
+            if ok {
+                Ok(())
+            } else {
+                Err(Error::Config(msg.to_string()))
+            }
         }
         let finite_in = |v: f32, lo: f32, hi: f32| v.is_finite() && v >= lo && v <= hi;
         check(self.features.radius <= 15, "features.radius must be 0..=15")?;
-        check((16..=200_000).contains(&self.init_samples), "init_samples must be 16..=200000")?;
+        check(
+            (16..=200_000).contains(&self.init_samples),
+            "init_samples must be 16..=200000",
+        )?;
         check((2..=64).contains(&self.clusters), "clusters must be 2..=64")?;
-        check(self.clusters <= self.init_samples, "clusters must not exceed init_samples")?;
-        check((16..=1_000_000).contains(&self.frame_samples), "frame_samples must be 16..=1000000")?;
-        check(finite_in(self.threshold, 0.0, 1.0), "threshold must be in 0..1")?;
-        check(finite_in(self.sigma_floor, 1e-6, 1.0), "sigma_floor must be in 1e-6..1")?;
+        check(
+            self.clusters <= self.init_samples,
+            "clusters must not exceed init_samples",
+        )?;
+        check(
+            (16..=1_000_000).contains(&self.frame_samples),
+            "frame_samples must be 16..=1000000",
+        )?;
+        check(
+            finite_in(self.threshold, 0.0, 1.0),
+            "threshold must be in 0..1",
+        )?;
+        check(
+            finite_in(self.sigma_floor, 1e-6, 1.0),
+            "sigma_floor must be in 1e-6..1",
+        )?;
         if let SigmaMode::Quantile(q) = self.sigma {
             check(finite_in(q, 0.0, 1.0), "sigma quantile must be in 0..1")?;
         }
         match self.sampling {
             SamplingMode::WholeFrame => {}
-            SamplingMode::Context { factor } => check(finite_in(factor, 1.0, 100.0), "sampling factor must be in 1..100")?,
+            SamplingMode::Context { factor } => check(
+                finite_in(factor, 1.0, 100.0),
+                "sampling factor must be in 1..100",
+            )?,
             SamplingMode::Balanced { factor, inside } => {
-                check(finite_in(factor, 1.2, 100.0), "sampling factor must be in 1.2..100 for balanced sampling")?;
-                check(finite_in(inside, 0.01, 0.99), "sampling inside share must be in 0.01..0.99")?;
+                check(
+                    finite_in(factor, 1.2, 100.0),
+                    "sampling factor must be in 1.2..100 for balanced sampling",
+                )?;
+                check(
+                    finite_in(inside, 0.01, 0.99),
+                    "sampling inside share must be in 0.01..0.99",
+                )?;
             }
         }
-        check(self.pso.particles >= 1 && self.pso.iterations <= 10_000, "pso.particles ≥ 1, pso.iterations ≤ 10000")?;
-        check(self.ga.population >= 2 && self.ga.generations <= 10_000, "ga.population ≥ 2, ga.generations ≤ 10000")?;
-        check(finite_in(self.search_scale, 1.0, 100.0), "search_scale must be in 1..100")?;
-        check(finite_in(self.search_margin, 0.0, 10_000.0), "search_margin must be ≥ 0")?;
-        check(finite_in(self.lost_growth, 1.0, 10.0), "lost_growth must be in 1..10")?;
-        check(self.scale_steps % 2 == 1 && self.scale_steps <= 31, "scale_steps must be odd, 1..=31")?;
-        check(finite_in(self.scale_min, 0.1, 1.0) && finite_in(self.scale_max, 1.0, 10.0), "scale_min in 0.1..1, scale_max in 1..10")?;
-        check(finite_in(self.scale_prior, 0.0, 1e6) && finite_in(self.motion_prior, 0.0, 1e6), "priors must be ≥ 0")?;
-        check(finite_in(self.area_gamma, 0.0, 2.0), "area_gamma must be in 0..2")?;
-        check(finite_in(self.ring_scale, 1.05, 10.0), "ring_scale must be in 1.05..10")?;
-        check(finite_in(self.motion_sigma, 1e-3, 100.0), "motion_sigma must be > 0")?;
-        check(finite_in(self.lost_ratio, 0.0, 1.0), "lost_ratio must be in 0..1")?;
-        check(self.min_object_samples >= 1, "min_object_samples must be ≥ 1")?;
-        check((1..=256).contains(&self.predictor.count), "predictor.count must be 1..=256")?;
-        check(finite_in(self.predictor.error_memory, 0.0, 1.0), "predictor.error_memory must be in 0..1")?;
-        check(finite_in(self.predictor.max_scale_step, 1.0, 10.0), "predictor.max_scale_step must be in 1..10")?;
+        check(
+            self.pso.particles >= 1 && self.pso.iterations <= 10_000,
+            "pso.particles ≥ 1, pso.iterations ≤ 10000",
+        )?;
+        check(
+            self.ga.population >= 2 && self.ga.generations <= 10_000,
+            "ga.population ≥ 2, ga.generations ≤ 10000",
+        )?;
+        check(
+            finite_in(self.search_scale, 1.0, 100.0),
+            "search_scale must be in 1..100",
+        )?;
+        check(
+            finite_in(self.search_margin, 0.0, 10_000.0),
+            "search_margin must be ≥ 0",
+        )?;
+        check(
+            finite_in(self.lost_growth, 1.0, 10.0),
+            "lost_growth must be in 1..10",
+        )?;
+        check(
+            self.scale_steps % 2 == 1 && self.scale_steps <= 31,
+            "scale_steps must be odd, 1..=31",
+        )?;
+        check(
+            finite_in(self.scale_min, 0.1, 1.0) && finite_in(self.scale_max, 1.0, 10.0),
+            "scale_min in 0.1..1, scale_max in 1..10",
+        )?;
+        check(
+            finite_in(self.scale_prior, 0.0, 1e6) && finite_in(self.motion_prior, 0.0, 1e6),
+            "priors must be ≥ 0",
+        )?;
+        check(
+            finite_in(self.area_gamma, 0.0, 2.0),
+            "area_gamma must be in 0..2",
+        )?;
+        check(
+            finite_in(self.ring_scale, 1.05, 10.0),
+            "ring_scale must be in 1.05..10",
+        )?;
+        check(
+            finite_in(self.motion_sigma, 1e-3, 100.0),
+            "motion_sigma must be > 0",
+        )?;
+        check(
+            finite_in(self.lost_ratio, 0.0, 1.0),
+            "lost_ratio must be in 0..1",
+        )?;
+        check(
+            finite_in(self.reacquire_ratio, 0.0, 1.0),
+            "reacquire_ratio must be in 0..1",
+        )?;
+        check(
+            finite_in(self.predictor.coast, 0.0, 1.0),
+            "predictor.coast must be in 0..1",
+        )?;
+        check(
+            self.min_object_samples >= 1,
+            "min_object_samples must be ≥ 1",
+        )?;
+        check(
+            (1..=256).contains(&self.predictor.count),
+            "predictor.count must be 1..=256",
+        )?;
+        check(
+            finite_in(self.predictor.error_memory, 0.0, 1.0),
+            "predictor.error_memory must be in 0..1",
+        )?;
+        check(
+            finite_in(self.predictor.max_scale_step, 1.0, 10.0),
+            "predictor.max_scale_step must be in 1..10",
+        )?;
         Ok(())
     }
 }
@@ -312,12 +452,25 @@ mod tests {
     fn presets_validate_and_bad_fields_are_named() {
         TrackerConfig::preset(Preset::Paper).validate().unwrap();
         TrackerConfig::default().validate().unwrap();
-        let bad = TrackerConfig { threshold: f32::NAN, ..Default::default() };
-        assert!(bad.validate().unwrap_err().to_string().contains("threshold"));
-        let bad = TrackerConfig { clusters: 1, ..Default::default() };
+        let bad = TrackerConfig {
+            threshold: f32::NAN,
+            ..Default::default()
+        };
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("threshold")
+        );
+        let bad = TrackerConfig {
+            clusters: 1,
+            ..Default::default()
+        };
         assert!(bad.validate().unwrap_err().to_string().contains("clusters"));
         let s = TrackerConfig::default().scales();
         assert_eq!(s.len(), 7);
-        assert!((s[0] - 0.85).abs() < 1e-5 && (s[6] - 1.18).abs() < 1e-5 && (s[3] - 1.0).abs() < 0.01);
+        assert!(
+            (s[0] - 0.85).abs() < 1e-5 && (s[6] - 1.18).abs() < 1e-5 && (s[3] - 1.0).abs() < 0.01
+        );
     }
 }

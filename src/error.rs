@@ -17,16 +17,29 @@ pub enum Error {
     Frame { path: PathBuf, reason: String },
     /// A frame whose size differs from the first frame's.
     #[error("{}: frame is {got_w}x{got_h}, but the sequence started at {want_w}x{want_h}", path.display())]
-    FrameSize { path: PathBuf, got_w: u32, got_h: u32, want_w: u32, want_h: u32 },
+    FrameSize {
+        path: PathBuf,
+        got_w: u32,
+        got_h: u32,
+        want_w: u32,
+        want_h: u32,
+    },
     /// A sequence folder that is missing, empty, or has no frames.
     #[error("{}: {reason}", path.display())]
     Sequence { path: PathBuf, reason: String },
     /// A malformed annotation line.
     #[error("{}:{line}: {reason}", path.display())]
-    Annotation { path: PathBuf, line: usize, reason: String },
+    Annotation {
+        path: PathBuf,
+        line: usize,
+        reason: String,
+    },
     /// Any other I/O problem, with the path it happened on.
     #[error("{}: {source}", path.display())]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     /// `update` was called before `init`.
     #[error("tracker used before init(): call init(frame, box) first")]
     NotInitialised,
@@ -41,6 +54,9 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 impl Error {
     /// Wrap an I/O error with the path it happened on.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io { path: path.into(), source }
+        Error::Io {
+            path: path.into(),
+            source,
+        }
     }
 }

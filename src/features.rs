@@ -45,7 +45,10 @@ pub struct FeatureParams {
 
 impl Default for FeatureParams {
     fn default() -> Self {
-        FeatureParams { radius: 2, hue: HueMode::Circular }
+        FeatureParams {
+            radius: 2,
+            hue: HueMode::Circular,
+        }
     }
 }
 
@@ -58,7 +61,11 @@ pub fn rgb_to_hsv(p: [u8; 3]) -> [f32; 3] {
     let mn = r.min(g).min(b);
     let delta = mx - mn;
     let v = mx as f32 / 255.0;
-    let s = if mx > 0 { delta as f32 / mx as f32 } else { 0.0 };
+    let s = if mx > 0 {
+        delta as f32 / mx as f32
+    } else {
+        0.0
+    };
     let mut h = 0.0f32;
     if delta > 0 {
         let dl = 6.0 * delta as f32;
@@ -101,7 +108,11 @@ pub fn feature_at(frame: &Frame, p: Point, params: &FeatureParams) -> Feature {
     for y in y0..=y1 {
         let row = &frame.rgb[(y * w) as usize * 3..((y + 1) * w) as usize * 3];
         for x in x0..=x1 {
-            let px = [row[x as usize * 3], row[x as usize * 3 + 1], row[x as usize * 3 + 2]];
+            let px = [
+                row[x as usize * 3],
+                row[x as usize * 3 + 1],
+                row[x as usize * 3 + 2],
+            ];
             let hsv = rgb_to_hsv(px);
             acc[0] += px[0] as f32;
             acc[1] += px[1] as f32;
@@ -123,11 +134,23 @@ pub fn feature_at(frame: &Frame, p: Point, params: &FeatureParams) -> Feature {
         HueMode::Plain => acc[3] / n,
         HueMode::Circular => circular_hue(acc[3] / n, acc[4] / n),
     };
-    [acc[0] / (255.0 * n), acc[1] / (255.0 * n), acc[2] / (255.0 * n), hue, acc[5] / n, acc[6] / n]
+    [
+        acc[0] / (255.0 * n),
+        acc[1] / (255.0 * n),
+        acc[2] / (255.0 * n),
+        hue,
+        acc[5] / n,
+        acc[6] / n,
+    ]
 }
 
 /// Features at every point, into `out` (cleared first; its capacity is reused).
-pub fn features_at(frame: &Frame, points: &[Point], params: &FeatureParams, out: &mut Vec<Feature>) {
+pub fn features_at(
+    frame: &Frame,
+    points: &[Point],
+    params: &FeatureParams,
+    out: &mut Vec<Feature>,
+) {
     out.clear();
     out.extend(points.iter().map(|&p| feature_at(frame, p, params)));
 }
@@ -163,7 +186,10 @@ mod tests {
             rgb[3 * i] = (i * 10) as u8; // r = 0,10,...,80
         }
         let f = Frame::from_rgb(3, 3, rgb).unwrap();
-        let params = FeatureParams { radius: 1, hue: HueMode::Plain };
+        let params = FeatureParams {
+            radius: 1,
+            hue: HueMode::Plain,
+        };
         let c = feature_at(&f, [1, 1], &params);
         assert!(close(c[0], 40.0 / 255.0), "{c:?}");
         // top-left corner: pixels 0,1,3,4 → r = (0+10+30+40)/4 = 20
@@ -182,8 +208,22 @@ mod tests {
         let b = [255u8, 0, 30]; // h ≈ 0.9804
         let rgb: Vec<u8> = [a, b].iter().flatten().copied().collect();
         let f = Frame::from_rgb(2, 1, rgb).unwrap();
-        let plain = feature_at(&f, [0, 0], &FeatureParams { radius: 1, hue: HueMode::Plain });
-        let circ = feature_at(&f, [0, 0], &FeatureParams { radius: 1, hue: HueMode::Circular });
+        let plain = feature_at(
+            &f,
+            [0, 0],
+            &FeatureParams {
+                radius: 1,
+                hue: HueMode::Plain,
+            },
+        );
+        let circ = feature_at(
+            &f,
+            [0, 0],
+            &FeatureParams {
+                radius: 1,
+                hue: HueMode::Circular,
+            },
+        );
         assert!(close(plain[3], 0.5), "{plain:?}");
         assert!(circ[3] < 1e-4 || circ[3] > 1.0 - 1e-4, "{circ:?}");
     }

@@ -33,19 +33,38 @@ impl Frame {
 
     /// Decode an image file (JPEG or PNG; grayscale and RGBA are converted to RGB).
     pub fn load(path: &Path) -> Result<Frame> {
-        let img = image::open(path).map_err(|e| Error::Frame { path: path.to_path_buf(), reason: e.to_string() })?;
+        let img = image::open(path).map_err(|e| Error::Frame {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
         let rgb = img.to_rgb8();
         let (w, h) = rgb.dimensions();
         if w == 0 || h == 0 {
-            return Err(Error::Frame { path: path.to_path_buf(), reason: "image has no pixels".into() });
+            return Err(Error::Frame {
+                path: path.to_path_buf(),
+                reason: "image has no pixels".into(),
+            });
         }
-        Ok(Frame { width: w, height: h, rgb: rgb.into_raw() })
+        Ok(Frame {
+            width: w,
+            height: h,
+            rgb: rgb.into_raw(),
+        })
     }
 
     /// Encode to a PNG or JPEG file (by extension).
     pub fn save(&self, path: &Path) -> Result<()> {
-        image::save_buffer(path, &self.rgb, self.width, self.height, image::ExtendedColorType::Rgb8)
-            .map_err(|e| Error::Frame { path: path.to_path_buf(), reason: format!("cannot write: {e}") })
+        image::save_buffer(
+            path,
+            &self.rgb,
+            self.width,
+            self.height,
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| Error::Frame {
+            path: path.to_path_buf(),
+            reason: format!("cannot write: {e}"),
+        })
     }
 }
 
@@ -64,7 +83,10 @@ pub fn list_frames(dir: &Path) -> Result<Vec<PathBuf>> {
         .collect();
     files.sort();
     if files.is_empty() {
-        return Err(Error::Sequence { path: dir.to_path_buf(), reason: "no frames (.jpg/.png) in this folder".into() });
+        return Err(Error::Sequence {
+            path: dir.to_path_buf(),
+            reason: "no frames (.jpg/.png) in this folder".into(),
+        });
     }
     Ok(files)
 }

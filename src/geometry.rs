@@ -22,7 +22,12 @@ impl BBox {
 
     /// Box of size `(w, h)` centred on `(cx, cy)`.
     pub fn from_center(cx: f32, cy: f32, w: f32, h: f32) -> Self {
-        BBox { x: cx - 0.5 * w, y: cy - 0.5 * h, w, h }
+        BBox {
+            x: cx - 0.5 * w,
+            y: cy - 0.5 * h,
+            w,
+            h,
+        }
     }
 
     pub fn cx(&self) -> f32 {
@@ -39,7 +44,11 @@ impl BBox {
 
     /// True when every field is finite and both sides are positive.
     pub fn is_valid(&self) -> bool {
-        [self.x, self.y, self.w, self.h].iter().all(|v| v.is_finite()) && self.w > 0.0 && self.h > 0.0
+        [self.x, self.y, self.w, self.h]
+            .iter()
+            .all(|v| v.is_finite())
+            && self.w > 0.0
+            && self.h > 0.0
     }
 
     /// Intersection area with `other`.
@@ -67,7 +76,12 @@ impl BBox {
         let y0 = self.y.max(0.0);
         let x1 = (self.x + self.w).min(width as f32);
         let y1 = (self.y + self.h).min(height as f32);
-        BBox { x: x0, y: y0, w: (x1 - x0).max(0.0), h: (y1 - y0).max(0.0) }
+        BBox {
+            x: x0,
+            y: y0,
+            w: (x1 - x0).max(0.0),
+            h: (y1 - y0).max(0.0),
+        }
     }
 
     /// Shift the box (keeping its size, shrunk to the frame if larger) so that its centre

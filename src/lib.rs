@@ -22,6 +22,10 @@
 //! # Ok(()) }
 //! ```
 
+// The CPU twins keep the loop shape of their WGSL kernels (index loops over the feature
+// dimensions), so that the two read side by side.
+#![allow(clippy::needless_range_loop)]
+
 pub mod config;
 pub mod error;
 pub mod eval;

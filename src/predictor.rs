@@ -41,11 +41,22 @@ pub struct PredictorConfig {
     pub velocity_gain: f32,
     /// Largest size change of one prediction step (factor ≥ 1).
     pub max_scale_step: f32,
+    /// While the target is not observed, the position coasts on the last velocity times
+    /// this factor per frame (0 = hold the last state, 0..1).
+    pub coast: f32,
 }
 
 impl Default for PredictorConfig {
     fn default() -> Self {
-        PredictorConfig { count: 8, init_noise: 0.05, error_memory: 0.7, mutation: 0.0, velocity_gain: 1.0, max_scale_step: 1.1 }
+        PredictorConfig {
+            count: 8,
+            init_noise: 0.05,
+            error_memory: 0.7,
+            mutation: 0.0,
+            velocity_gain: 1.0,
+            max_scale_step: 1.1,
+            coast: 0.0,
+        }
     }
 }
 
@@ -70,11 +81,17 @@ impl Linear {
     }
 
     fn as_slice_mut(&mut self) -> impl Iterator<Item = &mut f32> {
-        self.b0.iter_mut().chain(self.b1.iter_mut().flatten()).chain(self.b2.iter_mut().flatten())
+        self.b0
+            .iter_mut()
+            .chain(self.b1.iter_mut().flatten())
+            .chain(self.b2.iter_mut().flatten())
     }
 
     fn as_slice(&self) -> impl Iterator<Item = &f32> {
-        self.b0.iter().chain(self.b1.iter().flatten()).chain(self.b2.iter().flatten())
+        self.b0
+            .iter()
+            .chain(self.b1.iter().flatten())
+            .chain(self.b2.iter().flatten())
     }
 }
 
@@ -99,7 +116,11 @@ impl PredictorSwarm {
         let a = cfg.velocity_gain;
         let preds: Vec<Linear> = (0..cfg.count.max(1))
             .map(|k| {
-                let mut p = Linear { b0: [0.0; 4], b1: [[0.0; 4]; 4], b2: [[0.0; 4]; 4] };
+                let mut p = Linear {
+                    b0: [0.0; 4],
+                    b1: [[0.0; 4]; 4],
+                    b2: [[0.0; 4]; 4],
+                };
                 for i in 0..4 {
                     p.b1[i][i] = 1.0 + a;
                     p.b2[i][i] = -a;
@@ -119,7 +140,17 @@ impl PredictorSwarm {
         let h = height as f32;
         let x0 = [b.cx() / w, b.cy() / h, b.w / w, b.h / h];
         let n = preds.len();
-        PredictorSwarm { cfg, preds, err: vec![0.0; n], weights: vec![1.0; n], last: vec![x0; n], xt: x0, xt1: x0, width: w, height: h }
+        PredictorSwarm {
+            cfg,
+            preds,
+            err: vec![0.0; n],
+            weights: vec![1.0; n],
+            last: vec![x0; n],
+            xt: x0,
+            xt1: x0,
+            width: w,
+            height: h,
+        }
     }
 
     /// The predictors' weights (for inspection and tests).
@@ -154,8 +185,17 @@ impl PredictorSwarm {
         let w = (x[2] / self.xt[2]).clamp(1.0 / s, s) * self.xt[2];
         let h = (x[3] / self.xt[3]).clamp(1.0 / s, s) * self.xt[3];
         let (cx, cy) = (x[0].clamp(0.0, 1.0), x[1].clamp(0.0, 1.0));
-        let (cx, cy) = if cx.is_finite() && cy.is_finite() { (cx, cy) } else { (self.xt[0], self.xt[1]) };
-        BBox::from_center(cx * self.width, cy * self.height, w * self.width, h * self.height)
+        let (cx, cy) = if cx.is_finite() && cy.is_finite() {
+            (cx, cy)
+        } else {
+            (self.xt[0], self.xt[1])
+        };
+        BBox::from_center(
+            cx * self.width,
+            cy * self.height,
+            w * self.width,
+            h * self.height,
+        )
     }
 
     /// Feed the observed box of this frame (`None` when the target was not found: the
@@ -163,13 +203,33 @@ impl PredictorSwarm {
     /// predictors (eq. 11).
     pub fn observe(&mut self, b: Option<&BBox>, rng: &mut Rng) {
         let Some(b) = b else {
-            self.xt1 = self.xt;
+            // coast: damped constant velocity on the position, size held
+            let c = self.cfg.coast;
+            let mut x = self.xt;
+            x[0] = (x[0] + c * (self.xt[0] - self.xt1[0])).clamp(0.0, 1.0);
+            x[1] = (x[1] + c * (self.xt[1] - self.xt1[1])).clamp(0.0, 1.0);
+            // the next step's velocity is c times this one's
+            self.xt1 = [
+                x[0] - c * (x[0] - self.xt[0]),
+                x[1] - c * (x[1] - self.xt[1]),
+                self.xt[2],
+                self.xt[3],
+            ];
+            self.xt = x;
             return;
         };
-        let x = [b.cx() / self.width, b.cy() / self.height, b.w / self.width, b.h / self.height];
+        let x = [
+            b.cx() / self.width,
+            b.cy() / self.height,
+            b.w / self.width,
+            b.h / self.height,
+        ];
         let m = self.cfg.error_memory;
         for k in 0..self.preds.len() {
-            let e: f32 = (0..4).map(|i| (self.last[k][i] - x[i]).powi(2)).sum::<f32>().sqrt();
+            let e: f32 = (0..4)
+                .map(|i| (self.last[k][i] - x[i]).powi(2))
+                .sum::<f32>()
+                .sqrt();
             self.err[k] = m * self.err[k] + (1.0 - m) * e;
         }
         let mean = self.err.iter().sum::<f32>() / self.err.len() as f32 + 1e-9;
@@ -211,11 +271,19 @@ impl PredictorSwarm {
 }
 
 fn argmax(v: &[f32]) -> usize {
-    v.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| i).unwrap_or(0)
+    v.iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(i, _)| i)
+        .unwrap_or(0)
 }
 
 fn argmin(v: &[f32]) -> usize {
-    v.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| i).unwrap_or(0)
+    v.iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(i, _)| i)
+        .unwrap_or(0)
 }
 
 #[cfg(test)]
@@ -228,7 +296,10 @@ mod tests {
     fn converges_on_constant_velocity() {
         let mut rng = Rng::seed_from_u64(11);
         let mut b = BBox::new(50.0, 60.0, 20.0, 30.0);
-        let cfg = PredictorConfig { init_noise: 0.2, ..Default::default() };
+        let cfg = PredictorConfig {
+            init_noise: 0.2,
+            ..Default::default()
+        };
         let mut s = PredictorSwarm::new(cfg, &b, 640, 480, &mut rng);
         let mut last_err = f32::INFINITY;
         for t in 0..30 {
@@ -252,7 +323,10 @@ mod tests {
     fn eq11_contracts_towards_best() {
         let mut rng = Rng::seed_from_u64(2);
         let mut b = BBox::new(100.0, 100.0, 20.0, 20.0);
-        let cfg = PredictorConfig { init_noise: 0.3, ..Default::default() };
+        let cfg = PredictorConfig {
+            init_noise: 0.3,
+            ..Default::default()
+        };
         let mut s = PredictorSwarm::new(cfg, &b, 640, 480, &mut rng);
         let spread = |s: &PredictorSwarm| {
             let p = s.predictors();

@@ -122,8 +122,15 @@ impl Grid {
 
     /// Cells whose centre lies inside `b`: `[i0, i1) × [j0, j1)`.
     fn cells(&self, b: &BBox) -> (usize, usize, usize, usize) {
-        let f = |v: f32, o: f32, n: usize| (((v - o) / self.stride - 0.5).ceil().max(0.0) as usize).min(n);
-        (f(b.x, self.x0, self.gw), f(b.x + b.w, self.x0, self.gw), f(b.y, self.y0, self.gh), f(b.y + b.h, self.y0, self.gh))
+        let f = |v: f32, o: f32, n: usize| {
+            (((v - o) / self.stride - 0.5).ceil().max(0.0) as usize).min(n)
+        };
+        (
+            f(b.x, self.x0, self.gw),
+            f(b.x + b.w, self.x0, self.gw),
+            f(b.y, self.y0, self.gh),
+            f(b.y + b.h, self.y0, self.gh),
+        )
     }
 
     /// Sum and count of the outputs of the cells inside `b`.
@@ -133,7 +140,9 @@ impl Grid {
             return (0.0, 0);
         }
         let w1 = self.gw + 1;
-        let s = self.integral[j1 * w1 + i1] - self.integral[j0 * w1 + i1] - self.integral[j1 * w1 + i0] + self.integral[j0 * w1 + i0];
+        let s =
+            self.integral[j1 * w1 + i1] - self.integral[j0 * w1 + i1] - self.integral[j1 * w1 + i0]
+                + self.integral[j0 * w1 + i0];
         (s, (i1 - i0) * (j1 - j0))
     }
 
@@ -151,7 +160,10 @@ impl Grid {
     }
 
     fn center(&self, i: usize, j: usize) -> (f32, f32) {
-        (self.x0 + (i as f32 + 0.5) * self.stride, self.y0 + (j as f32 + 0.5) * self.stride)
+        (
+            self.x0 + (i as f32 + 0.5) * self.stride,
+            self.y0 + (j as f32 + 0.5) * self.stride,
+        )
     }
 }
 
@@ -222,6 +234,11 @@ impl Tracker {
         self.eval.backend_name()
     }
 
+    /// GPU only: buffers, bind groups and pipelines created so far.
+    pub fn resource_creations(&self) -> Option<usize> {
+        self.eval.resource_creations()
+    }
+
     /// The GPU adapter's name, if any.
     pub fn adapter(&self) -> Option<String> {
         self.eval.adapter()
@@ -233,24 +250,42 @@ impl Tracker {
     pub fn init(&mut self, frame: &Frame, bbox: BBox) -> Result<()> {
         let t0 = std::time::Instant::now();
         if !bbox.is_valid() {
-            return Err(Error::InitBox { bbox: bbox.to_string(), reason: "width and height must be positive finite numbers".into() });
+            return Err(Error::InitBox {
+                bbox: bbox.to_string(),
+                reason: "width and height must be positive finite numbers".into(),
+            });
         }
         let b = bbox.clip_to(frame.width, frame.height);
         if b.w < 1.0 || b.h < 1.0 {
             return Err(Error::InitBox {
                 bbox: bbox.to_string(),
-                reason: format!("the box lies outside the {}x{} frame (less than one pixel inside)", frame.width, frame.height),
+                reason: format!(
+                    "the box lies outside the {}x{} frame (less than one pixel inside)",
+                    frame.width, frame.height
+                ),
             });
         }
         self.width = frame.width;
         self.height = frame.height;
         self.rng = Rng::seed_from_u64(self.cfg.seed);
         let cfg = &self.cfg;
-        let (pts, labels) = initial_samples(frame.width, frame.height, &b, cfg.init_samples, cfg.sampling, &mut self.rng);
+        let (pts, labels) = initial_samples(
+            frame.width,
+            frame.height,
+            &b,
+            cfg.init_samples,
+            cfg.sampling,
+            &mut self.rng,
+        );
         let mut feats: Vec<Feature> = Vec::with_capacity(pts.len());
         self.eval.features(frame, &pts, &cfg.features, &mut feats)?;
         let t_feat = t0.elapsed().as_secs_f64() * 1e3;
-        let data = ClusterData { feats: &feats, labels: &labels, r: cfg.clusters, weights: cfg.fitness };
+        let data = ClusterData {
+            feats: &feats,
+            labels: &labels,
+            r: cfg.clusters,
+            weights: cfg.fitness,
+        };
         let clusterer: &dyn Clusterer = match cfg.clusterer {
             ClustererKind::Pso => &cfg.pso as &Pso,
             ClustererKind::Ga => &cfg.ga as &Ga,
@@ -259,16 +294,32 @@ impl Tracker {
         let centres = clusterer.cluster(&data, &mut self.rng);
         let t_cluster = t0.elapsed().as_secs_f64() * 1e3 - t_feat;
         let asg = assign(&feats, &centres);
-        self.model = Llnf::from_clusters(&feats, &labels, &centres, &asg, cfg.sigma, cfg.sigma_floor, cfg.consequents);
+        self.model = Llnf::from_clusters(
+            &feats,
+            &labels,
+            &centres,
+            &asg,
+            cfg.sigma,
+            cfg.sigma_floor,
+            cfg.consequents,
+        );
         self.eval.set_model(&self.model)?;
-        self.swarm = Some(PredictorSwarm::new(cfg.predictor, &b, frame.width, frame.height, &mut self.rng));
+        self.swarm = Some(PredictorSwarm::new(
+            cfg.predictor,
+            &b,
+            frame.width,
+            frame.height,
+            &mut self.rng,
+        ));
         self.bbox = b;
         self.lost_frames = 0;
         self.init_score = 0.0;
         if self.cfg.estimator == Estimator::Search {
             let region = self.search_region(&b);
-            self.grid.build(&region, self.cfg.frame_samples, &mut self.points);
-            self.eval.evaluate(frame, &self.points, &self.cfg.features, &mut self.ys)?;
+            self.grid
+                .build(&region, self.cfg.frame_samples, &mut self.points);
+            self.eval
+                .evaluate(frame, &self.points, &self.cfg.features, &mut self.ys)?;
             self.grid.integrate(&self.ys);
             self.init_score = self.grid.contrast(&b, self.cfg.ring_scale);
         }
@@ -288,9 +339,18 @@ impl Tracker {
         let grow = self.cfg.lost_growth.powi(self.lost_frames.min(64) as i32);
         let s = self.cfg.search_scale * grow;
         let m = self.cfg.search_margin * grow;
-        let r = BBox::from_center(pred.cx(), pred.cy(), pred.w * s + 2.0 * m, pred.h * s + 2.0 * m);
+        let r = BBox::from_center(
+            pred.cx(),
+            pred.cy(),
+            pred.w * s + 2.0 * m,
+            pred.h * s + 2.0 * m,
+        );
         let c = r.clip_to(self.width, self.height);
-        if c.w < 1.0 || c.h < 1.0 { BBox::new(0.0, 0.0, self.width as f32, self.height as f32) } else { c }
+        if c.w < 1.0 || c.h < 1.0 {
+            BBox::new(0.0, 0.0, self.width as f32, self.height as f32)
+        } else {
+            c
+        }
     }
 
     /// Track the target into the next frame.
@@ -318,10 +378,16 @@ impl Tracker {
             self.lost_frames = 0;
             swarm.observe(Some(&estimate), &mut self.rng);
         } else {
+            // not found: the best guess is the prediction (the swarm coasts or holds)
             self.lost_frames += 1;
+            self.bbox = pred.keep_center_inside(self.width, self.height);
             swarm.observe(None, &mut self.rng);
         }
-        Ok(Track { bbox: self.bbox, found, score })
+        Ok(Track {
+            bbox: self.bbox,
+            found,
+            score,
+        })
     }
 
     fn estimate_centroid(&mut self, frame: &Frame, region: &BBox) -> Result<(BBox, f32, bool)> {
@@ -331,9 +397,11 @@ impl Tracker {
         let x1 = ((region.x + region.w).ceil() as u32).clamp(x0 + 1, self.width);
         let y1 = ((region.y + region.h).ceil() as u32).clamp(y0 + 1, self.height);
         for _ in 0..m {
-            self.points.push([self.rng.random_range(x0..x1), self.rng.random_range(y0..y1)]);
+            self.points
+                .push([self.rng.random_range(x0..x1), self.rng.random_range(y0..y1)]);
         }
-        self.eval.evaluate(frame, &self.points, &self.cfg.features, &mut self.ys)?;
+        self.eval
+            .evaluate(frame, &self.points, &self.cfg.features, &mut self.ys)?;
         let (mut n, mut sx, mut sy, mut sxx, mut syy) = (0usize, 0f64, 0f64, 0f64, 0f64);
         for (p, &y) in self.points.iter().zip(&self.ys) {
             if y > self.cfg.threshold {
@@ -353,19 +421,33 @@ impl Tracker {
         let (mx, my) = (sx / nf, sy / nf);
         let sdx = (sxx / nf - mx * mx).max(0.0).sqrt() as f32;
         let sdy = (syy / nf - my * my).max(0.0).sqrt() as f32;
-        let w = (12f32.sqrt() * sdx).clamp(0.5 * self.bbox.w, 2.0 * self.bbox.w).max(1.0);
-        let h = (12f32.sqrt() * sdy).clamp(0.5 * self.bbox.h, 2.0 * self.bbox.h).max(1.0);
+        let w = (12f32.sqrt() * sdx)
+            .clamp(0.5 * self.bbox.w, 2.0 * self.bbox.w)
+            .max(1.0);
+        let h = (12f32.sqrt() * sdy)
+            .clamp(0.5 * self.bbox.h, 2.0 * self.bbox.h)
+            .max(1.0);
         Ok((BBox::from_center(mx as f32, my as f32, w, h), score, true))
     }
 
-    fn estimate_search(&mut self, frame: &Frame, region: &BBox, pred: &BBox) -> Result<(BBox, f32, bool)> {
+    fn estimate_search(
+        &mut self,
+        frame: &Frame,
+        region: &BBox,
+        pred: &BBox,
+    ) -> Result<(BBox, f32, bool)> {
         let cfg = &self.cfg;
         self.grid.build(region, cfg.frame_samples, &mut self.points);
-        self.eval.evaluate(frame, &self.points, &cfg.features, &mut self.ys)?;
+        self.eval
+            .evaluate(frame, &self.points, &cfg.features, &mut self.ys)?;
         self.grid.integrate(&self.ys);
         let lost = self.lost_frames > 0;
         let sigma = cfg.motion_sigma * (pred.w * pred.h).sqrt().max(1.0);
-        let inv2s2 = if lost { 0.0 } else { cfg.motion_prior / (2.0 * sigma * sigma) };
+        let inv2s2 = if lost {
+            0.0
+        } else {
+            cfg.motion_prior / (2.0 * sigma * sigma)
+        };
         let mut best = (f32::NEG_INFINITY, self.bbox, -1.0f32);
         for &s in &self.scales {
             let (w, h) = (self.bbox.w * s, self.bbox.h * s);
@@ -385,7 +467,13 @@ impl Tracker {
             }
         }
         let (_, b, contrast) = best;
-        let found = contrast > 0.0 && contrast >= cfg.lost_ratio * self.init_score;
+        // hysteresis: once lost, a higher contrast is needed to take a box again
+        let ratio = if lost {
+            cfg.reacquire_ratio.max(cfg.lost_ratio)
+        } else {
+            cfg.lost_ratio
+        };
+        let found = contrast > 0.0 && contrast >= ratio * self.init_score;
         let b = b.keep_center_inside(self.width, self.height);
         Ok((b, contrast, found))
     }

@@ -20,16 +20,24 @@ pub struct Sequence {
 
 /// Parse one OTB box line (1-based). `Ok(None)` for an absent target.
 pub fn parse_box_line(line: &str) -> std::result::Result<Option<BBox>, String> {
-    let fields: Vec<&str> = line.split(|c: char| c == ',' || c == '\t' || c == ' ' || c == ';').filter(|s| !s.is_empty()).collect();
+    let fields: Vec<&str> = line
+        .split([',', '\t', ' ', ';'])
+        .filter(|s| !s.is_empty())
+        .collect();
     if fields.len() == 1 && fields[0].eq_ignore_ascii_case("nan") {
         return Ok(None);
     }
     if fields.len() != 4 {
-        return Err(format!("expected 4 numbers x,y,w,h, found {} field(s) in {line:?}", fields.len()));
+        return Err(format!(
+            "expected 4 numbers x,y,w,h, found {} field(s) in {line:?}",
+            fields.len()
+        ));
     }
     let mut v = [0f32; 4];
     for (k, f) in fields.iter().enumerate() {
-        v[k] = f.parse::<f32>().map_err(|_| format!("{f:?} is not a number"))?;
+        v[k] = f
+            .parse::<f32>()
+            .map_err(|_| format!("{f:?} is not a number"))?;
     }
     if v.iter().any(|x| x.is_nan()) || v == [0.0; 4] {
         return Ok(None);
@@ -55,7 +63,11 @@ pub fn read_otb_boxes(path: &Path) -> Result<Vec<Option<BBox>>> {
         if t.is_empty() {
             continue;
         }
-        out.push(parse_box_line(t).map_err(|reason| Error::Annotation { path: path.to_path_buf(), line: i + 1, reason })?);
+        out.push(parse_box_line(t).map_err(|reason| Error::Annotation {
+            path: path.to_path_buf(),
+            line: i + 1,
+            reason,
+        })?);
     }
     Ok(out)
 }
@@ -70,17 +82,39 @@ pub fn format_box(b: &BBox) -> String {
 /// itself), and `groundtruth_rect.txt` when present.
 pub fn open_otb(dir: &Path) -> Result<Sequence> {
     if !dir.exists() {
-        return Err(Error::Sequence { path: dir.to_path_buf(), reason: "no such folder".into() });
+        return Err(Error::Sequence {
+            path: dir.to_path_buf(),
+            reason: "no such folder".into(),
+        });
     }
     if !dir.is_dir() {
-        return Err(Error::Sequence { path: dir.to_path_buf(), reason: "not a folder (expected an OTB sequence folder with img/)".into() });
+        return Err(Error::Sequence {
+            path: dir.to_path_buf(),
+            reason: "not a folder (expected an OTB sequence folder with img/)".into(),
+        });
     }
     let img = dir.join("img");
-    let frames = if img.is_dir() { list_frames(&img)? } else { list_frames(dir)? };
+    let frames = if img.is_dir() {
+        list_frames(&img)?
+    } else {
+        list_frames(dir)?
+    };
     let gt_path = dir.join("groundtruth_rect.txt");
-    let groundtruth = if gt_path.is_file() { read_otb_boxes(&gt_path)? } else { Vec::new() };
-    let name = dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "sequence".into());
-    Ok(Sequence { name, dir: dir.to_path_buf(), frames, groundtruth })
+    let groundtruth = if gt_path.is_file() {
+        read_otb_boxes(&gt_path)?
+    } else {
+        Vec::new()
+    };
+    let name = dir
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "sequence".into());
+    Ok(Sequence {
+        name,
+        dir: dir.to_path_buf(),
+        frames,
+        groundtruth,
+    })
 }
 
 #[cfg(test)]
@@ -89,16 +123,32 @@ mod tests {
 
     #[test]
     fn box_lines_separators_absent_and_errors() {
-        assert_eq!(parse_box_line("205,151,17,50").unwrap(), Some(BBox::new(204.0, 150.0, 17.0, 50.0)));
-        assert_eq!(parse_box_line("205\t151\t17\t50").unwrap(), Some(BBox::new(204.0, 150.0, 17.0, 50.0)));
-        assert_eq!(parse_box_line("205 151  17 50").unwrap(), Some(BBox::new(204.0, 150.0, 17.0, 50.0)));
+        assert_eq!(
+            parse_box_line("205,151,17,50").unwrap(),
+            Some(BBox::new(204.0, 150.0, 17.0, 50.0))
+        );
+        assert_eq!(
+            parse_box_line("205\t151\t17\t50").unwrap(),
+            Some(BBox::new(204.0, 150.0, 17.0, 50.0))
+        );
+        assert_eq!(
+            parse_box_line("205 151  17 50").unwrap(),
+            Some(BBox::new(204.0, 150.0, 17.0, 50.0))
+        );
         assert_eq!(parse_box_line("NaN,NaN,NaN,NaN").unwrap(), None);
         assert_eq!(parse_box_line("0,0,0,0").unwrap(), None);
         assert_eq!(parse_box_line("nan").unwrap(), None);
         assert!(parse_box_line("1,2,3").unwrap_err().contains("4 numbers"));
-        assert!(parse_box_line("1,2,x,4").unwrap_err().contains("not a number"));
+        assert!(
+            parse_box_line("1,2,x,4")
+                .unwrap_err()
+                .contains("not a number")
+        );
         assert!(parse_box_line("1,2,-3,4").unwrap_err().contains("negative"));
-        assert_eq!(format_box(&BBox::new(204.0, 150.0, 17.0, 50.0)), "205,151,17,50");
+        assert_eq!(
+            format_box(&BBox::new(204.0, 150.0, 17.0, 50.0)),
+            "205,151,17,50"
+        );
     }
 
     #[test]

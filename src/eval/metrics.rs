@@ -56,9 +56,20 @@ pub fn score(gt: &[Option<BBox>], pred: &[Option<BBox>], pred_box_when_lost: &[B
     }
     let v = ious.len();
     if v == 0 {
-        return Scores { bobot: if bobot_n > 0 { bobot / bobot_n as f64 } else { 0.0 }, ..Default::default() };
+        return Scores {
+            bobot: if bobot_n > 0 {
+                bobot / bobot_n as f64
+            } else {
+                0.0
+            },
+            ..Default::default()
+        };
     }
-    let auc = thresholds().iter().map(|&t| ious.iter().filter(|&&x| x > t).count() as f64 / v as f64).sum::<f64>() / 21.0;
+    let auc = thresholds()
+        .iter()
+        .map(|&t| ious.iter().filter(|&&x| x > t).count() as f64 / v as f64)
+        .sum::<f64>()
+        / 21.0;
     Scores {
         mean_iou: ious.iter().sum::<f64>() / v as f64,
         auc,

@@ -1,12 +1,12 @@
 //! Running a tracker over a whole sequence: frames decoded ahead on a worker thread
 //! (bounded queue, order preserved), timings split into decoding, `init` and `update`.
 
+use crate::TrackerConfig;
 use crate::error::{Error, Result};
 use crate::evaluator::{self, Backend};
 use crate::frame::Frame;
 use crate::geometry::BBox;
 use crate::tracker::{Track, Tracker};
-use crate::TrackerConfig;
 use std::path::PathBuf;
 use std::sync::mpsc;
 use std::time::Instant;
@@ -21,8 +21,14 @@ pub struct Decoded {
 
 /// Frames in order: from disk (decoded ahead on a worker thread) or from memory.
 pub enum FrameSource<'a> {
-    Disk { rx: mpsc::Receiver<Decoded>, _worker: std::thread::JoinHandle<()> },
-    Memory { frames: &'a [Frame], next: usize },
+    Disk {
+        rx: mpsc::Receiver<Decoded>,
+        _worker: std::thread::JoinHandle<()>,
+    },
+    Memory {
+        frames: &'a [Frame],
+        next: usize,
+    },
 }
 
 impl<'a> FrameSource<'a> {
@@ -33,13 +39,21 @@ impl<'a> FrameSource<'a> {
             for (index, path) in paths.into_iter().enumerate() {
                 let t = Instant::now();
                 let frame = Frame::load(&path);
-                let d = Decoded { index, path, frame, decode_secs: t.elapsed().as_secs_f64() };
+                let d = Decoded {
+                    index,
+                    path,
+                    frame,
+                    decode_secs: t.elapsed().as_secs_f64(),
+                };
                 if tx.send(d).is_err() {
                     return;
                 }
             }
         });
-        FrameSource::Disk { rx, _worker: worker }
+        FrameSource::Disk {
+            rx,
+            _worker: worker,
+        }
     }
 
     /// Frames already in memory (synthetic sequences, tests).
@@ -55,7 +69,12 @@ impl<'a> FrameSource<'a> {
                 let i = *next;
                 let f = frames.get(i)?;
                 *next += 1;
-                Some(Decoded { index: i, path: PathBuf::from(format!("frame {}", i + 1)), frame: Ok(f.clone()), decode_secs: 0.0 })
+                Some(Decoded {
+                    index: i,
+                    path: PathBuf::from(format!("frame {}", i + 1)),
+                    frame: Ok(f.clone()),
+                    decode_secs: 0.0,
+                })
             }
         }
     }
@@ -81,19 +100,34 @@ impl RunResult {
     /// Frames per second inside `update`.
     pub fn tracker_fps(&self) -> f64 {
         let n = self.tracks.len().saturating_sub(1) as f64;
-        if self.update_secs > 0.0 { n / self.update_secs } else { 0.0 }
+        if self.update_secs > 0.0 {
+            n / self.update_secs
+        } else {
+            0.0
+        }
     }
     /// Frames per second of decoding alone.
     pub fn decode_fps(&self) -> f64 {
-        if self.decode_secs > 0.0 { self.tracks.len() as f64 / self.decode_secs } else { 0.0 }
+        if self.decode_secs > 0.0 {
+            self.tracks.len() as f64 / self.decode_secs
+        } else {
+            0.0
+        }
     }
     /// Frames per second of the whole run (wall clock).
     pub fn e2e_fps(&self) -> f64 {
-        if self.wall_secs > 0.0 { self.tracks.len() as f64 / self.wall_secs } else { 0.0 }
+        if self.wall_secs > 0.0 {
+            self.tracks.len() as f64 / self.wall_secs
+        } else {
+            0.0
+        }
     }
     /// The boxes, with `None` where the target was reported not found.
     pub fn reported(&self) -> Vec<Option<BBox>> {
-        self.tracks.iter().map(|t| t.found.then_some(t.bbox)).collect()
+        self.tracks
+            .iter()
+            .map(|t| t.found.then_some(t.bbox))
+            .collect()
     }
     /// The boxes as shown (held while lost).
     pub fn boxes(&self) -> Vec<BBox> {
@@ -107,19 +141,31 @@ pub struct RunOptions {
     pub backend: Backend,
     /// Stop at the first unusable frame (else warn, hold the box, and go on).
     pub strict: bool,
-    /// Print warnings and backend choices on stderr.
+    /// No backend notes on stderr (warnings about unusable frames are always printed).
     pub quiet: bool,
 }
 
 /// Track `init` through a whole source. The first frame must decode; later unusable frames
 /// are reported in `bad_frames` (and on stderr) and carry the last box with
 /// `found = false`, unless `strict`.
-pub fn run(cfg: &TrackerConfig, init: BBox, mut source: FrameSource, opts: RunOptions, mut progress: impl FnMut(usize)) -> Result<RunResult> {
+pub fn run(
+    cfg: &TrackerConfig,
+    init: BBox,
+    mut source: FrameSource,
+    opts: RunOptions,
+    mut progress: impl FnMut(usize),
+) -> Result<RunResult> {
     let wall = Instant::now();
     let eval = evaluator::create(opts.backend, opts.quiet)?;
     let mut tracker = Tracker::with_evaluator(cfg.clone(), eval)?;
-    let mut res = RunResult { backend: tracker.backend_name().into(), adapter: tracker.adapter(), ..Default::default() };
-    let first = source.next_frame().ok_or_else(|| Error::Config("the sequence has no frames".into()))?;
+    let mut res = RunResult {
+        backend: tracker.backend_name().into(),
+        adapter: tracker.adapter(),
+        ..Default::default()
+    };
+    let first = source
+        .next_frame()
+        .ok_or_else(|| Error::Config("the sequence has no frames".into()))?;
     res.decode_secs += first.decode_secs;
     let f0 = first.frame?;
     let t = Instant::now();
@@ -127,13 +173,23 @@ pub fn run(cfg: &TrackerConfig, init: BBox, mut source: FrameSource, opts: RunOp
     res.init_ms = t.elapsed().as_secs_f64() * 1e3;
     res.rules = tracker.model().rules.len();
     let b0 = init.clip_to(f0.width, f0.height);
-    res.tracks.push(Track { bbox: b0, found: true, score: tracker.init_info().init_score });
+    res.tracks.push(Track {
+        bbox: b0,
+        found: true,
+        score: tracker.init_info().init_score,
+    });
     progress(1);
     while let Some(d) = source.next_frame() {
         res.decode_secs += d.decode_secs;
         let frame = d.frame.and_then(|f| {
             if f.width != f0.width || f.height != f0.height {
-                Err(Error::FrameSize { path: d.path.clone(), got_w: f.width, got_h: f.height, want_w: f0.width, want_h: f0.height })
+                Err(Error::FrameSize {
+                    path: d.path.clone(),
+                    got_w: f.width,
+                    got_h: f.height,
+                    want_w: f0.width,
+                    want_h: f0.height,
+                })
             } else {
                 Ok(f)
             }
@@ -146,12 +202,13 @@ pub fn run(cfg: &TrackerConfig, init: BBox, mut source: FrameSource, opts: RunOp
                 res.tracks.push(tr);
             }
             Err(e) if !opts.strict => {
-                if !opts.quiet {
-                    eprintln!("llnf-track: warning: {e}; holding the last box for this frame");
-                }
+                eprintln!("llnf-track: warning: {e}; holding the last box for this frame");
                 res.bad_frames.push(e.to_string());
                 let last = *res.tracks.last().expect("frame 0 is there");
-                res.tracks.push(Track { found: false, ..last });
+                res.tracks.push(Track {
+                    found: false,
+                    ..last
+                });
             }
             Err(e) => return Err(e),
         }

@@ -25,7 +25,16 @@ use rand::{Rng as _, SeedableRng};
 use std::path::Path;
 
 /// Every scenario's name.
-pub const SCENARIOS: [&str; 8] = ["smooth", "occlusion", "distractor", "scale", "fast", "illumination", "pan", "noise"];
+pub const SCENARIOS: [&str; 8] = [
+    "smooth",
+    "occlusion",
+    "distractor",
+    "scale",
+    "fast",
+    "illumination",
+    "pan",
+    "noise",
+];
 
 /// Frame size of the synthetic set.
 pub const WIDTH: u32 = 320;
@@ -50,11 +59,24 @@ impl World {
         // a few coloured sinusoids plus blocky noise: texture at several scales
         let waves: Vec<([f32; 3], f32, f32, f32)> = (0..6)
             .map(|_| {
-                let c = [rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0)];
-                (c, rng.random_range(0.01..0.08), rng.random_range(0.01..0.08), rng.random_range(0.0..6.28))
+                let c = [
+                    rng.random_range(-50.0..50.0),
+                    rng.random_range(-50.0..50.0),
+                    rng.random_range(-50.0..50.0),
+                ];
+                (
+                    c,
+                    rng.random_range(0.01..0.08),
+                    rng.random_range(0.01..0.08),
+                    rng.random_range(0.0..std::f32::consts::TAU),
+                )
             })
             .collect();
-        let base = [rng.random_range(80.0..150.0), rng.random_range(80.0..150.0), rng.random_range(80.0..150.0)];
+        let base = [
+            rng.random_range(80.0..150.0),
+            rng.random_range(80.0..150.0),
+            rng.random_range(80.0..150.0),
+        ];
         let blocks: Vec<[f32; 3]> = (0..(WORLD_W / 8 + 1) * (WORLD_H / 8 + 1))
             .map(|_| [normal(rng) * 12.0, normal(rng) * 12.0, normal(rng) * 12.0])
             .collect();
@@ -139,8 +161,16 @@ pub fn generate(name: &str, seed: u64) -> Option<SynthSequence> {
         let (r, g, b) = hsv_to_rgb(h.rem_euclid(1.0), s, v);
         [r * 255.0, g * 255.0, b * 255.0]
     };
-    let look = Look { top: col(hue, 0.85, 0.9), bottom: col(hue + 0.5, 0.7, 0.45), stripe: col(hue + 0.15, 0.2, 0.95) };
-    let distractor_look = Look { top: col(hue + 0.02, 0.8, 0.85), bottom: col(hue + 0.52, 0.7, 0.5), stripe: col(hue + 0.15, 0.2, 0.9) };
+    let look = Look {
+        top: col(hue, 0.85, 0.9),
+        bottom: col(hue + 0.5, 0.7, 0.45),
+        stripe: col(hue + 0.15, 0.2, 0.95),
+    };
+    let distractor_look = Look {
+        top: col(hue + 0.02, 0.8, 0.85),
+        bottom: col(hue + 0.52, 0.7, 0.5),
+        stripe: col(hue + 0.15, 0.2, 0.9),
+    };
     let n = 80usize;
     let (bw, bh) = (30.0f32, 40.0f32);
     let mut frames = Vec::with_capacity(n);
@@ -156,13 +186,21 @@ pub fn generate(name: &str, seed: u64) -> Option<SynthSequence> {
         let mut occluder: Option<BBox> = None;
         let mut distractor: Option<BBox> = None;
         let (cx, cy) = match name {
-            "smooth" | "illumination" | "noise" => (160.0 + 100.0 * (tf / 14.0).sin(), 120.0 + 60.0 * (tf / 9.0).sin()),
+            "smooth" | "illumination" | "noise" => (
+                160.0 + 100.0 * (tf / 14.0).sin(),
+                120.0 + 60.0 * (tf / 9.0).sin(),
+            ),
             "occlusion" => {
                 occluder = Some(BBox::new(150.0, 0.0, 56.0, HEIGHT as f32));
                 (40.0 + 3.2 * tf, 110.0 + 10.0 * (tf / 8.0).sin())
             }
             "distractor" => {
-                distractor = Some(BBox::from_center(300.0 - 3.0 * tf, 130.0 + 15.0 * (tf / 10.0).sin(), bw, bh));
+                distractor = Some(BBox::from_center(
+                    300.0 - 3.0 * tf,
+                    130.0 + 15.0 * (tf / 10.0).sin(),
+                    bw,
+                    bh,
+                ));
                 (90.0 + 0.8 * tf, 120.0 + 20.0 * (tf / 12.0).sin())
             }
             "scale" => {
@@ -185,7 +223,10 @@ pub fn generate(name: &str, seed: u64) -> Option<SynthSequence> {
             }
             "pan" => {
                 pan = ((4.0 * tf) as i64, (1.5 * tf) as i64);
-                (140.0 + 20.0 * (tf / 15.0).sin(), 120.0 + 10.0 * (tf / 11.0).cos())
+                (
+                    140.0 + 20.0 * (tf / 15.0).sin(),
+                    120.0 + 10.0 * (tf / 11.0).cos(),
+                )
             }
             _ => unreachable!("checked above"),
         };
@@ -226,25 +267,48 @@ pub fn generate(name: &str, seed: u64) -> Option<SynthSequence> {
                 px.map(|v| (v + noise * normal(&mut rng)).round().clamp(0.0, 255.0) as u8)
             })
             .collect();
-        let mut frame = Frame { width: WIDTH, height: HEIGHT, rgb };
+        let mut frame = Frame {
+            width: WIDTH,
+            height: HEIGHT,
+            rgb,
+        };
         if name == "noise" {
             frame = jpeg_roundtrip(&frame, 35);
         }
         frames.push(frame);
-        gt.push(if visible { Some(b.clip_to(WIDTH, HEIGHT)) } else { None });
+        gt.push(if visible {
+            Some(b.clip_to(WIDTH, HEIGHT))
+        } else {
+            None
+        });
     }
-    Some(SynthSequence { name: name.to_string(), frames, groundtruth: gt })
+    Some(SynthSequence {
+        name: name.to_string(),
+        frames,
+        groundtruth: gt,
+    })
 }
 
 fn jpeg_roundtrip(f: &Frame, quality: u8) -> Frame {
     let mut bytes = Vec::new();
     let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, quality);
-    let ok = image::ImageEncoder::write_image(enc, &f.rgb, f.width, f.height, image::ExtendedColorType::Rgb8).is_ok();
+    let ok = image::ImageEncoder::write_image(
+        enc,
+        &f.rgb,
+        f.width,
+        f.height,
+        image::ExtendedColorType::Rgb8,
+    )
+    .is_ok();
     if !ok {
         return f.clone();
     }
     match image::load_from_memory(&bytes) {
-        Ok(img) => Frame { width: f.width, height: f.height, rgb: img.to_rgb8().into_raw() },
+        Ok(img) => Frame {
+            width: f.width,
+            height: f.height,
+            rgb: img.to_rgb8().into_raw(),
+        },
         Err(_) => f.clone(),
     }
 }
@@ -302,7 +366,9 @@ mod tests {
         assert!(a.frames[0] != c.frames[0]);
         // fast motion really is fast
         let f = generate("fast", 0).unwrap();
-        let d = f.groundtruth[5].unwrap().center_distance(&f.groundtruth[6].unwrap());
+        let d = f.groundtruth[5]
+            .unwrap()
+            .center_distance(&f.groundtruth[6].unwrap());
         assert!((20.0..=40.0).contains(&d), "{d}");
     }
 }

@@ -24,7 +24,13 @@ impl Evaluator for CpuEvaluator {
         None
     }
 
-    fn features(&mut self, frame: &Frame, points: &[Point], params: &FeatureParams, out: &mut Vec<Feature>) -> Result<()> {
+    fn features(
+        &mut self,
+        frame: &Frame,
+        points: &[Point],
+        params: &FeatureParams,
+        out: &mut Vec<Feature>,
+    ) -> Result<()> {
         features_at(frame, points, params, out);
         Ok(())
     }
@@ -34,9 +40,19 @@ impl Evaluator for CpuEvaluator {
         Ok(())
     }
 
-    fn evaluate(&mut self, frame: &Frame, points: &[Point], params: &FeatureParams, out: &mut Vec<f32>) -> Result<()> {
+    fn evaluate(
+        &mut self,
+        frame: &Frame,
+        points: &[Point],
+        params: &FeatureParams,
+        out: &mut Vec<f32>,
+    ) -> Result<()> {
         out.clear();
-        out.extend(points.iter().map(|&p| self.model.eval(&feature_at(frame, p, params))));
+        out.extend(
+            points
+                .iter()
+                .map(|&p| self.model.eval(&feature_at(frame, p, params))),
+        );
         Ok(())
     }
 }

@@ -142,14 +142,17 @@ impl GpuContext {
     /// Find an adapter (honouring `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`), create the device,
     /// compile the shaders, and allocate buffers for a first capacity.
     pub fn new(choice: AdapterChoice) -> Result<GpuContext> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all());
         let mut adapters = pollster::block_on(instance.enumerate_adapters(backends));
         if let Ok(name) = std::env::var("WGPU_ADAPTER_NAME") {
             let name = name.to_lowercase();
             adapters.retain(|a| a.get_info().name.to_lowercase().contains(&name));
             if adapters.is_empty() {
-                return Err(Error::Gpu(format!("no adapter's name contains WGPU_ADAPTER_NAME={name:?}; unset it or pick another")));
+                return Err(Error::Gpu(format!(
+                    "no adapter's name contains WGPU_ADAPTER_NAME={name:?}; unset it or pick another"
+                )));
             }
         }
         let rank = |a: &wgpu::Adapter| match a.get_info().device_type {
@@ -174,19 +177,32 @@ impl GpuContext {
         let desc = wgpu::DeviceDescriptor {
             label: Some("llnf-track"),
             required_features: wgpu::Features::empty(),
-            required_limits: wgpu::Limits { max_storage_buffers_per_shader_stage: 6, ..wgpu::Limits::downlevel_defaults() }.using_resolution(limits.clone()),
+            required_limits: wgpu::Limits {
+                max_storage_buffers_per_shader_stage: 6,
+                ..wgpu::Limits::downlevel_defaults()
+            }
+            .using_resolution(limits.clone()),
             ..Default::default()
         };
-        let (device, queue) = pollster::block_on(adapter.request_device(&desc)).map_err(|e| gpu_err(&format!("cannot open the device on {}", info.name), e))?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&desc))
+            .map_err(|e| gpu_err(&format!("cannot open the device on {}", info.name), e))?;
         let lost = Arc::new(AtomicBool::new(false));
         let lost_flag = lost.clone();
-        device.set_device_lost_callback(move |_reason, _msg| lost_flag.store(true, Ordering::SeqCst));
+        device
+            .set_device_lost_callback(move |_reason, _msg| lost_flag.store(true, Ordering::SeqCst));
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("llnf kernels"), source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()) });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("llnf kernels"),
+            source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
+        });
         let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
             count: None,
         };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -195,7 +211,11 @@ impl GpuContext {
                 wgpu::BindGroupLayoutEntry {
                     binding: 0,
                     visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
                 storage(1, true),
@@ -206,7 +226,11 @@ impl GpuContext {
                 storage(6, false),
             ],
         });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("llnf"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
+        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("llnf"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
         let pipeline = |entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
@@ -220,12 +244,20 @@ impl GpuContext {
         let features_pipeline = pipeline("features_main");
         let llnf_pipeline = pipeline("llnf_main");
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(gpu_err("the WGSL kernels failed to compile (a bug: please report it)", e));
+            return Err(gpu_err(
+                "the WGSL kernels failed to compile (a bug: please report it)",
+                e,
+            ));
         }
-        let caps = Caps { pixels: 256 * 256, points: 4096, targets: 16, rules: 256 };
+        let caps = Caps {
+            pixels: 256 * 256,
+            points: 4096,
+            targets: 16,
+            rules: 256,
+        };
         let bufs = Self::make_buffers(&device, caps);
         let bind_group = Self::make_bind_group(&device, &layout, &bufs);
-        let max_storage = limits.max_storage_buffer_binding_size as u64;
+        let max_storage = limits.max_storage_buffer_binding_size;
         Ok(GpuContext {
             device,
             queue,
@@ -276,8 +308,16 @@ impl GpuContext {
             }),
             pixels: storage("pixels", c.pixels * 4, wgpu::BufferUsages::empty()),
             points: storage("points", c.points * 16, wgpu::BufferUsages::empty()),
-            targets: storage("targets", c.targets * std::mem::size_of::<GpuTarget>() as u64, wgpu::BufferUsages::empty()),
-            rules: storage("rules", c.rules * std::mem::size_of::<GpuRule>() as u64, wgpu::BufferUsages::empty()),
+            targets: storage(
+                "targets",
+                c.targets * std::mem::size_of::<GpuTarget>() as u64,
+                wgpu::BufferUsages::empty(),
+            ),
+            rules: storage(
+                "rules",
+                c.rules * std::mem::size_of::<GpuRule>() as u64,
+                wgpu::BufferUsages::empty(),
+            ),
             feats: storage("feats", out_bytes, wgpu::BufferUsages::COPY_SRC),
             ys: storage("ys", c.points * 4, wgpu::BufferUsages::COPY_SRC),
             staging: device.create_buffer(&wgpu::BufferDescriptor {
@@ -289,20 +329,41 @@ impl GpuContext {
         }
     }
 
-    fn make_bind_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, b: &Buffers) -> wgpu::BindGroup {
+    fn make_bind_group(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        b: &Buffers,
+    ) -> wgpu::BindGroup {
         fn e(binding: u32, buf: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-            wgpu::BindGroupEntry { binding, resource: buf.as_entire_binding() }
+            wgpu::BindGroupEntry {
+                binding,
+                resource: buf.as_entire_binding(),
+            }
         }
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("llnf bind group"),
             layout,
-            entries: &[e(0, &b.globals), e(1, &b.pixels), e(2, &b.points), e(3, &b.targets), e(4, &b.rules), e(5, &b.feats), e(6, &b.ys)],
+            entries: &[
+                e(0, &b.globals),
+                e(1, &b.pixels),
+                e(2, &b.points),
+                e(3, &b.targets),
+                e(4, &b.rules),
+                e(5, &b.feats),
+                e(6, &b.ys),
+            ],
         })
     }
 
     /// Grow the buffers (doubling) when `need` exceeds the capacity; rebinds once.
     fn ensure(&mut self, need: Caps) -> Result<()> {
-        let grow = |have: u64, want: u64| if want <= have { have } else { want.next_power_of_two().max(have * 2) };
+        let grow = |have: u64, want: u64| {
+            if want <= have {
+                have
+            } else {
+                want.next_power_of_two().max(have * 2)
+            }
+        };
         let caps = Caps {
             pixels: grow(self.caps.pixels, need.pixels),
             points: grow(self.caps.points, need.points),
@@ -339,7 +400,10 @@ impl GpuContext {
             let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0u32, 0u32);
             for p in it.points {
                 if p[0] >= f.width || p[1] >= f.height {
-                    return Err(Error::Config(format!("sample point ({}, {}) lies outside the {}x{} frame", p[0], p[1], f.width, f.height)));
+                    return Err(Error::Config(format!(
+                        "sample point ({}, {}) lies outside the {}x{} frame",
+                        p[0], p[1], f.width, f.height
+                    )));
                 }
                 x0 = x0.min(p[0].saturating_sub(d));
                 y0 = y0.min(p[1].saturating_sub(d));
@@ -352,11 +416,16 @@ impl GpuContext {
             let (cw, ch) = (x1 - x0 + 1, y1 - y0 + 1);
             let base = self.pixel_data.len() as u32;
             for y in y0..=y1 {
-                let row = &f.rgb[3 * (y as usize * f.width as usize + x0 as usize)..3 * (y as usize * f.width as usize + x1 as usize + 1)];
-                self.pixel_data.extend(row.chunks_exact(3).map(|c| c[0] as u32 | (c[1] as u32) << 8 | (c[2] as u32) << 16));
+                let row = &f.rgb[3 * (y as usize * f.width as usize + x0 as usize)
+                    ..3 * (y as usize * f.width as usize + x1 as usize + 1)];
+                self.pixel_data.extend(
+                    row.chunks_exact(3)
+                        .map(|c| c[0] as u32 | (c[1] as u32) << 8 | (c[2] as u32) << 16),
+                );
             }
             let rule_base = self.rule_data.len() as u32;
-            self.rule_data.extend(it.model.rules.iter().map(GpuRule::from_rule));
+            self.rule_data
+                .extend(it.model.rules.iter().map(GpuRule::from_rule));
             self.target_data.push(GpuTarget {
                 pixel_base: base,
                 crop_x0: x0,
@@ -374,7 +443,8 @@ impl GpuContext {
                 },
                 _pad: 0,
             });
-            self.point_data.extend(it.points.iter().map(|p| [p[0], p[1], ti as u32, 0]));
+            self.point_data
+                .extend(it.points.iter().map(|p| [p[0], p[1], ti as u32, 0]));
         }
         Ok(())
     }
@@ -383,7 +453,9 @@ impl GpuContext {
     fn run(&mut self, items: &[BatchItem], features: bool, out: &mut Vec<f32>) -> Result<()> {
         out.clear();
         if self.lost.load(Ordering::SeqCst) {
-            return Err(Error::Gpu("the GPU device was lost; rerun, or use --backend cpu".into()));
+            return Err(Error::Gpu(
+                "the GPU device was lost; rerun, or use --backend cpu".into(),
+            ));
         }
         self.pack(items)?;
         let n = self.point_data.len() as u64;
@@ -397,20 +469,46 @@ impl GpuContext {
             rules: self.rule_data.len().max(1) as u64,
         })?;
         let q = &self.queue;
-        q.write_buffer(&self.bufs.globals, 0, bytemuck::bytes_of(&GpuGlobals { n_points: n as u32, _pad: [0; 3] }));
+        q.write_buffer(
+            &self.bufs.globals,
+            0,
+            bytemuck::bytes_of(&GpuGlobals {
+                n_points: n as u32,
+                _pad: [0; 3],
+            }),
+        );
         q.write_buffer(&self.bufs.pixels, 0, bytemuck::cast_slice(&self.pixel_data));
         q.write_buffer(&self.bufs.points, 0, bytemuck::cast_slice(&self.point_data));
-        q.write_buffer(&self.bufs.targets, 0, bytemuck::cast_slice(&self.target_data));
+        q.write_buffer(
+            &self.bufs.targets,
+            0,
+            bytemuck::cast_slice(&self.target_data),
+        );
         if !self.rule_data.is_empty() {
             q.write_buffer(&self.bufs.rules, 0, bytemuck::cast_slice(&self.rule_data));
         }
         let groups = (n as u32).div_ceil(WORKGROUP);
-        let (gx, gy) = if groups <= 65535 { (groups, 1) } else { (65535, groups.div_ceil(65535)) };
-        let (pipeline, src, per) = if features { (&self.features_pipeline, &self.bufs.feats, FEAT_DIM as u64) } else { (&self.llnf_pipeline, &self.bufs.ys, 1) };
+        let (gx, gy) = if groups <= 65535 {
+            (groups, 1)
+        } else {
+            (65535, groups.div_ceil(65535))
+        };
+        let (pipeline, src, per) = if features {
+            (&self.features_pipeline, &self.bufs.feats, FEAT_DIM as u64)
+        } else {
+            (&self.llnf_pipeline, &self.bufs.ys, 1)
+        };
         let bytes = n * per * 4;
-        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("llnf frame") });
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("llnf frame"),
+            });
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("llnf"), timestamp_writes: None });
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("llnf"),
+                timestamp_writes: None,
+            });
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &self.bind_group, &[]);
             pass.dispatch_workgroups(gx, gy, 1);
@@ -423,15 +521,23 @@ impl GpuContext {
             let _ = tx.send(r);
         });
         self.device
-            .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(std::time::Duration::from_secs(30)) })
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: Some(std::time::Duration::from_secs(30)),
+            })
             .map_err(|e| gpu_err("waiting for the GPU (device lost or hung)", e))?;
         match rx.try_recv() {
             Ok(Ok(())) => {}
             Ok(Err(e)) => return Err(gpu_err("reading results back", e)),
-            Err(_) => return Err(Error::Gpu("the GPU did not finish the readback (device lost?); rerun, or use --backend cpu".into())),
+            Err(_) => return Err(Error::Gpu(
+                "the GPU did not finish the readback (device lost?); rerun, or use --backend cpu"
+                    .into(),
+            )),
         }
         {
-            let view = slice.get_mapped_range().map_err(|e| gpu_err("reading results back", e))?;
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| gpu_err("reading results back", e))?;
             out.extend_from_slice(bytemuck::cast_slice(&view));
         }
         self.bufs.staging.unmap();
@@ -460,12 +566,21 @@ pub struct GpuEvaluator {
 impl GpuEvaluator {
     /// Open a device; see [`GpuContext::new`].
     pub fn new(choice: AdapterChoice) -> Result<GpuEvaluator> {
-        Ok(GpuEvaluator { ctx: GpuContext::new(choice)?, model: Llnf::default(), scratch: Vec::new() })
+        Ok(GpuEvaluator {
+            ctx: GpuContext::new(choice)?,
+            model: Llnf::default(),
+            scratch: Vec::new(),
+        })
     }
 
-    /// The context (for resource counts and batch calls).
+    /// The context (for resource counts).
     pub fn context(&self) -> &GpuContext {
         &self.ctx
+    }
+
+    /// The context (for batch calls).
+    pub fn context_mut(&mut self) -> &mut GpuContext {
+        &mut self.ctx
     }
 }
 
@@ -478,12 +593,27 @@ impl Evaluator for GpuEvaluator {
         Some(self.ctx.adapter_name())
     }
 
-    fn features(&mut self, frame: &Frame, points: &[Point], params: &FeatureParams, out: &mut Vec<Feature>) -> Result<()> {
+    fn features(
+        &mut self,
+        frame: &Frame,
+        points: &[Point],
+        params: &FeatureParams,
+        out: &mut Vec<Feature>,
+    ) -> Result<()> {
         let empty = Llnf::default();
-        let item = BatchItem { frame, points, params: *params, model: &empty };
+        let item = BatchItem {
+            frame,
+            points,
+            params: *params,
+            model: &empty,
+        };
         self.ctx.features_batch(&[item], &mut self.scratch)?;
         out.clear();
-        out.extend(self.scratch.chunks_exact(FEAT_DIM).map(|c| std::array::from_fn(|i| c[i])));
+        out.extend(
+            self.scratch
+                .chunks_exact(FEAT_DIM)
+                .map(|c| std::array::from_fn(|i| c[i])),
+        );
         Ok(())
     }
 
@@ -492,8 +622,19 @@ impl Evaluator for GpuEvaluator {
         Ok(())
     }
 
-    fn evaluate(&mut self, frame: &Frame, points: &[Point], params: &FeatureParams, out: &mut Vec<f32>) -> Result<()> {
-        let item = BatchItem { frame, points, params: *params, model: &self.model };
+    fn evaluate(
+        &mut self,
+        frame: &Frame,
+        points: &[Point],
+        params: &FeatureParams,
+        out: &mut Vec<f32>,
+    ) -> Result<()> {
+        let item = BatchItem {
+            frame,
+            points,
+            params: *params,
+            model: &self.model,
+        };
         self.ctx.evaluate_batch(&[item], out)
     }
 

@@ -44,11 +44,23 @@ pub trait Evaluator: Send {
     /// The adapter's name, for the GPU.
     fn adapter(&self) -> Option<String>;
     /// eq. 3 at every point, into `out` (cleared first).
-    fn features(&mut self, frame: &Frame, points: &[Point], params: &FeatureParams, out: &mut Vec<Feature>) -> Result<()>;
+    fn features(
+        &mut self,
+        frame: &Frame,
+        points: &[Point],
+        params: &FeatureParams,
+        out: &mut Vec<Feature>,
+    ) -> Result<()>;
     /// Use this model for the following `evaluate` calls.
     fn set_model(&mut self, model: &Llnf) -> Result<()>;
     /// eq. 3 then eq. 7–9 at every point, into `out` (cleared first).
-    fn evaluate(&mut self, frame: &Frame, points: &[Point], params: &FeatureParams, out: &mut Vec<f32>) -> Result<()>;
+    fn evaluate(
+        &mut self,
+        frame: &Frame,
+        points: &[Point],
+        params: &FeatureParams,
+        out: &mut Vec<f32>,
+    ) -> Result<()>;
     /// GPU only: how many buffers, bind groups and pipelines were ever created.
     fn resource_creations(&self) -> Option<usize> {
         None
@@ -64,7 +76,10 @@ pub fn create(backend: Backend, quiet: bool) -> Result<Box<dyn Evaluator>> {
         Backend::Auto => match gpu::GpuEvaluator::new(gpu::AdapterChoice::HardwareOnly) {
             Ok(g) => {
                 if !quiet {
-                    eprintln!("llnf-track: backend auto: using GPU adapter {}", g.adapter().unwrap_or_default());
+                    eprintln!(
+                        "llnf-track: backend auto: using GPU adapter {}",
+                        g.adapter().unwrap_or_default()
+                    );
                 }
                 Ok(Box::new(g))
             }

@@ -12,7 +12,7 @@
 use crate::features::{FEAT_DIM, Feature};
 
 /// Weights and options of eq. 6. A weight of `None` means "the count-normalised default".
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct FitnessWeights {
     /// Weight of the compactness term; default `1/N`.
     pub w1: Option<f32>,
@@ -22,12 +22,6 @@ pub struct FitnessWeights {
     pub w3: Option<f32>,
     /// Count the separation term over non-empty clusters only.
     pub separation_nonempty: bool,
-}
-
-impl Default for FitnessWeights {
-    fn default() -> Self {
-        FitnessWeights { w1: None, w2: None, w3: None, separation_nonempty: false }
-    }
 }
 
 /// The three terms of eq. 6 before weighting.
@@ -84,7 +78,13 @@ pub struct Scratch {
 }
 
 /// The unweighted terms of eq. 6 for `centres`.
-pub fn terms(feats: &[Feature], labels: &[f32], centres: &[Feature], sep_nonempty: bool, s: &mut Scratch) -> FitnessTerms {
+pub fn terms(
+    feats: &[Feature],
+    labels: &[f32],
+    centres: &[Feature],
+    sep_nonempty: bool,
+    s: &mut Scratch,
+) -> FitnessTerms {
     let r = centres.len();
     s.count.clear();
     s.count.resize(r, 0);
@@ -120,11 +120,23 @@ pub fn terms(feats: &[Feature], labels: &[f32], centres: &[Feature], sep_nonempt
         }
     }
     let nonempty = s.count.iter().filter(|&&c| c > 0).count();
-    FitnessTerms { compactness, separation, label_variance, pairs, nonempty }
+    FitnessTerms {
+        compactness,
+        separation,
+        label_variance,
+        pairs,
+        nonempty,
+    }
 }
 
 /// eq. 6 for `centres` (lower is better).
-pub fn fitness(feats: &[Feature], labels: &[f32], centres: &[Feature], w: &FitnessWeights, s: &mut Scratch) -> f32 {
+pub fn fitness(
+    feats: &[Feature],
+    labels: &[f32],
+    centres: &[Feature],
+    w: &FitnessWeights,
+    s: &mut Scratch,
+) -> f32 {
     let t = terms(feats, labels, centres, w.separation_nonempty, s);
     let r = centres.len().max(1) as f32;
     let w1 = w.w1.unwrap_or(1.0 / feats.len().max(1) as f32);
@@ -159,7 +171,12 @@ mod tests {
         // default weights: w1 = 1/3, w2 = 1/1, w3 = 1/2
         let fit = fitness(&feats, &labels, &c, &FitnessWeights::default(), &mut s);
         assert!((fit - (1.0 / 3.0 - 10.0 + 0.125)).abs() < 1e-6);
-        let w = FitnessWeights { w1: Some(1.0), w2: Some(0.0), w3: Some(0.0), separation_nonempty: false };
+        let w = FitnessWeights {
+            w1: Some(1.0),
+            w2: Some(0.0),
+            w3: Some(0.0),
+            separation_nonempty: false,
+        };
         assert_eq!(fitness(&feats, &labels, &c, &w, &mut s), 1.0);
     }
 

@@ -31,7 +31,14 @@ pub struct Ga {
 
 impl Default for Ga {
     fn default() -> Self {
-        Ga { population: 30, generations: 20, crossover_rate: 0.9, mutation_rate: 0.05, mutation_sigma: 0.05, tournament: 3 }
+        Ga {
+            population: 30,
+            generations: 20,
+            crossover_rate: 0.9,
+            mutation_rate: 0.05,
+            mutation_sigma: 0.05,
+            tournament: 3,
+        }
     }
 }
 
@@ -115,9 +122,18 @@ mod tests {
     #[test]
     fn ga_is_elitist_and_beats_random_start() {
         let mut rng = Rng::seed_from_u64(5);
-        let feats: Vec<Feature> = (0..300).map(|i| [(i % 3) as f32 * 0.4 + rng.random_range(0.0..0.05); FEAT_DIM]).collect();
-        let labels: Vec<f32> = (0..300).map(|i| if i % 3 == 0 { 1.0 } else { 0.0 }).collect();
-        let data = ClusterData { feats: &feats, labels: &labels, r: 3, weights: FitnessWeights::default() };
+        let feats: Vec<Feature> = (0..300)
+            .map(|i| [(i % 3) as f32 * 0.4 + rng.random_range(0.0..0.05); FEAT_DIM])
+            .collect();
+        let labels: Vec<f32> = (0..300)
+            .map(|i| if i % 3 == 0 { 1.0 } else { 0.0 })
+            .collect();
+        let data = ClusterData {
+            feats: &feats,
+            labels: &labels,
+            r: 3,
+            weights: FitnessWeights::default(),
+        };
         let mut s = Scratch::default();
         let mut r0 = Rng::seed_from_u64(5);
         let start = random_centres(&feats, 3, &mut r0);

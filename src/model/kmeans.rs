@@ -82,7 +82,11 @@ impl Clusterer for KMeans {
                     let far = feats
                         .iter()
                         .enumerate()
-                        .max_by(|a, b| nearest(a.1, &centres).1.total_cmp(&nearest(b.1, &centres).1))
+                        .max_by(|a, b| {
+                            nearest(a.1, &centres)
+                                .1
+                                .total_cmp(&nearest(b.1, &centres).1)
+                        })
                         .map(|(i, _)| i)
                         .unwrap_or(0);
                     centres[j] = feats[far];
@@ -102,9 +106,16 @@ mod tests {
     #[test]
     fn kmeans_finds_three_blobs() {
         let mut rng = Rng::seed_from_u64(9);
-        let feats: Vec<Feature> = (0..300).map(|i| [(i % 3) as f32 * 0.4 + rng.random_range(0.0..0.02); FEAT_DIM]).collect();
+        let feats: Vec<Feature> = (0..300)
+            .map(|i| [(i % 3) as f32 * 0.4 + rng.random_range(0.0..0.02); FEAT_DIM])
+            .collect();
         let labels = vec![0.0; 300];
-        let data = ClusterData { feats: &feats, labels: &labels, r: 3, weights: FitnessWeights::default() };
+        let data = ClusterData {
+            feats: &feats,
+            labels: &labels,
+            r: 3,
+            weights: FitnessWeights::default(),
+        };
         let mut c = KMeans::default().cluster(&data, &mut rng);
         c.sort_by(|a, b| a[0].total_cmp(&b[0]));
         for (j, cj) in c.iter().enumerate() {

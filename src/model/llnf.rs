@@ -126,7 +126,12 @@ impl Llnf {
                 inv_var[d] = 1.0 / (s * s);
             }
             let a0 = m.iter().map(|&i| labels[i]).sum::<f32>() / m.len() as f32;
-            rules.push(Rule { centre: c, inv_var, a: [0.0; FEAT_DIM], a0 });
+            rules.push(Rule {
+                centre: c,
+                inv_var,
+                a: [0.0; FEAT_DIM],
+                a0,
+            });
         }
         let mut model = Llnf { rules };
         if consequents == Consequents::Linear {
@@ -238,7 +243,12 @@ mod tests {
     use super::*;
 
     fn rule(c: f32, var: f32, a0: f32) -> Rule {
-        Rule { centre: [c; FEAT_DIM], inv_var: [1.0 / var; FEAT_DIM], a: [0.0; FEAT_DIM], a0 }
+        Rule {
+            centre: [c; FEAT_DIM],
+            inv_var: [1.0 / var; FEAT_DIM],
+            a: [0.0; FEAT_DIM],
+            a0,
+        }
     }
 
     /// eq. 8–9 by hand: two rules at 0 and 1 (var 1), labels 0 and 1, x = 0.25 in every
@@ -246,7 +256,9 @@ mod tests {
     /// y = e^−3.375 / (e^−0.375 + e^−3.375) = 1 / (1 + e^3).
     #[test]
     fn eq9_by_hand() {
-        let m = Llnf { rules: vec![rule(0.0, 1.0, 0.0), rule(1.0, 1.0, 1.0)] };
+        let m = Llnf {
+            rules: vec![rule(0.0, 1.0, 0.0), rule(1.0, 1.0, 1.0)],
+        };
         let y = m.eval(&[0.25; FEAT_DIM]);
         let want = 1.0 / (1.0 + 3.0f32.exp());
         assert!((y - want).abs() < 1e-6, "{y} vs {want}");
@@ -266,12 +278,16 @@ mod tests {
 
     #[test]
     fn guards_far_point_and_empty_model() {
-        let m = Llnf { rules: vec![rule(0.0, 1e-4, 1.0)] };
+        let m = Llnf {
+            rules: vec![rule(0.0, 1e-4, 1.0)],
+        };
         // q = 6 · 1 / 1e-4 = 60000 > Q_FAR: background, not NaN
         assert_eq!(m.eval(&[1.0; FEAT_DIM]), 0.0);
         assert_eq!(Llnf::default().eval(&[0.0; FEAT_DIM]), 0.0);
         // far from both, but one is nearer: without the q_min shift this would be 0/0
-        let m2 = Llnf { rules: vec![rule(0.0, 0.01, 1.0), rule(0.2, 0.01, 0.0)] };
+        let m2 = Llnf {
+            rules: vec![rule(0.0, 0.01, 1.0), rule(0.2, 0.01, 0.0)],
+        };
         let y = m2.eval(&[0.07; FEAT_DIM]);
         assert!(y.is_finite() && y > 0.5);
     }
@@ -280,30 +296,57 @@ mod tests {
     fn from_clusters_sigma_and_labels() {
         // cluster 0: features 0.1, 0.3 (centre 0.2, max dev 0.1) labels 1, 1
         // cluster 1: features 0.8, 0.9, 1.0 (centre 0.9) labels 0, 0, 1; cluster 2 empty
-        let feats: Vec<Feature> = [0.1, 0.3, 0.8, 0.9, 1.0].iter().map(|&v| [v; FEAT_DIM]).collect();
+        let feats: Vec<Feature> = [0.1, 0.3, 0.8, 0.9, 1.0]
+            .iter()
+            .map(|&v| [v; FEAT_DIM])
+            .collect();
         let labels = [1.0, 1.0, 0.0, 0.0, 1.0];
         let centres = [[0.2; FEAT_DIM], [0.9; FEAT_DIM], [0.5; FEAT_DIM]];
         let assign = [0, 0, 1, 1, 1];
-        let m = Llnf::from_clusters(&feats, &labels, &centres, &assign, SigmaMode::Max, 0.01, Consequents::Constant);
+        let m = Llnf::from_clusters(
+            &feats,
+            &labels,
+            &centres,
+            &assign,
+            SigmaMode::Max,
+            0.01,
+            Consequents::Constant,
+        );
         assert_eq!(m.rules.len(), 2, "empty cluster gives no rule");
         assert!((m.rules[0].a0 - 1.0).abs() < 1e-6);
         assert!((m.rules[1].a0 - 1.0 / 3.0).abs() < 1e-6);
-        assert!((m.rules[0].inv_var[0] - 100.0).abs() < 1e-2, "{:?}", m.rules[0].inv_var);
+        assert!(
+            (m.rules[0].inv_var[0] - 100.0).abs() < 1e-2,
+            "{:?}",
+            m.rules[0].inv_var
+        );
         // floor: a one-point cluster has zero spread → floored to sigma_floor
-        let m1 = Llnf::from_clusters(&feats[..1], &labels[..1], &[[0.1; FEAT_DIM]], &[0], SigmaMode::Max, 0.05, Consequents::Constant);
+        let m1 = Llnf::from_clusters(
+            &feats[..1],
+            &labels[..1],
+            &[[0.1; FEAT_DIM]],
+            &[0],
+            SigmaMode::Max,
+            0.05,
+            Consequents::Constant,
+        );
         assert!((m1.rules[0].inv_var[0] - 400.0).abs() < 1e-2);
     }
 
     #[test]
     fn weighted_least_squares_fits_a_line() {
         // one rule, labels y = 0.5 · x0 + 0.1 exactly
-        let feats: Vec<Feature> = (0..50).map(|i| {
-            let mut f = [0.3; FEAT_DIM];
-            f[0] = i as f32 / 50.0;
-            f
-        }).collect();
+        let feats: Vec<Feature> = (0..50)
+            .map(|i| {
+                let mut f = [0.3; FEAT_DIM];
+                f[0] = i as f32 / 50.0;
+                f
+            })
+            .collect();
         let labels: Vec<f32> = feats.iter().map(|f| 0.5 * f[0] + 0.1).collect();
-        let mut m = Llnf { rules: vec![rule(0.5, 1.0, 0.0)] };
+        let mut m = Llnf {
+            rules: vec![rule(0.5, 1.0, 0.0)],
+        };
         m.fit_linear_consequents(&feats, &labels, 1e-6);
         for (f, y) in feats.iter().zip(&labels) {
             assert!((m.eval(f) - y).abs() < 1e-3);

@@ -58,10 +58,15 @@ impl std::fmt::Display for ClustererKind {
 
 /// `r` distinct random samples' features: the usual starting point of every clusterer.
 pub(crate) fn random_centres(feats: &[Feature], r: usize, rng: &mut Rng) -> Vec<Feature> {
-    (0..r).map(|_| feats[rng.random_range(0..feats.len())]).collect()
+    (0..r)
+        .map(|_| feats[rng.random_range(0..feats.len())])
+        .collect()
 }
 
 /// The nearest-centre assignment of every sample.
 pub fn assign(feats: &[Feature], centres: &[Feature]) -> Vec<usize> {
-    feats.iter().map(|x| fitness::nearest(x, centres).0).collect()
+    feats
+        .iter()
+        .map(|x| fitness::nearest(x, centres).0)
+        .collect()
 }

@@ -34,7 +34,14 @@ pub struct Pso {
 
 impl Default for Pso {
     fn default() -> Self {
-        Pso { particles: 30, iterations: 20, c1: 1.5, c2: 1.5, inertia: None, v_max: 0.2 }
+        Pso {
+            particles: 30,
+            iterations: 20,
+            c1: 1.5,
+            c2: 1.5,
+            inertia: None,
+            v_max: 0.2,
+        }
     }
 }
 
@@ -45,11 +52,19 @@ impl Clusterer for Pso {
 
     fn cluster(&self, data: &ClusterData, rng: &mut Rng) -> Vec<Feature> {
         let mut s = Scratch::default();
-        let fit = |c: &[Feature], s: &mut Scratch| fitness::fitness(data.feats, data.labels, c, &data.weights, s);
+        let fit = |c: &[Feature], s: &mut Scratch| {
+            fitness::fitness(data.feats, data.labels, c, &data.weights, s)
+        };
         let n = self.particles.max(1);
-        let mut x: Vec<Vec<Feature>> = (0..n).map(|_| random_centres(data.feats, data.r, rng)).collect();
+        let mut x: Vec<Vec<Feature>> = (0..n)
+            .map(|_| random_centres(data.feats, data.r, rng))
+            .collect();
         let mut v: Vec<Vec<Feature>> = (0..n)
-            .map(|_| (0..data.r).map(|_| std::array::from_fn(|_| rng.random_range(-0.05..0.05))).collect())
+            .map(|_| {
+                (0..data.r)
+                    .map(|_| std::array::from_fn(|_| rng.random_range(-0.05..0.05)))
+                    .collect()
+            })
             .collect();
         let mut pbest = x.clone();
         let mut pbest_f: Vec<f32> = x.iter().map(|c| fit(c, &mut s)).collect();
@@ -85,7 +100,11 @@ impl Clusterer for Pso {
 }
 
 fn best_of(p: &[Vec<Feature>], f: &[f32]) -> (Vec<Feature>, f32) {
-    let (i, &fb) = f.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).expect("at least one particle");
+    let (i, &fb) = f
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .expect("at least one particle");
     (p[i].clone(), fb)
 }
 
@@ -103,10 +122,17 @@ mod tests {
         let mut labels = Vec::new();
         for i in 0..400 {
             let base = if i % 2 == 0 { 0.2 } else { 0.8 };
-            feats.push(std::array::from_fn(|_| base + rng.random_range(-0.05..0.05)));
+            feats.push(std::array::from_fn(|_| {
+                base + rng.random_range(-0.05..0.05)
+            }));
             labels.push((i % 2) as f32);
         }
-        let data = ClusterData { feats: &feats, labels: &labels, r: 2, weights: FitnessWeights::default() };
+        let data = ClusterData {
+            feats: &feats,
+            labels: &labels,
+            r: 2,
+            weights: FitnessWeights::default(),
+        };
         let c = Pso::default().cluster(&data, &mut rng);
         let mut s = Scratch::default();
         let t = terms(&feats, &labels, &c, false, &mut s);

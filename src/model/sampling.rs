@@ -39,7 +39,14 @@ fn uniform_in(r: &BBox, rng: &mut Rng) -> Point {
 }
 
 /// Draw `n` samples for the box `b` on a `width × height` frame and label them (eq. 4).
-pub fn initial_samples(width: u32, height: u32, b: &BBox, n: usize, mode: SamplingMode, rng: &mut Rng) -> (Vec<Point>, Vec<f32>) {
+pub fn initial_samples(
+    width: u32,
+    height: u32,
+    b: &BBox,
+    n: usize,
+    mode: SamplingMode,
+    rng: &mut Rng,
+) -> (Vec<Point>, Vec<f32>) {
     let frame = BBox::new(0.0, 0.0, width as f32, height as f32);
     let inner = b.clip_to(width, height);
     let mut pts = Vec::with_capacity(n);
@@ -49,7 +56,10 @@ pub fn initial_samples(width: u32, height: u32, b: &BBox, n: usize, mode: Sampli
             let ctx = b.scaled(factor).clip_to(width, height);
             pts.extend((0..n).map(|_| uniform_in(&ctx, rng)));
         }
-        SamplingMode::Balanced { factor, inside: share } => {
+        SamplingMode::Balanced {
+            factor,
+            inside: share,
+        } => {
             let ctx = b.scaled(factor).clip_to(width, height);
             let n_in = ((n as f32) * share).round() as usize;
             pts.extend((0..n_in).map(|_| uniform_in(&inner, rng)));
@@ -68,7 +78,10 @@ pub fn initial_samples(width: u32, height: u32, b: &BBox, n: usize, mode: Sampli
             }
         }
     }
-    let labels = pts.iter().map(|&p| if inside(b, p) { 1.0 } else { 0.0 }).collect();
+    let labels = pts
+        .iter()
+        .map(|&p| if inside(b, p) { 1.0 } else { 0.0 })
+        .collect();
     (pts, labels)
 }
 
@@ -89,10 +102,33 @@ mod tests {
             assert!(pt[0] < 200 && pt[1] < 100);
         }
         let frac = l.iter().sum::<f32>() / 5000.0;
-        assert!((frac - 0.01).abs() < 0.006, "whole-frame inside share {frac}");
-        let (_, lb) = initial_samples(200, 100, &b, 5000, SamplingMode::Balanced { factor: 3.0, inside: 0.5 }, &mut rng);
+        assert!(
+            (frac - 0.01).abs() < 0.006,
+            "whole-frame inside share {frac}"
+        );
+        let (_, lb) = initial_samples(
+            200,
+            100,
+            &b,
+            5000,
+            SamplingMode::Balanced {
+                factor: 3.0,
+                inside: 0.5,
+            },
+            &mut rng,
+        );
         assert!((lb.iter().sum::<f32>() / 5000.0 - 0.5).abs() < 1e-3);
-        let (pc, _) = initial_samples(200, 100, &b, 1000, SamplingMode::Context { factor: 2.0 }, &mut rng);
-        assert!(pc.iter().all(|p| p[0] >= 30 && p[0] < 70 && p[1] >= 25 && p[1] < 45));
+        let (pc, _) = initial_samples(
+            200,
+            100,
+            &b,
+            1000,
+            SamplingMode::Context { factor: 2.0 },
+            &mut rng,
+        );
+        assert!(
+            pc.iter()
+                .all(|p| p[0] >= 30 && p[0] < 70 && p[1] >= 25 && p[1] < 45)
+        );
     }
 }

@@ -1,0 +1,362 @@
+//! The command line: the main job, the outputs other tools read, and every bad input
+//! giving a one-line error that names the file, line or flag, with a non-zero exit code.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_llnf-track"));
+    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The error line (the last line starting with "llnf-track: error").
+fn error_line(o: &Output) -> String {
+    stderr(o)
+        .lines()
+        .rfind(|l| l.starts_with("llnf-track: error"))
+        .unwrap_or_default()
+        .to_string()
+}
+
+/// A small OTB sequence written from the synthetic generator (12 frames).
+fn write_seq(dir: &Path, frames: usize) -> PathBuf {
+    let s = llnf_track::eval::synth::generate("smooth", 1).unwrap();
+    let seq = dir.join("seq");
+    std::fs::create_dir_all(seq.join("img")).unwrap();
+    let mut gt = String::new();
+    for i in 0..frames {
+        s.frames[i]
+            .save(&seq.join("img").join(format!("{:04}.png", i + 1)))
+            .unwrap();
+        gt += &llnf_track::eval::formats::format_box(&s.groundtruth[i].unwrap());
+        gt += "\n";
+    }
+    std::fs::write(seq.join("groundtruth_rect.txt"), gt).unwrap();
+    seq
+}
+
+#[test]
+fn track_writes_boxes_scores_and_stats() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 12);
+    let out = d.path().join("res.txt");
+    let stats = d.path().join("stats.json");
+    let o = run(&[
+        "track",
+        seq.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let boxes = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(boxes.lines().count(), 12);
+    let first_gt = std::fs::read_to_string(seq.join("groundtruth_rect.txt")).unwrap();
+    assert_eq!(
+        boxes.lines().next(),
+        first_gt.lines().next(),
+        "first line is the init box"
+    );
+    let scores = std::fs::read_to_string(d.path().join("res.scores.csv")).unwrap();
+    assert_eq!(scores.lines().count(), 13);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    for k in [
+        "frames",
+        "backend",
+        "adapter",
+        "init_ms",
+        "tracker_fps",
+        "decode_fps",
+        "e2e_fps",
+    ] {
+        assert!(v.get(k).is_some(), "--stats lacks {k}: {v}");
+    }
+    assert_eq!(v["frames"], 12);
+    assert_eq!(v["backend"], "cpu");
+    assert!(v["adapter"].is_null());
+    // stdout when no --output; --init overrides and works without ground truth
+    std::fs::remove_file(seq.join("groundtruth_rect.txt")).unwrap();
+    let o = run(&[
+        "track",
+        seq.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "-q",
+        "--init",
+        "150,90,30,40",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(text.lines().count(), 12);
+    assert_eq!(text.lines().next(), Some("150,90,30,40"));
+}
+
+#[test]
+fn demo_runs_the_embedded_default() {
+    let o = run(&["demo", "--scenario", "smooth", "--backend", "cpu", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("smooth") && text.contains("mean"), "{text}");
+}
+
+fn assert_error(o: &Output, code: i32, needle: &str) {
+    assert_eq!(o.status.code(), Some(code), "{}", stderr(o));
+    let line = error_line(o);
+    assert!(
+        line.contains(needle),
+        "error line {line:?} should name {needle:?}; stderr: {}",
+        stderr(o)
+    );
+    assert!(!stderr(o).contains("panicked"), "{}", stderr(o));
+}
+
+#[test]
+fn missing_empty_and_frameless_folders() {
+    let d = tempfile::tempdir().unwrap();
+    let missing = d.path().join("nope");
+    assert_error(
+        &run(&["track", missing.to_str().unwrap(), "--backend", "cpu"]),
+        1,
+        "nope",
+    );
+    let empty = d.path().join("empty");
+    std::fs::create_dir_all(empty.join("img")).unwrap();
+    assert_error(
+        &run(&["track", empty.to_str().unwrap(), "--backend", "cpu"]),
+        1,
+        "no frames",
+    );
+    std::fs::write(empty.join("img/readme.txt"), "x").unwrap();
+    assert_error(
+        &run(&["track", empty.to_str().unwrap(), "--backend", "cpu"]),
+        1,
+        "img",
+    );
+}
+
+#[test]
+fn annotation_and_init_box_errors() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 3);
+    let s = seq.to_str().unwrap();
+    std::fs::write(
+        seq.join("groundtruth_rect.txt"),
+        "150,90,30,40\n151,91,x,40\n",
+    )
+    .unwrap();
+    assert_error(
+        &run(&["track", s, "--backend", "cpu"]),
+        1,
+        "groundtruth_rect.txt:2",
+    );
+    std::fs::remove_file(seq.join("groundtruth_rect.txt")).unwrap();
+    assert_error(&run(&["track", s, "--backend", "cpu"]), 1, "--init");
+    assert_error(
+        &run(&["track", s, "--backend", "cpu", "--init", "1,2,0,5"]),
+        1,
+        "--init",
+    );
+    assert_error(
+        &run(&["track", s, "--backend", "cpu", "--init", "1,2,-3,5"]),
+        1,
+        "--init",
+    );
+    assert_error(
+        &run(&["track", s, "--backend", "cpu", "--init", "NaN,2,3,5"]),
+        1,
+        "--init",
+    );
+    assert_error(
+        &run(&["track", s, "--backend", "cpu", "--init", "1,2,3"]),
+        1,
+        "--init",
+    );
+    assert_error(
+        &run(&["track", s, "--backend", "cpu", "--init", "900,900,20,20"]),
+        1,
+        "outside",
+    );
+    // partly outside: clipped and tracked
+    let o = run(&[
+        "track",
+        s,
+        "--backend",
+        "cpu",
+        "-q",
+        "--init",
+        "-10,-10,40,40",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // usage errors: exit code 2
+    assert_eq!(
+        run(&["track", s, "--backend", "tpu"]).status.code(),
+        Some(2)
+    );
+    assert_error(
+        &run(&[
+            "track",
+            s,
+            "--backend",
+            "cpu",
+            "--init",
+            "150,90,30,40",
+            "--set",
+            "threshold=7",
+        ]),
+        1,
+        "threshold",
+    );
+}
+
+#[test]
+fn corrupt_and_mis_sized_frames() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 6);
+    let s = seq.to_str().unwrap();
+    let out = d.path().join("r.txt");
+    // a corrupt frame mid-sequence: warning naming it, box held, all lines written, exit 1
+    std::fs::write(seq.join("img/0003.png"), b"not a png").unwrap();
+    // a frame of another size: the same
+    llnf_track::Frame::from_rgb(10, 10, vec![0; 300])
+        .unwrap()
+        .save(&seq.join("img/0005.png"))
+        .unwrap();
+    let o = run(&[
+        "track",
+        s,
+        "--backend",
+        "cpu",
+        "-q",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("0003.png") && e.contains("0005.png") && e.contains("10x10"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 6);
+    // --strict stops at the first one
+    assert_error(
+        &run(&[
+            "track",
+            s,
+            "--backend",
+            "cpu",
+            "--strict",
+            "-o",
+            out.to_str().unwrap(),
+        ]),
+        1,
+        "0003.png",
+    );
+    // a corrupt first frame is an error
+    std::fs::write(seq.join("img/0001.png"), b"garbage").unwrap();
+    assert_error(&run(&["track", s, "--backend", "cpu"]), 1, "0001.png");
+}
+
+#[test]
+fn unwritable_output_path() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 2);
+    let bad = d.path().join("no/such/dir/out.txt");
+    assert_error(
+        &run(&[
+            "track",
+            seq.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "-o",
+            bad.to_str().unwrap(),
+        ]),
+        1,
+        "out.txt",
+    );
+}
+
+#[test]
+fn eval_json_keys_and_bad_sequence_in_a_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let root = d.path().join("set");
+    std::fs::create_dir_all(&root).unwrap();
+    write_seq(&root, 5);
+    let bad = root.join("broken");
+    std::fs::create_dir_all(bad.join("img")).unwrap();
+    std::fs::write(bad.join("img/0001.jpg"), b"zz").unwrap();
+    std::fs::write(bad.join("groundtruth_rect.txt"), "1,1,5,5\n").unwrap();
+    let json = d.path().join("e.json");
+    let o = run(&[
+        "eval",
+        root.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "-q",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "one bad sequence: non-zero at the end"
+    );
+    assert!(stderr(&o).contains("0001.jpg"), "{}", stderr(&o));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let s = &v["sequences"][0];
+    for k in [
+        "name",
+        "frames",
+        "mean_iou",
+        "auc",
+        "precision_20px",
+        "failures",
+        "tracker_fps",
+        "e2e_fps",
+    ] {
+        assert!(s.get(k).is_some(), "sequence entry lacks {k}: {s}");
+    }
+    assert_eq!(s["name"], "seq");
+    assert!(v["mean"].get("mean_iou").is_some());
+}
+
+#[test]
+fn gpu_backend_without_adapter_is_a_clear_error() {
+    // an adapter name that matches nothing: the same path as "no GPU"
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 2);
+    let o = bin()
+        .args(["track", seq.to_str().unwrap(), "--backend", "gpu"])
+        .env("WGPU_ADAPTER_NAME", "no-such-adapter-xyz")
+        .output()
+        .unwrap();
+    assert_error(&o, 1, "GPU");
+    // auto falls back to the CPU and says so
+    let o = bin()
+        .args([
+            "track",
+            seq.to_str().unwrap(),
+            "--backend",
+            "auto",
+            "-o",
+            d.path().join("a.txt").to_str().unwrap(),
+        ])
+        .env("WGPU_ADAPTER_NAME", "no-such-adapter-xyz")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("using the CPU"), "{}", stderr(&o));
+}

@@ -1,0 +1,259 @@
+//! CPU vs GPU on the same inputs. Tolerances: features within 1e-5 (hue compared on the
+//! circle, since 0 ≡ 1), LLNF outputs within 1e-4; whole sequences: boxes within 1 px
+//! (max) and 0.25 px (mean). Without an adapter these print SKIP; with
+//! `LLNF_REQUIRE_GPU=1` (CI) they fail instead.
+
+mod common;
+
+use llnf_track::eval::runner::{FrameSource, RunOptions, run};
+use llnf_track::eval::synth;
+use llnf_track::evaluator::Evaluator;
+use llnf_track::evaluator::cpu::CpuEvaluator;
+use llnf_track::evaluator::gpu::BatchItem;
+use llnf_track::features::{FEAT_DIM, FeatureParams, HueMode};
+use llnf_track::frame::Frame;
+use llnf_track::model::llnf::{Llnf, Rule};
+use llnf_track::{BBox, Backend, Rng, TrackerConfig};
+use rand::{Rng as _, SeedableRng};
+
+fn random_frame(w: u32, h: u32, rng: &mut Rng) -> Frame {
+    Frame::from_rgb(w, h, (0..w * h * 3).map(|_| rng.random::<u8>()).collect()).unwrap()
+}
+
+fn random_model(rules: usize, rng: &mut Rng) -> Llnf {
+    Llnf {
+        rules: (0..rules)
+            .map(|_| Rule {
+                centre: std::array::from_fn(|_| rng.random()),
+                inv_var: std::array::from_fn(|_| 1.0 / rng.random_range(0.05f32..0.5).powi(2)),
+                a: std::array::from_fn(|_| rng.random_range(-0.2..0.2)),
+                a0: rng.random(),
+            })
+            .collect(),
+    }
+}
+
+fn hue_diff(a: f32, b: f32) -> f32 {
+    let d = (a - b).abs();
+    d.min(1.0 - d)
+}
+
+fn check_features(cpu: &[[f32; FEAT_DIM]], gpu: &[[f32; FEAT_DIM]], tol: f32) {
+    assert_eq!(cpu.len(), gpu.len());
+    for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+        for k in 0..FEAT_DIM {
+            let d = if k == 3 {
+                hue_diff(c[k], g[k])
+            } else {
+                (c[k] - g[k]).abs()
+            };
+            assert!(
+                d <= tol,
+                "first difference at point {i}, feature {k}: cpu {c:?} gpu {g:?} (tolerance {tol})"
+            );
+        }
+    }
+}
+
+fn check_outputs(cpu: &[f32], gpu: &[f32], tol: f32) {
+    assert_eq!(cpu.len(), gpu.len());
+    for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+        assert!(
+            (c - g).abs() <= tol,
+            "first difference at point {i}: cpu {c} gpu {g} (tolerance {tol})"
+        );
+    }
+}
+
+/// Tiny hand-made frames, odd sizes, every pixel as a sample (borders included), counts
+/// that are not multiples of the workgroup size, both hue modes, several radii.
+#[test]
+fn features_and_llnf_match_on_small_and_odd_frames() {
+    let Some(mut gpu) = common::gpu("features_and_llnf_match_on_small_and_odd_frames") else {
+        return;
+    };
+    let mut cpu = CpuEvaluator::default();
+    let mut rng = Rng::seed_from_u64(7);
+    for &(w, h) in &[(1u32, 1u32), (3, 2), (7, 5), (33, 17), (65, 3), (101, 63)] {
+        let frame = random_frame(w, h, &mut rng);
+        let points: Vec<[u32; 2]> = (0..h).flat_map(|y| (0..w).map(move |x| [x, y])).collect();
+        for hue in [HueMode::Plain, HueMode::Circular] {
+            for radius in [0u32, 1, 2, 4] {
+                let p = FeatureParams { radius, hue };
+                let (mut fc, mut fg) = (Vec::new(), Vec::new());
+                cpu.features(&frame, &points, &p, &mut fc).unwrap();
+                gpu.features(&frame, &points, &p, &mut fg).unwrap();
+                check_features(&fc, &fg, 1e-5);
+                let model = random_model(1 + (w as usize % 9), &mut rng);
+                cpu.set_model(&model).unwrap();
+                gpu.set_model(&model).unwrap();
+                let (mut yc, mut yg) = (Vec::new(), Vec::new());
+                cpu.evaluate(&frame, &points, &p, &mut yc).unwrap();
+                gpu.evaluate(&frame, &points, &p, &mut yg).unwrap();
+                check_outputs(&yc, &yg, 1e-4);
+            }
+        }
+    }
+}
+
+/// Seeded random frames, random points (1000, 4097, 20000), random models.
+#[test]
+fn llnf_matches_on_random_frames_and_models() {
+    let Some(mut gpu) = common::gpu("llnf_matches_on_random_frames_and_models") else {
+        return;
+    };
+    let mut cpu = CpuEvaluator::default();
+    let mut rng = Rng::seed_from_u64(8);
+    for &n in &[1000usize, 4097, 20000] {
+        let frame = random_frame(320, 240, &mut rng);
+        let points: Vec<[u32; 2]> = (0..n)
+            .map(|_| [rng.random_range(0..320), rng.random_range(0..240)])
+            .collect();
+        let model = random_model(10, &mut rng);
+        cpu.set_model(&model).unwrap();
+        gpu.set_model(&model).unwrap();
+        let p = FeatureParams::default();
+        let (mut yc, mut yg) = (Vec::new(), Vec::new());
+        cpu.evaluate(&frame, &points, &p, &mut yc).unwrap();
+        gpu.evaluate(&frame, &points, &p, &mut yg).unwrap();
+        check_outputs(&yc, &yg, 1e-4);
+        assert!(
+            yc.iter().any(|&y| y > 0.01),
+            "a model that outputs 0 everywhere tests nothing"
+        );
+    }
+}
+
+/// A batch of targets with their own frames, points and models equals each evaluated alone.
+#[test]
+fn batch_equals_single_targets() {
+    let Some(mut gpu) = common::gpu("batch_equals_single_targets") else {
+        return;
+    };
+    let mut rng = Rng::seed_from_u64(9);
+    let frames: Vec<Frame> = (0..5)
+        .map(|i| random_frame(50 + i * 13, 40 + i * 7, &mut rng))
+        .collect();
+    let models: Vec<Llnf> = (0..5).map(|i| random_model(3 + i, &mut rng)).collect();
+    let points: Vec<Vec<[u32; 2]>> = frames
+        .iter()
+        .map(|f| {
+            (0..(100 + f.width as usize))
+                .map(|_| [rng.random_range(0..f.width), rng.random_range(0..f.height)])
+                .collect()
+        })
+        .collect();
+    let p = FeatureParams::default();
+    let items: Vec<BatchItem> = (0..5)
+        .map(|i| BatchItem {
+            frame: &frames[i],
+            points: &points[i],
+            params: p,
+            model: &models[i],
+        })
+        .collect();
+    let mut batch = Vec::new();
+    gpu.context_mut()
+        .evaluate_batch(&items, &mut batch)
+        .unwrap();
+    let mut want = Vec::new();
+    for i in 0..5 {
+        let mut cpu = CpuEvaluator::default();
+        cpu.set_model(&models[i]).unwrap();
+        let mut y = Vec::new();
+        cpu.evaluate(&frames[i], &points[i], &p, &mut y).unwrap();
+        want.extend(y);
+    }
+    check_outputs(&want, &batch, 1e-4);
+}
+
+/// After the first frame no buffer, bind group or pipeline is created.
+#[test]
+fn no_gpu_resources_created_after_the_first_frame() {
+    let Some(gpu) = common::gpu("no_gpu_resources_created_after_the_first_frame") else {
+        return;
+    };
+    let seq = synth::generate("smooth", 3).unwrap();
+    let mut t =
+        llnf_track::Tracker::with_evaluator(TrackerConfig::default(), Box::new(gpu)).unwrap();
+    t.init(&seq.frames[0], seq.groundtruth[0].unwrap()).unwrap();
+    t.update(&seq.frames[1]).unwrap();
+    let after_first = t.resource_creations().unwrap();
+    for f in &seq.frames[2..] {
+        t.update(f).unwrap();
+    }
+    assert_eq!(
+        t.resource_creations().unwrap(),
+        after_first,
+        "GPU resources were created after the first frame"
+    );
+}
+
+fn boxes(backend: Backend, frames: &[Frame], init: BBox, cfg: &TrackerConfig) -> Vec<BBox> {
+    let opts = RunOptions {
+        backend,
+        strict: true,
+        quiet: true,
+    };
+    run(cfg, init, FrameSource::memory(frames), opts, |_| {})
+        .unwrap()
+        .boxes()
+}
+
+fn check_boxes(cpu: &[BBox], gpu: &[BBox]) {
+    let mut max = 0f32;
+    let mut sum = 0f32;
+    for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+        let d = (c.x - g.x)
+            .abs()
+            .max((c.y - g.y).abs())
+            .max((c.w - g.w).abs())
+            .max((c.h - g.h).abs());
+        assert!(
+            d <= 1.0,
+            "frame {i}: cpu {c} gpu {g} differ by {d} px (max 1)"
+        );
+        max = max.max(d);
+        sum += d;
+    }
+    let mean = sum / cpu.len() as f32;
+    assert!(mean <= 0.25, "mean box difference {mean} px (max 0.25)");
+    eprintln!("whole-sequence parity: max {max} px, mean {mean} px");
+}
+
+#[test]
+fn whole_sequence_parity_synthetic() {
+    if common::gpu("whole_sequence_parity_synthetic").is_none() {
+        return;
+    }
+    for name in ["smooth", "distractor"] {
+        let seq = synth::generate(name, 1).unwrap();
+        let cfg = TrackerConfig {
+            seed: 1,
+            ..TrackerConfig::default()
+        };
+        let init = seq.groundtruth[0].unwrap();
+        check_boxes(
+            &boxes(Backend::Cpu, &seq.frames, init, &cfg),
+            &boxes(Backend::Gpu, &seq.frames, init, &cfg),
+        );
+    }
+}
+
+#[test]
+fn whole_sequence_parity_crossing() {
+    if common::gpu("whole_sequence_parity_crossing").is_none() {
+        return;
+    }
+    let Some(dir) = common::crossing("whole_sequence_parity_crossing") else {
+        return;
+    };
+    let seq = llnf_track::eval::formats::open_otb(&dir).unwrap();
+    let frames: Vec<Frame> = seq.frames.iter().map(|p| Frame::load(p).unwrap()).collect();
+    let cfg = TrackerConfig::default();
+    let init = seq.groundtruth[0].unwrap();
+    check_boxes(
+        &boxes(Backend::Cpu, &frames, init, &cfg),
+        &boxes(Backend::Gpu, &frames, init, &cfg),
+    );
+}

@@ -1,0 +1,225 @@
+//! End-to-end tracking on the synthetic scenarios and on the real Crossing sequence, with
+//! mean-IoU floors a few points under what was measured (README, "Results"), and
+//! determinism. CPU backend (the GPU gives the same boxes: see parity.rs).
+
+mod common;
+
+use llnf_track::eval::metrics::{Scores, score};
+use llnf_track::eval::runner::{FrameSource, RunOptions, RunResult, run};
+use llnf_track::eval::synth;
+use llnf_track::frame::Frame;
+use llnf_track::{BBox, Backend, Preset, Tracker, TrackerConfig};
+
+fn track(cfg: &TrackerConfig, frames: &[Frame], init: BBox) -> RunResult {
+    let opts = RunOptions {
+        backend: Backend::Cpu,
+        strict: true,
+        quiet: true,
+    };
+    run(cfg, init, FrameSource::memory(frames), opts, |_| {}).unwrap()
+}
+
+fn synth_score(name: &str, cfg: &TrackerConfig) -> (Scores, RunResult) {
+    let s = synth::generate(name, 1).unwrap();
+    let r = track(cfg, &s.frames, s.groundtruth[0].unwrap());
+    (score(&s.groundtruth, &r.reported(), &r.boxes()), r)
+}
+
+fn default_cfg() -> TrackerConfig {
+    TrackerConfig {
+        seed: 1,
+        ..TrackerConfig::default()
+    }
+}
+
+fn assert_floor(name: &str, floor: f64) {
+    let (s, _) = synth_score(name, &default_cfg());
+    eprintln!(
+        "{name}: mean IoU {:.1} % (floor {floor})",
+        100.0 * s.mean_iou
+    );
+    assert!(
+        100.0 * s.mean_iou >= floor,
+        "{name}: mean IoU {:.1} % below the floor {floor} %",
+        100.0 * s.mean_iou
+    );
+}
+
+#[test]
+fn smooth_motion() {
+    assert_floor("smooth", 82.0);
+}
+
+#[test]
+fn fast_motion() {
+    assert_floor("fast", 79.0);
+}
+
+#[test]
+fn scale_change() {
+    assert_floor("scale", 75.0);
+}
+
+#[test]
+fn similar_coloured_distractor() {
+    assert_floor("distractor", 80.0);
+}
+
+/// Full occlusion: the target is reported lost while hidden and found again afterwards.
+#[test]
+fn full_occlusion_and_reappearance() {
+    let s = synth::generate("occlusion", 1).unwrap();
+    let r = track(&default_cfg(), &s.frames, s.groundtruth[0].unwrap());
+    let sc = score(&s.groundtruth, &r.reported(), &r.boxes());
+    eprintln!("occlusion: mean IoU {:.1} %", 100.0 * sc.mean_iou);
+    assert!(
+        100.0 * sc.mean_iou >= OCCLUSION_FLOOR,
+        "occlusion: mean IoU {:.1} %",
+        100.0 * sc.mean_iou
+    );
+    let hidden: Vec<usize> = (0..s.groundtruth.len())
+        .filter(|&i| s.groundtruth[i].is_none())
+        .collect();
+    let lost_while_hidden = hidden.iter().filter(|&&i| !r.tracks[i].found).count();
+    assert!(
+        lost_while_hidden * 2 >= hidden.len(),
+        "lost on only {lost_while_hidden} of {} hidden frames",
+        hidden.len()
+    );
+}
+
+const OCCLUSION_FLOOR: f64 = 68.0;
+
+/// The paper preset, as written: it runs; the whole-frame sample share inside the box is
+/// tiny (DESIGN.md §1b), which is why it scores low.
+#[test]
+fn paper_preset_runs_and_scores_as_measured() {
+    let cfg = TrackerConfig {
+        seed: 1,
+        ..TrackerConfig::preset(Preset::Paper)
+    };
+    let (s, r) = synth_score("smooth", &cfg);
+    eprintln!("paper preset, smooth: mean IoU {:.1} %", 100.0 * s.mean_iou);
+    assert!(100.0 * s.mean_iou >= 30.0, "{}", s.mean_iou);
+    assert_eq!(r.tracks.len(), 80);
+    let seq = synth::generate("smooth", 1).unwrap();
+    let mut t = Tracker::new(cfg).unwrap();
+    t.init(&seq.frames[0], seq.groundtruth[0].unwrap()).unwrap();
+    assert!(
+        t.init_info().inside_share < 0.05,
+        "{}",
+        t.init_info().inside_share
+    );
+}
+
+/// Every clusterer behind the same interface tracks the smooth sequence.
+#[test]
+fn every_clusterer_tracks() {
+    use llnf_track::model::ClustererKind;
+    for (c, floor) in [
+        (ClustererKind::Pso, 79.0),
+        (ClustererKind::Ga, 82.0),
+        (ClustererKind::Kmeans, 82.0),
+    ] {
+        let cfg = TrackerConfig {
+            clusterer: c,
+            ..default_cfg()
+        };
+        let (s, _) = synth_score("smooth", &cfg);
+        eprintln!("{c}: {:.1} %", 100.0 * s.mean_iou);
+        assert!(
+            100.0 * s.mean_iou >= floor,
+            "{c}: {:.1} %",
+            100.0 * s.mean_iou
+        );
+    }
+}
+
+#[test]
+fn same_seed_same_boxes_other_seed_other_model() {
+    for preset in [Preset::Paper, Preset::Default] {
+        let cfg = TrackerConfig {
+            seed: 5,
+            ..TrackerConfig::preset(preset)
+        };
+        let (_, a) = synth_score("pan", &cfg);
+        let (_, b) = synth_score("pan", &cfg);
+        assert_eq!(a.boxes(), b.boxes(), "{preset}: same seed, other boxes");
+        let s = synth::generate("pan", 1).unwrap();
+        let model = |seed| {
+            let mut t = Tracker::new(TrackerConfig {
+                seed,
+                ..cfg.clone()
+            })
+            .unwrap();
+            t.init(&s.frames[0], s.groundtruth[0].unwrap()).unwrap();
+            t.model().clone()
+        };
+        assert_eq!(model(5), model(5));
+        assert_ne!(
+            model(5),
+            model(6),
+            "{preset}: the seed must drive the random draws"
+        );
+    }
+}
+
+#[test]
+fn box_partly_outside_is_clipped_and_tracked() {
+    let s = synth::generate("smooth", 1).unwrap();
+    let g = s.groundtruth[0].unwrap();
+    let mut t = Tracker::new(default_cfg()).unwrap();
+    // a box that sticks out of the frame on the left/top: clipped, no error
+    t.init(
+        &s.frames[0],
+        BBox::new(-10.0, -10.0, g.x + g.w + 10.0, g.y + g.h + 10.0),
+    )
+    .unwrap();
+    t.update(&s.frames[1]).unwrap();
+    let mut t = Tracker::new(default_cfg()).unwrap();
+    assert!(
+        t.init(&s.frames[0], BBox::new(400.0, 10.0, 20.0, 20.0))
+            .is_err()
+    );
+    assert!(
+        t.init(&s.frames[0], BBox::new(10.0, 10.0, 0.0, 20.0))
+            .is_err()
+    );
+    assert!(
+        t.init(&s.frames[0], BBox::new(10.0, 10.0, f32::NAN, 20.0))
+            .is_err()
+    );
+    let mut u = Tracker::new(default_cfg()).unwrap();
+    assert!(matches!(
+        u.update(&s.frames[0]),
+        Err(llnf_track::Error::NotInitialised)
+    ));
+}
+
+#[test]
+fn real_sequence_crossing() {
+    let Some(dir) = common::crossing("real_sequence_crossing") else {
+        return;
+    };
+    let seq = llnf_track::eval::formats::open_otb(&dir).unwrap();
+    let frames: Vec<Frame> = seq.frames.iter().map(|p| Frame::load(p).unwrap()).collect();
+    let r = track(
+        &TrackerConfig::default(),
+        &frames,
+        seq.groundtruth[0].unwrap(),
+    );
+    let s = score(&seq.groundtruth, &r.reported(), &r.boxes());
+    eprintln!(
+        "Crossing: mean IoU {:.1} %, AUC {:.3}, P@20 {:.3}",
+        100.0 * s.mean_iou,
+        s.auc,
+        s.precision_20px
+    );
+    assert!(
+        100.0 * s.mean_iou >= CROSSING_FLOOR,
+        "Crossing mean IoU {:.1} %",
+        100.0 * s.mean_iou
+    );
+}
+
+const CROSSING_FLOOR: f64 = 36.0;
