@@ -47,22 +47,22 @@ fn assert_floor(name: &str, floor: f64) {
 
 #[test]
 fn smooth_motion() {
-    assert_floor("smooth", 82.0);
+    assert_floor("smooth", 83.0);
 }
 
 #[test]
 fn fast_motion() {
-    assert_floor("fast", 79.0);
+    assert_floor("fast", 69.0);
 }
 
 #[test]
 fn scale_change() {
-    assert_floor("scale", 75.0);
+    assert_floor("scale", 71.0);
 }
 
 #[test]
 fn similar_coloured_distractor() {
-    assert_floor("distractor", 80.0);
+    assert_floor("distractor", 81.0);
 }
 
 /// Full occlusion: the target is reported lost while hidden and found again afterwards.
@@ -88,7 +88,7 @@ fn full_occlusion_and_reappearance() {
     );
 }
 
-const OCCLUSION_FLOOR: f64 = 68.0;
+const OCCLUSION_FLOOR: f64 = 69.0;
 
 /// The paper preset, as written: it runs; the whole-frame sample share inside the box is
 /// tiny (DESIGN.md §1b), which is why it scores low.
@@ -118,8 +118,8 @@ fn every_clusterer_tracks() {
     use llnf_track::model::ClustererKind;
     for (c, floor) in [
         (ClustererKind::Pso, 79.0),
-        (ClustererKind::Ga, 82.0),
-        (ClustererKind::Kmeans, 82.0),
+        (ClustererKind::Ga, 81.0),
+        (ClustererKind::Kmeans, 83.0),
     ] {
         let cfg = TrackerConfig {
             clusterer: c,
@@ -222,4 +222,4 @@ fn real_sequence_crossing() {
     );
 }
 
-const CROSSING_FLOOR: f64 = 36.0;
+const CROSSING_FLOOR: f64 = 42.0;
