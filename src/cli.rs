@@ -136,7 +136,14 @@ pub struct EvalArgs {
     /// Write our boxes as DIR/<sequence>.txt (OTB format) and DIR/<sequence>.scores.csv.
     #[arg(long)]
     pub results: Option<PathBuf>,
-    /// Sequences tracked in parallel (default: the number of cores).
+    /// On a GPU, do not run the sequences in lockstep GPU batches (one dispatch per frame
+    /// step for all of them); run them one by one instead.
+    #[arg(long)]
+    pub no_batch: bool,
+    /// Sequences per GPU batch.
+    #[arg(long, default_value_t = 64)]
+    pub batch_size: usize,
+    /// Sequences tracked in parallel on the CPU (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Quiet: no progress, no backend notes.

@@ -3,10 +3,13 @@
 use crate::cli::{Cli, Command, DemoArgs, EvalArgs, SynthArgs, TrackArgs, apply_sets, parse_init};
 use anyhow::{Context, Result, bail};
 use llnf_track::config::TrackerConfig;
+use llnf_track::eval::batch::{BatchJob, run_batch};
 use llnf_track::eval::formats::{Sequence, format_box, open_otb};
 use llnf_track::eval::metrics::{Scores, score};
 use llnf_track::eval::runner::{FrameSource, RunOptions, RunResult, run as run_seq};
 use llnf_track::eval::synth::{self, SCENARIOS};
+use llnf_track::evaluator::Backend;
+use llnf_track::evaluator::gpu::{AdapterChoice, GpuContext};
 use llnf_track::frame::Frame;
 use llnf_track::geometry::BBox;
 use serde_json::json;
@@ -400,52 +403,110 @@ fn eval(a: EvalArgs) -> Result<i32> {
                 .unwrap_or(1)
         })
         .max(1);
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<JobResult>> = Mutex::new(Vec::new());
     let tty = std::io::stderr().is_terminal() && !a.quiet;
-    std::thread::scope(|sc| {
-        for _ in 0..threads.min(jobs.len()) {
-            sc.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(&(v, d)) = jobs.get(k) else { break };
-                    let (seed, seq) = &data[d];
-                    let mut cfg = variants[v].cfg.clone();
-                    cfg.seed = *seed;
-                    let gt = seq.groundtruth();
-                    let init = gt[0].expect("checked");
-                    let opts = RunOptions {
-                        backend: a.backend,
-                        strict: false,
-                        quiet: true,
-                    };
-                    let src = match seq.as_ref() {
-                        Data::Disk(s) => FrameSource::disk(s.frames.clone(), 8),
-                        Data::Memory(_, f, _) => FrameSource::memory(f),
-                    };
-                    let r = run_seq(&cfg, init, src, opts, |_| {})
-                        .map_err(|e| format!("{}: {e}", seq.name()));
-                    let r = r.map(|res| {
-                        let s = score(gt, &res.reported(), &res.boxes());
+    // the GPU batch path: all runs in lockstep, one dispatch per frame step
+    let gpu_ctx = if a.no_batch || jobs.len() < 2 {
+        None
+    } else {
+        match a.backend {
+            Backend::Cpu => None,
+            Backend::Gpu => Some(GpuContext::new(AdapterChoice::Any)?),
+            Backend::Auto => GpuContext::new(AdapterChoice::HardwareOnly).ok(),
+        }
+    };
+    let results: Vec<JobResult> = match gpu_ctx {
+        Some(mut ctx) => {
+            if !a.quiet {
+                eprintln!(
+                    "llnf-track: eval: {} runs in GPU batches of up to {} on {}",
+                    jobs.len(),
+                    a.batch_size,
+                    ctx.adapter_name()
+                );
+            }
+            let mut all = Vec::new();
+            for chunk in jobs.chunks(a.batch_size.max(1)) {
+                let batch: Vec<BatchJob> = chunk
+                    .iter()
+                    .map(|&(v, d)| {
+                        let (seed, seq) = &data[d];
+                        let mut cfg = variants[v].cfg.clone();
+                        cfg.seed = *seed;
+                        let source = match seq.as_ref() {
+                            Data::Disk(s) => FrameSource::disk(s.frames.clone(), 2),
+                            Data::Memory(_, f, _) => FrameSource::memory(f),
+                        };
+                        BatchJob {
+                            cfg,
+                            init: seq.groundtruth()[0].expect("checked"),
+                            source,
+                        }
+                    })
+                    .collect();
+                let res = run_batch(batch, &mut ctx, |_| {})?;
+                for (&(v, d), r) in chunk.iter().zip(res) {
+                    let seq = &data[d].1;
+                    let r = r.map_err(|e| format!("{}: {e}", seq.name())).map(|res| {
+                        let s = score(seq.groundtruth(), &res.reported(), &res.boxes());
                         (res, s)
                     });
-                    let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                    if tty {
-                        eprint!("\reval: {n}/{} runs", jobs.len());
-                    }
-                    results
-                        .lock()
-                        .expect("no panics while held")
-                        .push((v, d, r));
+                    all.push((v, d, r));
+                }
+                if tty {
+                    eprint!("\reval: {}/{} runs", all.len(), jobs.len());
+                }
+            }
+            all
+        }
+        None => {
+            let next = AtomicUsize::new(0);
+            let done = AtomicUsize::new(0);
+            let results: Mutex<Vec<JobResult>> = Mutex::new(Vec::new());
+            std::thread::scope(|sc| {
+                for _ in 0..threads.min(jobs.len()) {
+                    sc.spawn(|| {
+                        loop {
+                            let k = next.fetch_add(1, Ordering::SeqCst);
+                            let Some(&(v, d)) = jobs.get(k) else { break };
+                            let (seed, seq) = &data[d];
+                            let mut cfg = variants[v].cfg.clone();
+                            cfg.seed = *seed;
+                            let gt = seq.groundtruth();
+                            let init = gt[0].expect("checked");
+                            let opts = RunOptions {
+                                backend: a.backend,
+                                strict: false,
+                                quiet: true,
+                            };
+                            let src = match seq.as_ref() {
+                                Data::Disk(s) => FrameSource::disk(s.frames.clone(), 8),
+                                Data::Memory(_, f, _) => FrameSource::memory(f),
+                            };
+                            let r = run_seq(&cfg, init, src, opts, |_| {})
+                                .map_err(|e| format!("{}: {e}", seq.name()));
+                            let r = r.map(|res| {
+                                let s = score(gt, &res.reported(), &res.boxes());
+                                (res, s)
+                            });
+                            let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                            if tty {
+                                eprint!("\reval: {n}/{} runs", jobs.len());
+                            }
+                            results
+                                .lock()
+                                .expect("no panics while held")
+                                .push((v, d, r));
+                        }
+                    });
                 }
             });
+            if tty {
+                eprintln!();
+            }
+            results.into_inner().expect("threads joined")
         }
-    });
-    if tty {
-        eprintln!();
-    }
-    let mut results = results.into_inner().expect("threads joined");
+    };
+    let mut results = results;
     results.sort_by_key(|r| (r.0, r.1));
     // report
     let mut seq_json = Vec::new();

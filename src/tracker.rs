@@ -184,6 +184,8 @@ pub struct Tracker {
     ys: Vec<f32>,
     grid: Grid,
     info: InitInfo,
+    /// The predicted box between `prepare` and `finish`.
+    pending: Option<BBox>,
 }
 
 impl Tracker {
@@ -211,12 +213,18 @@ impl Tracker {
             ys: Vec::new(),
             grid: Grid::default(),
             info: InitInfo::default(),
+            pending: None,
         })
     }
 
     /// The configuration.
     pub fn config(&self) -> &TrackerConfig {
         &self.cfg
+    }
+
+    /// The sample points of the last `prepare` (or `update`).
+    pub fn points(&self) -> &[Point] {
+        &self.points
     }
 
     /// The learnt model (after `init`).
@@ -353,8 +361,24 @@ impl Tracker {
         }
     }
 
-    /// Track the target into the next frame.
+    /// Track the target into the next frame: [`prepare`](Self::prepare), the evaluator,
+    /// [`finish`](Self::finish).
     pub fn update(&mut self, frame: &Frame) -> Result<Track> {
+        self.prepare(frame)?;
+        let mut ys = std::mem::take(&mut self.ys);
+        let r = self
+            .eval
+            .evaluate(frame, &self.points, &self.cfg.features, &mut ys);
+        let t = r.and_then(|_| self.finish(&ys));
+        self.ys = ys;
+        t
+    }
+
+    /// First half of `update`: predict the box, lay out the sample points of this frame in
+    /// the search region, and return them. Evaluate them (features + LLNF with
+    /// [`model`](Self::model)), e.g. many trackers in one GPU batch, then call
+    /// [`finish`](Self::finish) with the outputs.
+    pub fn prepare(&mut self, frame: &Frame) -> Result<&[Point]> {
         let Some(swarm) = self.swarm.as_mut() else {
             return Err(Error::NotInitialised);
         };
@@ -368,11 +392,46 @@ impl Tracker {
         // position from the swarm, size from the last estimate
         let pred = BBox::from_center(predicted.cx(), predicted.cy(), self.bbox.w, self.bbox.h);
         let region = self.search_region(&pred);
-        let (estimate, score, found) = match self.cfg.estimator {
-            Estimator::Centroid => self.estimate_centroid(frame, &region)?,
-            Estimator::Search => self.estimate_search(frame, &region, &pred)?,
+        match self.cfg.estimator {
+            Estimator::Centroid => {
+                let m = self.cfg.frame_samples;
+                self.points.clear();
+                let (x0, y0) = (region.x.floor() as u32, region.y.floor() as u32);
+                let x1 = ((region.x + region.w).ceil() as u32).clamp(x0 + 1, self.width);
+                let y1 = ((region.y + region.h).ceil() as u32).clamp(y0 + 1, self.height);
+                for _ in 0..m {
+                    self.points
+                        .push([self.rng.random_range(x0..x1), self.rng.random_range(y0..y1)]);
+                }
+            }
+            Estimator::Search => self
+                .grid
+                .build(&region, self.cfg.frame_samples, &mut self.points),
+        }
+        self.pending = Some(pred);
+        Ok(&self.points)
+    }
+
+    /// Second half of `update`: the LLNF outputs at the points `prepare` returned → box,
+    /// confidence, found/lost; the swarm learns the observation.
+    pub fn finish(&mut self, ys: &[f32]) -> Result<Track> {
+        let Some(pred) = self.pending.take() else {
+            return Err(Error::Config(
+                "finish() without a prepare() before it".into(),
+            ));
         };
-        let swarm = self.swarm.as_mut().expect("initialised above");
+        if ys.len() != self.points.len() {
+            return Err(Error::Config(format!(
+                "finish(): {} outputs for {} points",
+                ys.len(),
+                self.points.len()
+            )));
+        }
+        let (estimate, score, found) = match self.cfg.estimator {
+            Estimator::Centroid => self.estimate_centroid(ys),
+            Estimator::Search => self.estimate_search(ys, &pred),
+        };
+        let swarm = self.swarm.as_mut().expect("prepare checked it");
         if found {
             self.bbox = estimate;
             self.lost_frames = 0;
@@ -390,20 +449,10 @@ impl Tracker {
         })
     }
 
-    fn estimate_centroid(&mut self, frame: &Frame, region: &BBox) -> Result<(BBox, f32, bool)> {
-        let m = self.cfg.frame_samples;
-        self.points.clear();
-        let (x0, y0) = (region.x.floor() as u32, region.y.floor() as u32);
-        let x1 = ((region.x + region.w).ceil() as u32).clamp(x0 + 1, self.width);
-        let y1 = ((region.y + region.h).ceil() as u32).clamp(y0 + 1, self.height);
-        for _ in 0..m {
-            self.points
-                .push([self.rng.random_range(x0..x1), self.rng.random_range(y0..y1)]);
-        }
-        self.eval
-            .evaluate(frame, &self.points, &self.cfg.features, &mut self.ys)?;
+    fn estimate_centroid(&self, ys: &[f32]) -> (BBox, f32, bool) {
+        let m = self.points.len().max(1);
         let (mut n, mut sx, mut sy, mut sxx, mut syy) = (0usize, 0f64, 0f64, 0f64, 0f64);
-        for (p, &y) in self.points.iter().zip(&self.ys) {
+        for (p, &y) in self.points.iter().zip(ys) {
             if y > self.cfg.threshold {
                 let (px, py) = (p[0] as f64 + 0.5, p[1] as f64 + 0.5);
                 n += 1;
@@ -415,7 +464,7 @@ impl Tracker {
         }
         let score = n as f32 / m as f32;
         if n < self.cfg.min_object_samples {
-            return Ok((self.bbox, score, false));
+            return (self.bbox, score, false);
         }
         let nf = n as f64;
         let (mx, my) = (sx / nf, sy / nf);
@@ -427,20 +476,12 @@ impl Tracker {
         let h = (12f32.sqrt() * sdy)
             .clamp(0.5 * self.bbox.h, 2.0 * self.bbox.h)
             .max(1.0);
-        Ok((BBox::from_center(mx as f32, my as f32, w, h), score, true))
+        (BBox::from_center(mx as f32, my as f32, w, h), score, true)
     }
 
-    fn estimate_search(
-        &mut self,
-        frame: &Frame,
-        region: &BBox,
-        pred: &BBox,
-    ) -> Result<(BBox, f32, bool)> {
+    fn estimate_search(&mut self, ys: &[f32], pred: &BBox) -> (BBox, f32, bool) {
+        self.grid.integrate(ys);
         let cfg = &self.cfg;
-        self.grid.build(region, cfg.frame_samples, &mut self.points);
-        self.eval
-            .evaluate(frame, &self.points, &cfg.features, &mut self.ys)?;
-        self.grid.integrate(&self.ys);
         let lost = self.lost_frames > 0;
         let sigma = cfg.motion_sigma * (pred.w * pred.h).sqrt().max(1.0);
         let inv2s2 = if lost {
@@ -475,6 +516,6 @@ impl Tracker {
         };
         let found = contrast > 0.0 && contrast >= ratio * self.init_score;
         let b = b.keep_center_inside(self.width, self.height);
-        Ok((b, contrast, found))
+        (b, contrast, found)
     }
 }

@@ -257,3 +257,37 @@ fn whole_sequence_parity_crossing() {
         &boxes(Backend::Gpu, &frames, init, &cfg),
     );
 }
+
+/// Several sequences in lockstep GPU batches give each sequence's CPU boxes.
+#[test]
+fn lockstep_batch_matches_cpu_runs() {
+    let Some(mut gpu) = common::gpu("lockstep_batch_matches_cpu_runs") else {
+        return;
+    };
+    use llnf_track::eval::batch::{BatchJob, run_batch};
+    let seqs: Vec<_> = ["smooth", "fast", "scale"]
+        .iter()
+        .map(|n| synth::generate(n, 2).unwrap())
+        .collect();
+    let cfg = TrackerConfig {
+        seed: 2,
+        ..TrackerConfig::default()
+    };
+    let jobs: Vec<BatchJob> = seqs
+        .iter()
+        .map(|s| BatchJob {
+            cfg: cfg.clone(),
+            init: s.groundtruth[0].unwrap(),
+            source: FrameSource::memory(&s.frames),
+        })
+        .collect();
+    let res = run_batch(jobs, gpu.context_mut(), |_| {}).unwrap();
+    for (s, r) in seqs.iter().zip(res) {
+        let r = r.unwrap();
+        assert_eq!(r.tracks.len(), s.frames.len());
+        check_boxes(
+            &boxes(Backend::Cpu, &s.frames, s.groundtruth[0].unwrap(), &cfg),
+            &r.boxes(),
+        );
+    }
+}

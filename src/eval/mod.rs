@@ -1,5 +1,6 @@
 //! Evaluation: metrics (DESIGN.md §3), dataset formats, the synthetic sequence generator.
 
+pub mod batch;
 pub mod formats;
 pub mod metrics;
 pub mod runner;

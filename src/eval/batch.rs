@@ -1,0 +1,185 @@
+//! Many sequences through one GPU in lockstep: every frame step, each tracker lays out its
+//! points ([`Tracker::prepare`]), all of them go to the GPU in **one dispatch**
+//! ([`GpuContext::evaluate_batch`]), and each tracker finishes its frame
+//! ([`Tracker::finish`]). This is what makes offline processing of many videos fast on a
+//! GPU: one submit and one readback per step instead of one per sequence.
+//!
+//! `init` (5000 samples, clustering) runs on the CPU evaluator of each tracker.
+
+use crate::TrackerConfig;
+use crate::error::{Error, Result};
+use crate::eval::runner::{FrameSource, RunResult};
+use crate::evaluator::cpu::CpuEvaluator;
+use crate::evaluator::gpu::{BatchItem, GpuContext};
+use crate::frame::Frame;
+use crate::geometry::BBox;
+use crate::tracker::{Track, Tracker};
+use std::time::Instant;
+
+/// One sequence of a batch.
+pub struct BatchJob<'a> {
+    pub cfg: TrackerConfig,
+    pub init: BBox,
+    pub source: FrameSource<'a>,
+}
+
+struct Live<'a> {
+    tracker: Tracker,
+    source: FrameSource<'a>,
+    res: RunResult,
+    size: (u32, u32),
+    frame: Option<Frame>,
+    done: bool,
+}
+
+/// Track every job to its end through `ctx`. The outer `Result` is a GPU failure; each
+/// job's own failure (e.g. an unreadable first frame) is its inner `Err`.
+pub fn run_batch<'a>(
+    jobs: Vec<BatchJob<'a>>,
+    ctx: &mut GpuContext,
+    mut progress: impl FnMut(usize),
+) -> Result<Vec<Result<RunResult>>> {
+    let wall = Instant::now();
+    let adapter = ctx.adapter_name();
+    let mut live: Vec<Option<Live<'a>>> = Vec::with_capacity(jobs.len());
+    let mut out: Vec<Option<Result<RunResult>>> = Vec::with_capacity(jobs.len());
+    for mut job in jobs {
+        let started = (|| -> Result<Live<'a>> {
+            let mut tracker =
+                Tracker::with_evaluator(job.cfg.clone(), Box::new(CpuEvaluator::default()))?;
+            let first = job
+                .source
+                .next_frame()
+                .ok_or_else(|| Error::Config("the sequence has no frames".into()))?;
+            let f0 = first.frame?;
+            let t = Instant::now();
+            tracker.init(&f0, job.init)?;
+            let mut res = RunResult {
+                backend: "gpu".into(),
+                adapter: Some(adapter.clone()),
+                ..Default::default()
+            };
+            res.init_ms = t.elapsed().as_secs_f64() * 1e3;
+            res.decode_secs = first.decode_secs;
+            res.rules = tracker.model().rules.len();
+            res.tracks.push(Track {
+                bbox: job.init.clip_to(f0.width, f0.height),
+                found: true,
+                score: tracker.init_info().init_score,
+            });
+            Ok(Live {
+                tracker,
+                source: job.source,
+                res,
+                size: (f0.width, f0.height),
+                frame: None,
+                done: false,
+            })
+        })();
+        match started {
+            Ok(l) => {
+                live.push(Some(l));
+                out.push(None);
+            }
+            Err(e) => {
+                live.push(None);
+                out.push(Some(Err(e)));
+            }
+        }
+    }
+    let mut ys = Vec::new();
+    let mut steps = 0usize;
+    loop {
+        // decode and prepare every live tracker
+        let mut active = Vec::new();
+        for (i, l) in live.iter_mut().enumerate() {
+            let Some(l) = l.as_mut().filter(|l| !l.done) else {
+                continue;
+            };
+            let Some(d) = l.source.next_frame() else {
+                l.done = true;
+                continue;
+            };
+            l.res.decode_secs += d.decode_secs;
+            let frame = d.frame.and_then(|f| {
+                if (f.width, f.height) != l.size {
+                    Err(Error::FrameSize {
+                        path: d.path.clone(),
+                        got_w: f.width,
+                        got_h: f.height,
+                        want_w: l.size.0,
+                        want_h: l.size.1,
+                    })
+                } else {
+                    Ok(f)
+                }
+            });
+            match frame {
+                Ok(f) => {
+                    l.tracker.prepare(&f)?;
+                    l.frame = Some(f);
+                    active.push(i);
+                }
+                Err(e) => {
+                    eprintln!("llnf-track: warning: {e}; holding the last box for this frame");
+                    l.res.bad_frames.push(e.to_string());
+                    let last = *l.res.tracks.last().expect("frame 0 is there");
+                    l.res.tracks.push(Track {
+                        found: false,
+                        ..last
+                    });
+                }
+            }
+        }
+        if active.is_empty() {
+            if live.iter().all(|l| l.as_ref().is_none_or(|l| l.done)) {
+                break;
+            }
+            continue;
+        }
+        let t = Instant::now();
+        let items: Vec<BatchItem> = active
+            .iter()
+            .map(|&i| {
+                let l = live[i].as_ref().expect("active");
+                BatchItem {
+                    frame: l.frame.as_ref().expect("prepared"),
+                    points: l.tracker.points(),
+                    params: l.tracker.config().features,
+                    model: l.tracker.model(),
+                }
+            })
+            .collect();
+        ctx.evaluate_batch(&items, &mut ys)?;
+        drop(items);
+        let mut off = 0;
+        let share = t.elapsed().as_secs_f64() / active.len() as f64;
+        for &i in &active {
+            let l = live[i].as_mut().expect("active");
+            let n = l.tracker.points().len();
+            let t1 = Instant::now();
+            let tr = l.tracker.finish(&ys[off..off + n])?;
+            off += n;
+            l.res.update_secs += share + t1.elapsed().as_secs_f64();
+            l.res.tracks.push(tr);
+            l.frame = None;
+        }
+        steps += 1;
+        progress(steps);
+    }
+    let wall = wall.elapsed().as_secs_f64();
+    Ok(live
+        .into_iter()
+        .zip(out)
+        .map(|(l, o)| match (l, o) {
+            (_, Some(e)) => e,
+            (Some(mut l), None) => {
+                l.res.wall_secs = wall;
+                Ok(l.res)
+            }
+            (None, None) => Err(Error::Config(
+                "internal: job neither started nor failed".into(),
+            )),
+        })
+        .collect())
+}
