@@ -5,6 +5,8 @@
 // evaluated as exp(−(q_r − q_min)) so it never underflows; y = 0 when q_min > Q_FAR.
 
 const Q_FAR: f32 = 60.0; // keep in sync with llnf::Q_FAR
+const Q_SKIP: f32 = 40.0; // keep in sync with llnf::Q_SKIP
+const MAX_RULES: u32 = 64u; // keep in sync with llnf::MAX_RULES
 
 fn mahalanobis(x: array<f32, 6>, r: Rule) -> f32 {
     let c = array<f32, 6>(r.c_lo.x, r.c_lo.y, r.c_lo.z, r.c_lo.w, r.c_hi.x, r.c_hi.y);
@@ -21,18 +23,24 @@ fn llnf_eval(x: array<f32, 6>, t: Target) -> f32 {
     if (t.n_rules == 0u) {
         return 0.0;
     }
+    let n = min(t.n_rules, MAX_RULES);
+    var q: array<f32, 64>;
     var q_min = 3.4e38;
-    for (var k = 0u; k < t.n_rules; k = k + 1u) {
-        q_min = min(q_min, mahalanobis(x, rules[t.rule_base + k]));
+    for (var k = 0u; k < n; k = k + 1u) {
+        q[k] = mahalanobis(x, rules[t.rule_base + k]);
+        q_min = min(q_min, q[k]);
     }
     if (q_min > Q_FAR) {
         return 0.0;
     }
     var num = 0.0;
     var den = 0.0;
-    for (var k = 0u; k < t.n_rules; k = k + 1u) {
+    for (var k = 0u; k < n; k = k + 1u) {
+        if (q[k] - q_min > Q_SKIP) {
+            continue;
+        }
         let r = rules[t.rule_base + k];
-        let w = exp(-(mahalanobis(x, r) - q_min));
+        let w = exp(-(q[k] - q_min));
         let a = array<f32, 6>(r.a_lo.x, r.a_lo.y, r.a_lo.z, r.a_lo.w, r.a_hi.x, r.a_hi.y);
         var av = r.a_hi.z;
         for (var i = 0u; i < 6u; i = i + 1u) {

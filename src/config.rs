@@ -124,6 +124,12 @@ pub struct TrackerConfig {
     pub lost_ratio: f32,
     /// While lost, found again only above this share of the first frame's confidence (0..1).
     pub reacquire_ratio: f32,
+    /// Cautious model refresh: at most every this many frames (0 = never; paper: never).
+    pub refresh_interval: usize,
+    /// Refresh: share of the sample pool replaced by samples of the current frame (0..1).
+    pub refresh_share: f32,
+    /// Refresh only on frames whose confidence is at least this share of the first frame's.
+    pub refresh_min_ratio: f32,
     /// Centroid estimator: lost with fewer object samples than this (≥ 1).
     pub min_object_samples: usize,
     /// eq. 10–11 swarm.
@@ -173,6 +179,9 @@ impl TrackerConfig {
             motion_sigma: 1.0,
             lost_ratio: 0.0,
             reacquire_ratio: 0.0,
+            refresh_interval: 0,
+            refresh_share: 0.2,
+            refresh_min_ratio: 0.8,
             min_object_samples: 5,
             predictor: PredictorConfig::default(),
         };
@@ -270,6 +279,9 @@ impl TrackerConfig {
             "motion_sigma" => self.motion_sigma = f,
             "lost_ratio" => self.lost_ratio = f,
             "reacquire_ratio" => self.reacquire_ratio = f,
+            "refresh_interval" => self.refresh_interval = u,
+            "refresh_share" => self.refresh_share = f,
+            "refresh_min_ratio" => self.refresh_min_ratio = f,
             "predictor_coast" => self.predictor.coast = f,
             "min_object_samples" => self.min_object_samples = u,
             "pso_inertia" => self.pso.inertia = if f > 0.0 { Some(f) } else { None },

@@ -155,6 +155,129 @@ pub fn features_at(
     out.extend(points.iter().map(|&p| feature_at(frame, p, params)));
 }
 
+/// eq. 3 at many points whose windows overlap (a dense grid), through summed-area tables
+/// of the crop the windows touch: each pixel of the crop is converted to HSV once instead
+/// of once per window that covers it. The same means as [`feature_at`] (sums in f64, so
+/// they agree with it to f32 rounding); used by the CPU evaluator when it is cheaper.
+#[derive(Debug, Default, Clone)]
+pub struct CropTables {
+    x0: i64,
+    y0: i64,
+    w: usize,
+    h: usize,
+    /// `(w+1)·(h+1)` prefix sums of r, g, b, hue (or cos), sin, s, v.
+    sat: Vec<[f64; 7]>,
+}
+
+/// The largest crop (pixels) the tables are built for; beyond it the direct path is used
+/// (memory stays bounded at 1080p).
+pub const CROP_TABLE_MAX_PIXELS: usize = 1 << 20;
+
+impl CropTables {
+    /// Whether the tables beat the direct window sums for these points.
+    pub fn pays(
+        frame: &Frame,
+        points: &[Point],
+        params: &FeatureParams,
+    ) -> Option<(i64, i64, i64, i64)> {
+        if points.is_empty() {
+            return None;
+        }
+        let d = params.radius as i64;
+        let (mut x0, mut y0, mut x1, mut y1) = (i64::MAX, i64::MAX, i64::MIN, i64::MIN);
+        for p in points {
+            x0 = x0.min(p[0] as i64 - d);
+            y0 = y0.min(p[1] as i64 - d);
+            x1 = x1.max(p[0] as i64 + d);
+            y1 = y1.max(p[1] as i64 + d);
+        }
+        let (x0, y0) = (x0.max(0), y0.max(0));
+        let (x1, y1) = (
+            x1.min(frame.width as i64 - 1),
+            y1.min(frame.height as i64 - 1),
+        );
+        let area = ((x1 - x0 + 1) * (y1 - y0 + 1)) as usize;
+        let window = ((2 * d + 1) * (2 * d + 1)) as usize;
+        (area <= CROP_TABLE_MAX_PIXELS && 2 * area < points.len() * window)
+            .then_some((x0, y0, x1, y1))
+    }
+
+    /// Build the tables over the crop `[x0, x1] × [y0, y1]` (inclusive, inside the frame).
+    pub fn build(&mut self, frame: &Frame, crop: (i64, i64, i64, i64), params: &FeatureParams) {
+        let (x0, y0, x1, y1) = crop;
+        self.x0 = x0;
+        self.y0 = y0;
+        self.w = (x1 - x0 + 1) as usize;
+        self.h = (y1 - y0 + 1) as usize;
+        let w1 = self.w + 1;
+        self.sat.clear();
+        self.sat.resize(w1 * (self.h + 1), [0.0; 7]);
+        let fw = frame.width as usize;
+        for j in 0..self.h {
+            let mut row = [0.0f64; 7];
+            let base = ((y0 as usize + j) * fw + x0 as usize) * 3;
+            for i in 0..self.w {
+                let k = base + 3 * i;
+                let px = [frame.rgb[k], frame.rgb[k + 1], frame.rgb[k + 2]];
+                let hsv = rgb_to_hsv(px);
+                let (hc, hs) = match params.hue {
+                    HueMode::Plain => (hsv[0], 0.0),
+                    HueMode::Circular => {
+                        let a = hsv[0] * std::f32::consts::TAU;
+                        (a.cos(), a.sin())
+                    }
+                };
+                let v = [
+                    px[0] as f32,
+                    px[1] as f32,
+                    px[2] as f32,
+                    hc,
+                    hs,
+                    hsv[1],
+                    hsv[2],
+                ];
+                let up = (j * w1 + i + 1, (j + 1) * w1 + i + 1);
+                for c in 0..7 {
+                    row[c] += v[c] as f64;
+                    self.sat[up.1][c] = self.sat[up.0][c] + row[c];
+                }
+            }
+        }
+    }
+
+    /// eq. 3 at `p` from the tables; `p`'s window must lie in the crop.
+    pub fn feature(&self, frame: &Frame, p: Point, params: &FeatureParams) -> Feature {
+        let d = params.radius as i64;
+        let x0 = (p[0] as i64 - d).max(0);
+        let x1 = (p[0] as i64 + d).min(frame.width as i64 - 1);
+        let y0 = (p[1] as i64 - d).max(0);
+        let y1 = (p[1] as i64 + d).min(frame.height as i64 - 1);
+        let w1 = self.w + 1;
+        let (i0, i1) = ((x0 - self.x0) as usize, (x1 - self.x0 + 1) as usize);
+        let (j0, j1) = ((y0 - self.y0) as usize, (y1 - self.y0 + 1) as usize);
+        let (a, b, c, e) = (
+            &self.sat[j1 * w1 + i1],
+            &self.sat[j0 * w1 + i1],
+            &self.sat[j1 * w1 + i0],
+            &self.sat[j0 * w1 + i0],
+        );
+        let n = ((x1 - x0 + 1) * (y1 - y0 + 1)) as f64;
+        let m: [f64; 7] = std::array::from_fn(|k| (a[k] - b[k] - c[k] + e[k]) / n);
+        let hue = match params.hue {
+            HueMode::Plain => m[3] as f32,
+            HueMode::Circular => circular_hue(m[3] as f32, m[4] as f32),
+        };
+        [
+            (m[0] / 255.0) as f32,
+            (m[1] / 255.0) as f32,
+            (m[2] / 255.0) as f32,
+            hue,
+            m[5] as f32,
+            m[6] as f32,
+        ]
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -198,6 +321,40 @@ mod tests {
         // pure reds: hue 0, s = 1 except the black pixel (s = 0): 3 of 4 have s = 1
         assert!(close(tl[4], 0.75), "{tl:?}");
         assert!(close(tl[5], 20.0 / 255.0));
+    }
+
+    /// The summed-area path gives the direct window means (to f32 rounding), borders too.
+    #[test]
+    fn crop_tables_equal_direct_means() {
+        use rand::{Rng as _, SeedableRng};
+        let mut rng = crate::Rng::seed_from_u64(3);
+        let f = Frame::from_rgb(
+            40,
+            30,
+            (0..40 * 30 * 3).map(|_| rng.random::<u8>()).collect(),
+        )
+        .unwrap();
+        let pts: Vec<Point> = (0..30)
+            .step_by(2)
+            .flat_map(|y| (0..40).step_by(2).map(move |x| [x, y]))
+            .collect();
+        for hue in [HueMode::Plain, HueMode::Circular] {
+            let p = FeatureParams { radius: 2, hue };
+            let crop = CropTables::pays(&f, &pts, &p).expect("a dense grid pays");
+            let mut t = CropTables::default();
+            t.build(&f, crop, &p);
+            for &q in &pts {
+                let (a, b) = (feature_at(&f, q, &p), t.feature(&f, q, &p));
+                for k in 0..FEAT_DIM {
+                    let d = if k == 3 {
+                        (a[k] - b[k]).abs().min(1.0 - (a[k] - b[k]).abs())
+                    } else {
+                        (a[k] - b[k]).abs()
+                    };
+                    assert!(d < 1e-5, "{q:?} {k}: {a:?} vs {b:?}");
+                }
+            }
+        }
     }
 
     /// Around red the plain mean of hue is wrong: half h≈0.02, half h≈0.98 average to 0.5

@@ -186,6 +186,12 @@ pub struct Tracker {
     info: InitInfo,
     /// The predicted box between `prepare` and `finish`.
     pending: Option<BBox>,
+    /// The samples the model is learnt from (refresh replaces a share of them).
+    pool_feats: Vec<Feature>,
+    pool_labels: Vec<f32>,
+    centres: Vec<Feature>,
+    since_refresh: usize,
+    refresh_due: bool,
 }
 
 impl Tracker {
@@ -214,6 +220,11 @@ impl Tracker {
             grid: Grid::default(),
             info: InitInfo::default(),
             pending: None,
+            pool_feats: Vec::new(),
+            pool_labels: Vec::new(),
+            centres: Vec::new(),
+            since_refresh: 0,
+            refresh_due: false,
         })
     }
 
@@ -312,6 +323,13 @@ impl Tracker {
             cfg.consequents,
         );
         self.eval.set_model(&self.model)?;
+        self.centres = centres;
+        if self.cfg.refresh_interval > 0 {
+            self.pool_feats = feats;
+            self.pool_labels = labels.clone();
+        }
+        self.since_refresh = 0;
+        self.refresh_due = false;
         self.swarm = Some(PredictorSwarm::new(
             cfg.predictor,
             &b,
@@ -371,7 +389,80 @@ impl Tracker {
             .evaluate(frame, &self.points, &self.cfg.features, &mut ys);
         let t = r.and_then(|_| self.finish(&ys));
         self.ys = ys;
-        t
+        let t = t?;
+        self.refresh_if_due(frame)?;
+        Ok(t)
+    }
+
+    /// The cautious model refresh (after `finish`, on the same frame): when the last frame
+    /// was confidently found and `refresh_interval` frames have passed, a share
+    /// `refresh_share` of the sample pool is replaced by samples of this frame — half inside
+    /// the inner 80 % of the box (label 1), half in the band between 1.3× and 3× the box
+    /// (label 0), leaving out the uncertain edge — and the clusters are refined by a few
+    /// Lloyd iterations from the current centres before the LLNF is rebuilt. The first
+    /// frame's samples are replaced only gradually, so the model follows slow appearance
+    /// change (illumination) without forgetting the target.
+    pub fn refresh_if_due(&mut self, frame: &Frame) -> Result<bool> {
+        if !self.refresh_due || self.pool_feats.is_empty() {
+            return Ok(false);
+        }
+        self.refresh_due = false;
+        self.since_refresh = 0;
+        let n_new = ((self.pool_feats.len() as f32) * self.cfg.refresh_share).round() as usize;
+        if n_new < 2 {
+            return Ok(false);
+        }
+        let b = self.bbox;
+        let inner = b.scaled(0.8).clip_to(self.width, self.height);
+        let outer = b.scaled(3.0).clip_to(self.width, self.height);
+        let near = b.scaled(1.3);
+        let mut pts = Vec::with_capacity(n_new);
+        let mut labels = Vec::with_capacity(n_new);
+        let pick = |r: &BBox, rng: &mut Rng| -> Point {
+            let x0 = r.x.floor().max(0.0) as u32;
+            let y0 = r.y.floor().max(0.0) as u32;
+            let x1 = ((r.x + r.w).ceil() as u32).max(x0 + 1);
+            let y1 = ((r.y + r.h).ceil() as u32).max(y0 + 1);
+            [rng.random_range(x0..x1), rng.random_range(y0..y1)]
+        };
+        if inner.w < 1.0 || inner.h < 1.0 {
+            return Ok(false);
+        }
+        for _ in 0..n_new / 2 {
+            pts.push(pick(&inner, &mut self.rng));
+            labels.push(1.0);
+        }
+        let mut tries = 0;
+        while pts.len() < n_new && tries < 50 * n_new {
+            tries += 1;
+            let p = pick(&outer, &mut self.rng);
+            if !crate::model::sampling::inside(&near, p) {
+                pts.push(p);
+                labels.push(0.0);
+            }
+        }
+        let mut feats = Vec::with_capacity(pts.len());
+        self.eval
+            .features(frame, &pts, &self.cfg.features, &mut feats)?;
+        for (f, l) in feats.into_iter().zip(labels) {
+            let k = self.rng.random_range(0..self.pool_feats.len());
+            self.pool_feats[k] = f;
+            self.pool_labels[k] = l;
+        }
+        crate::model::kmeans::lloyd(&self.pool_feats, &mut self.centres, 5);
+        let asg = assign(&self.pool_feats, &self.centres);
+        let cfg = &self.cfg;
+        self.model = Llnf::from_clusters(
+            &self.pool_feats,
+            &self.pool_labels,
+            &self.centres,
+            &asg,
+            cfg.sigma,
+            cfg.sigma_floor,
+            cfg.consequents,
+        );
+        self.eval.set_model(&self.model)?;
+        Ok(true)
     }
 
     /// First half of `update`: predict the box, lay out the sample points of this frame in
@@ -436,6 +527,11 @@ impl Tracker {
             self.bbox = estimate;
             self.lost_frames = 0;
             swarm.observe(Some(&estimate), &mut self.rng);
+            self.since_refresh += 1;
+            self.refresh_due = self.cfg.refresh_interval > 0
+                && self.since_refresh >= self.cfg.refresh_interval
+                && self.cfg.estimator == Estimator::Search
+                && score >= self.cfg.refresh_min_ratio * self.init_score;
         } else {
             // not found: the best guess is the prediction (the swarm coasts or holds)
             self.lost_frames += 1;

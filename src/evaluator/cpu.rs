@@ -4,7 +4,7 @@
 
 use super::Evaluator;
 use crate::error::Result;
-use crate::features::{Feature, FeatureParams, feature_at, features_at};
+use crate::features::{CropTables, Feature, FeatureParams, feature_at, features_at};
 use crate::frame::Frame;
 use crate::geometry::Point;
 use crate::model::llnf::Llnf;
@@ -13,6 +13,7 @@ use crate::model::llnf::Llnf;
 #[derive(Debug, Default, Clone)]
 pub struct CpuEvaluator {
     model: Llnf,
+    tables: CropTables,
 }
 
 impl Evaluator for CpuEvaluator {
@@ -31,7 +32,18 @@ impl Evaluator for CpuEvaluator {
         params: &FeatureParams,
         out: &mut Vec<Feature>,
     ) -> Result<()> {
-        features_at(frame, points, params, out);
+        match CropTables::pays(frame, points, params) {
+            Some(crop) => {
+                self.tables.build(frame, crop, params);
+                out.clear();
+                out.extend(
+                    points
+                        .iter()
+                        .map(|&p| self.tables.feature(frame, p, params)),
+                );
+            }
+            None => features_at(frame, points, params, out),
+        }
         Ok(())
     }
 
@@ -48,11 +60,18 @@ impl Evaluator for CpuEvaluator {
         out: &mut Vec<f32>,
     ) -> Result<()> {
         out.clear();
-        out.extend(
-            points
-                .iter()
-                .map(|&p| self.model.eval(&feature_at(frame, p, params))),
-        );
+        if let Some(crop) = CropTables::pays(frame, points, params) {
+            // dense grid: each crop pixel converted once (summed-area tables)
+            self.tables.build(frame, crop, params);
+            let (t, m) = (&self.tables, &self.model);
+            out.extend(points.iter().map(|&p| m.eval(&t.feature(frame, p, params))));
+        } else {
+            out.extend(
+                points
+                    .iter()
+                    .map(|&p| self.model.eval(&feature_at(frame, p, params))),
+            );
+        }
         Ok(())
     }
 }

@@ -51,49 +51,56 @@ impl Clusterer for KMeans {
             }
             centres.push(next);
         }
-        let mut assign = vec![usize::MAX; feats.len()];
-        let mut sums = vec![[0.0f64; FEAT_DIM]; data.r];
-        let mut counts = vec![0usize; data.r];
-        for _ in 0..self.max_iterations {
-            let mut changed = false;
-            for (a, x) in assign.iter_mut().zip(feats) {
-                let (j, _) = nearest(x, &centres);
-                if *a != j {
-                    *a = j;
-                    changed = true;
-                }
-            }
-            if !changed {
-                break;
-            }
-            sums.iter_mut().for_each(|s| *s = [0.0; FEAT_DIM]);
-            counts.iter_mut().for_each(|c| *c = 0);
-            for (&a, x) in assign.iter().zip(feats) {
-                counts[a] += 1;
-                for d in 0..FEAT_DIM {
-                    sums[a][d] += x[d] as f64;
-                }
-            }
-            for j in 0..data.r {
-                if counts[j] > 0 {
-                    centres[j] = std::array::from_fn(|d| (sums[j][d] / counts[j] as f64) as f32);
-                } else {
-                    // empty cluster: move it to the sample farthest from its centre
-                    let far = feats
-                        .iter()
-                        .enumerate()
-                        .max_by(|a, b| {
-                            nearest(a.1, &centres)
-                                .1
-                                .total_cmp(&nearest(b.1, &centres).1)
-                        })
-                        .map(|(i, _)| i)
-                        .unwrap_or(0);
-                    centres[j] = feats[far];
-                }
+        lloyd(feats, &mut centres, self.max_iterations);
+        centres
+    }
+}
+
+/// Lloyd's iterations from the given centres (at most `iterations`, until no sample
+/// changes cluster). Empty clusters move to the sample farthest from its centre.
+pub fn lloyd(feats: &[Feature], centres: &mut [Feature], iterations: usize) {
+    let r = centres.len();
+    let mut assign = vec![usize::MAX; feats.len()];
+    let mut sums = vec![[0.0f64; FEAT_DIM]; r];
+    let mut counts = vec![0usize; r];
+    for _ in 0..iterations {
+        let mut changed = false;
+        for (a, x) in assign.iter_mut().zip(feats) {
+            let (j, _) = nearest(x, &*centres);
+            if *a != j {
+                *a = j;
+                changed = true;
             }
         }
-        centres
+        if !changed {
+            break;
+        }
+        sums.iter_mut().for_each(|s| *s = [0.0; FEAT_DIM]);
+        counts.iter_mut().for_each(|c| *c = 0);
+        for (&a, x) in assign.iter().zip(feats) {
+            counts[a] += 1;
+            for d in 0..FEAT_DIM {
+                sums[a][d] += x[d] as f64;
+            }
+        }
+        for j in 0..r {
+            if counts[j] > 0 {
+                centres[j] = std::array::from_fn(|d| (sums[j][d] / counts[j] as f64) as f32);
+            } else {
+                // empty cluster: move it to the sample farthest from its centre
+                let far = feats
+                    .iter()
+                    .enumerate()
+                    .max_by(|a, b| {
+                        nearest(a.1, &*centres)
+                            .1
+                            .total_cmp(&nearest(b.1, &*centres).1)
+                    })
+                    .map(|(i, _)| i)
+                    .unwrap_or(0);
+                centres[j] = feats[far];
+            }
+        }
     }
 }
 

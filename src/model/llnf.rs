@@ -23,6 +23,14 @@ use crate::features::{FEAT_DIM, Feature};
 /// Keep in sync with `Q_FAR` in `shaders/llnf.wgsl`.
 pub const Q_FAR: f32 = 60.0;
 
+/// A rule whose distance exceeds the nearest one's by more than this contributes less
+/// than `e^−40` relative: below f32 resolution, skipped. Keep in sync with `shaders/llnf.wgsl`.
+pub const Q_SKIP: f32 = 40.0;
+
+/// Most rules a model may have (the clusters' upper bound). Keep in sync with `MAX_RULES`
+/// in `shaders/llnf.wgsl`.
+pub const MAX_RULES: usize = 64;
+
 /// How each rule's Σ is set from the cluster's spread.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum SigmaMode {
@@ -65,19 +73,25 @@ impl Llnf {
     /// eq. 7–9 at one feature vector, with the guards of the module docs.
     /// Twin of `llnf_eval` in `shaders/llnf.wgsl`.
     pub fn eval(&self, x: &Feature) -> f32 {
+        let mut q = [0.0f32; MAX_RULES];
         let mut q_min = f32::INFINITY;
         // Pass 1: Mahalanobis distances, nearest rule.
-        for r in &self.rules {
-            q_min = q_min.min(mahalanobis(x, r));
+        for (k, r) in self.rules.iter().enumerate().take(MAX_RULES) {
+            q[k] = mahalanobis(x, r);
+            q_min = q_min.min(q[k]);
         }
         if self.rules.is_empty() || q_min > Q_FAR {
             return 0.0;
         }
-        // Pass 2: normalised weighted sum (eq. 9).
+        // Pass 2: normalised weighted sum (eq. 9). Rules with q − q_min > Q_SKIP weigh
+        // below e^−40 of the nearest one: under f32 resolution, so they are left out.
         let mut num = 0.0f32;
         let mut den = 0.0f32;
-        for r in &self.rules {
-            let w = (-(mahalanobis(x, r) - q_min)).exp();
+        for (k, r) in self.rules.iter().enumerate().take(MAX_RULES) {
+            if q[k] - q_min > Q_SKIP {
+                continue;
+            }
+            let w = (-(q[k] - q_min)).exp();
             let mut a = r.a0;
             for i in 0..FEAT_DIM {
                 a += r.a[i] * x[i];
