@@ -2,6 +2,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use llnf_track::config::{Preset, TrackerConfig};
+use llnf_track::eval::formats::Format;
 use llnf_track::evaluator::Backend;
 use llnf_track::features::HueMode;
 use llnf_track::model::ClustererKind;
@@ -55,7 +56,8 @@ pub struct TrackerArgs {
 
 #[derive(Args, Debug)]
 pub struct TrackArgs {
-    /// OTB sequence folder: img/ with .jpg/.png frames sorted by name, groundtruth_rect.txt.
+    /// Sequence folder: OTB (img/ with .jpg/.png frames sorted by name, groundtruth_rect.txt),
+    /// GOT-10k or BoBoT; or a .y4m file, or `-` for a Y4M stream on stdin.
     pub seq_dir: PathBuf,
     /// Initial box x,y,w,h (OTB 1-based pixels); default: the first ground-truth line.
     #[arg(long, value_name = "x,y,w,h", allow_hyphen_values = true)]
@@ -73,6 +75,9 @@ pub struct TrackArgs {
     /// Seed of every random draw.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Annotation format of the folder (default: detected from its files).
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
     /// Stop at the first corrupt or mis-sized frame instead of warning and holding the box.
     #[arg(long)]
     pub strict: bool,
@@ -109,6 +114,9 @@ pub struct SynthArgs {
 pub struct EvalArgs {
     /// OTB sequence folders, or folders of them. May be empty with --synth.
     pub inputs: Vec<PathBuf>,
+    /// Annotation format of the sequences (default: detected per folder).
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
     /// Also evaluate the built-in synthetic set (generated in memory with the run's seed).
     #[arg(long)]
     pub synth: bool,

@@ -4,7 +4,7 @@ use crate::cli::{Cli, Command, DemoArgs, EvalArgs, SynthArgs, TrackArgs, apply_s
 use anyhow::{Context, Result, bail};
 use llnf_track::config::TrackerConfig;
 use llnf_track::eval::batch::{BatchJob, run_batch};
-use llnf_track::eval::formats::{Sequence, format_box, open_otb};
+use llnf_track::eval::formats::{Sequence, detect, format_box, open_sequence};
 use llnf_track::eval::metrics::{Scores, score};
 use llnf_track::eval::runner::{FrameSource, RunOptions, RunResult, run as run_seq};
 use llnf_track::eval::synth::{self, SCENARIOS};
@@ -70,7 +70,40 @@ fn progress_printer(label: String, total: usize, quiet: bool) -> impl FnMut(usiz
 }
 
 fn track(a: TrackArgs) -> Result<i32> {
-    let seq = open_otb(&a.seq_dir)?;
+    let is_y4m = a.seq_dir.as_os_str() == "-"
+        || a.seq_dir
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("y4m"));
+    let (seq, y4m_source) = if is_y4m {
+        let name = if a.seq_dir.as_os_str() == "-" {
+            "stdin".to_string()
+        } else {
+            a.seq_dir.display().to_string()
+        };
+        let reader: Box<dyn std::io::BufRead + Send> = if a.seq_dir.as_os_str() == "-" {
+            Box::new(std::io::BufReader::new(std::io::stdin()))
+        } else {
+            Box::new(std::io::BufReader::new(
+                std::fs::File::open(&a.seq_dir)
+                    .with_context(|| format!("{}: cannot open", a.seq_dir.display()))?,
+            ))
+        };
+        let r = llnf_track::frame::Y4mReader::new(reader, &name)?;
+        let stem = a
+            .seq_dir
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "stdin".into());
+        let seq = Sequence {
+            name: stem,
+            dir: a.seq_dir.clone(),
+            frames: Vec::new(),
+            groundtruth: Vec::new(),
+        };
+        (seq, Some(FrameSource::y4m(r, name, 8)))
+    } else {
+        (open_sequence(&a.seq_dir, a.format)?, None)
+    };
     let init = match &a.init {
         Some(s) => parse_init(s)?,
         None => match seq.groundtruth.first() {
@@ -100,10 +133,14 @@ fn track(a: TrackArgs) -> Result<i32> {
         strict: a.strict,
         quiet: a.tracker.quiet,
     };
+    let source = match y4m_source {
+        Some(s) => s,
+        None => FrameSource::disk(seq.frames.clone(), 8),
+    };
     let res = run_seq(
         &cfg,
         init,
-        FrameSource::disk(seq.frames.clone(), 8),
+        source,
         opts,
         progress_printer(seq.name.clone(), n, a.tracker.quiet),
     )?;
@@ -268,14 +305,14 @@ fn collect_sequences(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         if !p.is_dir() {
             bail!("{}: no such folder", p.display());
         }
-        if p.join("img").is_dir() || p.join("groundtruth_rect.txt").is_file() {
+        if detect(p).is_some() {
             out.push(p.clone());
             continue;
         }
         let mut subs: Vec<PathBuf> = std::fs::read_dir(p)
             .with_context(|| format!("{}: cannot list", p.display()))?
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|q| q.join("img").is_dir())
+            .filter(|q| q.is_dir() && detect(q).is_some())
             .collect();
         subs.sort();
         if subs.is_empty() {
@@ -359,7 +396,7 @@ fn eval(a: EvalArgs) -> Result<i32> {
     let mut errors = Vec::new();
     let mut disk = Vec::new();
     for p in collect_sequences(&a.inputs)? {
-        match open_otb(&p) {
+        match open_sequence(&p, a.format) {
             Ok(s) if s.groundtruth.first().copied().flatten().is_some() => disk.push(s),
             Ok(s) => errors.push(format!(
                 "{}: no visible first ground-truth box",

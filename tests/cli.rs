@@ -360,3 +360,97 @@ fn gpu_backend_without_adapter_is_a_clear_error() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("using the CPU"), "{}", stderr(&o));
 }
+
+/// A Y4M stream written here from synthetic frames (BT.601 limited range, 4:4:4 or 4:2:0).
+fn write_y4m(frames: &[llnf_track::Frame], chroma: &str) -> Vec<u8> {
+    let (w, h) = (frames[0].width as usize, frames[0].height as usize);
+    let mut s = format!("YUV4MPEG2 W{w} H{h} F25:1 Ip A1:1 C{chroma}\n").into_bytes();
+    for f in frames {
+        s.extend(b"FRAME\n");
+        let yuv: Vec<[f32; 3]> = f
+            .rgb
+            .chunks(3)
+            .map(|p| {
+                let (r, g, b) = (p[0] as f32, p[1] as f32, p[2] as f32);
+                [
+                    16.0 + 0.257 * r + 0.504 * g + 0.098 * b,
+                    128.0 - 0.148 * r - 0.291 * g + 0.439 * b,
+                    128.0 + 0.439 * r - 0.368 * g - 0.071 * b,
+                ]
+            })
+            .collect();
+        s.extend(yuv.iter().map(|p| p[0].round() as u8));
+        for k in 1..3 {
+            if chroma == "444" {
+                s.extend(yuv.iter().map(|p| p[k].round() as u8));
+            } else {
+                for y in (0..h).step_by(2) {
+                    for x in (0..w).step_by(2) {
+                        s.push(yuv[y * w + x][k].round() as u8);
+                    }
+                }
+            }
+        }
+    }
+    s
+}
+
+#[test]
+fn track_reads_y4m_from_a_file_and_from_stdin() {
+    use std::io::Write;
+    let s = llnf_track::eval::synth::generate("smooth", 1).unwrap();
+    let frames = &s.frames[..10];
+    let init = llnf_track::eval::formats::format_box(&s.groundtruth[0].unwrap());
+    let d = tempfile::tempdir().unwrap();
+    for chroma in ["444", "420jpeg"] {
+        let p = d.path().join(format!("clip{chroma}.y4m"));
+        std::fs::write(&p, write_y4m(frames, chroma)).unwrap();
+        let o = run(&[
+            "track",
+            p.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "-q",
+            "--init",
+            &init,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert_eq!(text.lines().count(), 10, "{text}");
+        // the target is followed: the last box is near the last ground truth
+        let last: Vec<f32> = text
+            .lines()
+            .last()
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let g = s.groundtruth[9].unwrap();
+        assert!(
+            (last[0] - 1.0 - g.x).abs() < 8.0 && (last[1] - 1.0 - g.y).abs() < 8.0,
+            "{last:?} vs {g}"
+        );
+    }
+    let mut child = bin()
+        .args(["track", "-", "--backend", "cpu", "-q", "--init", &init])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(&write_y4m(frames, "420jpeg"))
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 10);
+    // a Y4M without --init: the flag is named
+    let p = d.path().join("clip444.y4m");
+    assert_error(
+        &run(&["track", p.to_str().unwrap(), "--backend", "cpu"]),
+        1,
+        "--init",
+    );
+}

@@ -56,6 +56,40 @@ impl<'a> FrameSource<'a> {
         }
     }
 
+    /// A Y4M stream (a file, or stdin), decoded ahead on a worker thread.
+    pub fn y4m<R: std::io::BufRead + Send + 'static>(
+        reader: crate::frame::Y4mReader<R>,
+        name: String,
+        depth: usize,
+    ) -> FrameSource<'static> {
+        let (tx, rx) = mpsc::sync_channel(depth.max(1));
+        let mut reader = reader;
+        let worker = std::thread::spawn(move || {
+            let mut index = 0;
+            loop {
+                let t = Instant::now();
+                let Some(frame) = reader.next_frame() else {
+                    return;
+                };
+                let stop = frame.is_err();
+                let d = Decoded {
+                    index,
+                    path: PathBuf::from(format!("{name} frame {}", index + 1)),
+                    frame,
+                    decode_secs: t.elapsed().as_secs_f64(),
+                };
+                if tx.send(d).is_err() || stop {
+                    return;
+                }
+                index += 1;
+            }
+        });
+        FrameSource::Disk {
+            rx,
+            _worker: worker,
+        }
+    }
+
     /// Frames already in memory (synthetic sequences, tests).
     pub fn memory(frames: &'a [Frame]) -> FrameSource<'a> {
         FrameSource::Memory { frames, next: 0 }
