@@ -2,8 +2,8 @@
 //! with `--format`).
 //!
 //! - OTB: `SEQ/img/0001.jpg …` and `SEQ/groundtruth_rect.txt`, one
-//! `x,y,w,h` per frame (top-left corner, **1-based** pixels; separators commas, tabs or
-//! spaces; a line of `NaN` or `0,0,0,0` marks a frame without a visible target).
+//!   `x,y,w,h` per frame (top-left corner, **1-based** pixels; separators commas, tabs or
+//!   spaces; a line of `NaN` or `0,0,0,0` marks a frame without a visible target).
 //! - GOT-10k: frames `00000001.jpg …` in the sequence folder, `groundtruth.txt` (`x,y,w,h`,
 //!   0-based pixels) and optionally `absence.label` (one `0`/`1` per frame, 1 = absent).
 //! - BoBoT: frames in the folder (or `img/`) and one annotation `.txt` whose first line is
