@@ -75,6 +75,10 @@ pub struct TrackArgs {
     /// Seed of every random draw.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Write every frame with our box (green; red when lost) and the ground truth (yellow)
+    /// as DIR/NNNN.png, plus DIR/contact_sheet.png.
+    #[arg(long, value_name = "DIR")]
+    pub render: Option<PathBuf>,
     /// Annotation format of the folder (default: detected from its files).
     #[arg(long, value_enum)]
     pub format: Option<Format>,
@@ -114,6 +118,17 @@ pub struct SynthArgs {
 pub struct EvalArgs {
     /// OTB sequence folders, or folders of them. May be empty with --synth.
     pub inputs: Vec<PathBuf>,
+    /// Write report.md with tables, success/precision plots and per-frame overlap plots here.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+    /// Other trackers' results in the same tables and plots: NAME=DIR with DIR/<sequence>.txt
+    /// (OTB boxes, 1-based), e.g. results of OpenCV trackers (repeatable).
+    #[arg(long, value_name = "NAME=DIR")]
+    pub compare: Vec<String>,
+    /// Write a contact sheet per run (DIR/<sequence>.png: 12 frames with our box and the
+    /// ground truth), and every frame of the first seed's default variant under DIR/<sequence>/.
+    #[arg(long, value_name = "DIR")]
+    pub render: Option<PathBuf>,
     /// Annotation format of the sequences (default: detected per folder).
     #[arg(long, value_enum)]
     pub format: Option<Format>,

@@ -6,6 +6,7 @@ use llnf_track::config::TrackerConfig;
 use llnf_track::eval::batch::{BatchJob, run_batch};
 use llnf_track::eval::formats::{Sequence, detect, format_box, open_sequence};
 use llnf_track::eval::metrics::{Scores, score};
+use llnf_track::eval::report::{ReportRun, write_report};
 use llnf_track::eval::runner::{FrameSource, RunOptions, RunResult, run as run_seq};
 use llnf_track::eval::synth::{self, SCENARIOS};
 use llnf_track::evaluator::Backend;
@@ -57,14 +58,34 @@ fn write_tracks(
     Ok(())
 }
 
+/// A progress bar on stderr (indicatif): hidden when stderr is not a terminal or `quiet`.
+fn progress_bar(label: &str, total: usize, unit: &str, quiet: bool) -> indicatif::ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = if total > 0 {
+        indicatif::ProgressBar::new(total as u64)
+    } else {
+        indicatif::ProgressBar::new_spinner()
+    };
+    let template = if total > 0 {
+        format!("{{prefix}} [{{bar:30}}] {{pos}}/{{len}} {unit} ({{per_sec}}, eta {{eta}})")
+    } else {
+        format!("{{prefix}} {{pos}} {unit} ({{per_sec}})")
+    };
+    if let Ok(style) = indicatif::ProgressStyle::with_template(&template) {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb.set_prefix(label.to_string());
+    pb
+}
+
 fn progress_printer(label: String, total: usize, quiet: bool) -> impl FnMut(usize) {
-    let tty = std::io::stderr().is_terminal() && !quiet;
+    let pb = progress_bar(&label, total, "frames", quiet);
     move |i| {
-        if tty && (i % 10 == 0 || i == total) {
-            eprint!("\r{label}: frame {i}/{total}");
-            if i == total {
-                eprintln!();
-            }
+        pb.set_position(i as u64);
+        if total > 0 && i >= total {
+            pb.finish_and_clear();
         }
     }
 }
@@ -156,6 +177,22 @@ fn track(a: TrackArgs) -> Result<i32> {
         &res,
     )
     .context("writing the results")?;
+    if let Some(dir) = &a.render {
+        if seq.frames.is_empty() {
+            eprintln!(
+                "llnf-track: warning: --render needs an image folder (a Y4M stream is not read twice); skipped"
+            );
+        } else {
+            render_run(
+                dir,
+                "contact_sheet.png",
+                &mut |i| seq.frames.get(i).and_then(|p| Frame::load(p).ok()),
+                &res,
+                &seq.groundtruth,
+                true,
+            )?;
+        }
+    }
     let gt_scores = (!seq.groundtruth.is_empty())
         .then(|| score(&seq.groundtruth, &res.reported(), &res.boxes()));
     if let Some(f) = stats_file.as_mut() {
@@ -198,6 +235,38 @@ fn track(a: TrackArgs) -> Result<i32> {
         return Ok(1);
     }
     Ok(0)
+}
+
+/// Write annotated frames (when `every_frame`) and a contact sheet of 12 frames.
+fn render_run(
+    dir: &Path,
+    sheet_name: &str,
+    frames: &mut dyn FnMut(usize) -> Option<Frame>,
+    res: &RunResult,
+    gt: &[Option<BBox>],
+    every_frame: bool,
+) -> Result<()> {
+    use llnf_track::eval::render::{ContactSheet, annotate};
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("{}: cannot create --render folder", dir.display()))?;
+    let n = res.tracks.len();
+    let pick: Vec<usize> = (0..12).map(|k| k * (n.max(1) - 1) / 11).collect();
+    let mut sheet = ContactSheet::new();
+    for (i, t) in res.tracks.iter().enumerate() {
+        if !every_frame && !pick.contains(&i) {
+            continue;
+        }
+        let Some(f) = frames(i) else { continue };
+        let a = annotate(&f, &t.bbox, t.found, gt.get(i).copied().flatten().as_ref());
+        if every_frame {
+            a.save(&dir.join(format!("{:04}.png", i + 1)))?;
+        }
+        if pick.contains(&i) {
+            sheet.push(&a, if f.width > 640 { 4 } else { 2 });
+        }
+    }
+    sheet.save(&dir.join(sheet_name))?;
+    Ok(())
 }
 
 fn stats_json(res: &RunResult, cfg: &TrackerConfig) -> serde_json::Value {
@@ -440,7 +509,7 @@ fn eval(a: EvalArgs) -> Result<i32> {
                 .unwrap_or(1)
         })
         .max(1);
-    let tty = std::io::stderr().is_terminal() && !a.quiet;
+    let pb = progress_bar("eval", jobs.len(), "runs", a.quiet);
     // the GPU batch path: all runs in lockstep, one dispatch per frame step
     let gpu_ctx = if a.no_batch || jobs.len() < 2 {
         None
@@ -489,9 +558,7 @@ fn eval(a: EvalArgs) -> Result<i32> {
                     });
                     all.push((v, d, r));
                 }
-                if tty {
-                    eprint!("\reval: {}/{} runs", all.len(), jobs.len());
-                }
+                pb.set_position(all.len() as u64);
             }
             all
         }
@@ -526,9 +593,7 @@ fn eval(a: EvalArgs) -> Result<i32> {
                                 (res, s)
                             });
                             let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                            if tty {
-                                eprint!("\reval: {n}/{} runs", jobs.len());
-                            }
+                            pb.set_position(n as u64);
                             results
                                 .lock()
                                 .expect("no panics while held")
@@ -537,12 +602,10 @@ fn eval(a: EvalArgs) -> Result<i32> {
                     });
                 }
             });
-            if tty {
-                eprintln!();
-            }
             results.into_inner().expect("threads joined")
         }
     };
+    pb.finish_and_clear();
     let mut results = results;
     results.sort_by_key(|r| (r.0, r.1));
     // report
@@ -581,6 +644,32 @@ fn eval(a: EvalArgs) -> Result<i32> {
                             .entry(data[*d].0)
                             .or_default()
                             .push(s.mean_iou);
+                        if let Some(dir) = &a.render {
+                            let every = vi == 0 && data[*d].0 == a.seed[0];
+                            let stem = format!(
+                                "{}.{}.seed{}.png",
+                                name,
+                                var.name.replace('/', "-"),
+                                data[*d].0
+                            );
+                            let target = if every {
+                                dir.join(name)
+                            } else {
+                                dir.to_path_buf()
+                            };
+                            let mut get = |i: usize| match data[*d].1.as_ref() {
+                                Data::Disk(s) => s.frames.get(i).and_then(|p| Frame::load(p).ok()),
+                                Data::Memory(_, f, _) => f.get(i).cloned(),
+                            };
+                            render_run(
+                                &target,
+                                &stem,
+                                &mut get,
+                                res,
+                                data[*d].1.groundtruth(),
+                                every,
+                            )?;
+                        }
                         if let Some(dir) = &a.results {
                             let stem = if a.seed.len() > 1 || variants.len() > 1 {
                                 format!(
@@ -646,6 +735,62 @@ fn eval(a: EvalArgs) -> Result<i32> {
         variant_json.push(json!({"variant": var.name, "mean": {
             "mean_iou": m.mean_iou, "auc": m.auc, "precision_20px": m.precision_20px, "failures": m.failures,
             "bobot": m.bobot, "tracker_fps": mfps, "seed_min_mean_iou": lo, "seed_max_mean_iou": hi}}));
+    }
+    if let Some(dir) = &a.report {
+        let mut runs = Vec::new();
+        let single = variants.len() == 1;
+        for (v, d, r) in &results {
+            if let Ok((res, sc)) = r {
+                let seq = &data[*d].1;
+                runs.push(ReportRun {
+                    tracker: if single {
+                        "llnf-track".into()
+                    } else {
+                        variants[*v].name.clone()
+                    },
+                    sequence: seq.name().to_string(),
+                    groundtruth: seq.groundtruth().to_vec(),
+                    boxes: res.boxes(),
+                    scores: *sc,
+                });
+            }
+        }
+        for c in &a.compare {
+            let Some((cname, cdir)) = c.split_once('=') else {
+                bail!("--compare {c:?}: expected NAME=DIR");
+            };
+            let mut seen = std::collections::BTreeSet::new();
+            for (_, seq) in &data {
+                if !seen.insert(seq.name().to_string()) {
+                    continue;
+                }
+                let f = Path::new(cdir).join(format!("{}.txt", seq.name()));
+                match llnf_track::eval::formats::read_otb_boxes(&f) {
+                    Ok(b) => {
+                        let boxes: Vec<BBox> = b
+                            .iter()
+                            .map(|x| x.unwrap_or(BBox::new(0.0, 0.0, 0.0, 0.0)))
+                            .collect();
+                        let sc = score(seq.groundtruth(), &b, &boxes);
+                        runs.push(ReportRun {
+                            tracker: cname.to_string(),
+                            sequence: seq.name().to_string(),
+                            groundtruth: seq.groundtruth().to_vec(),
+                            boxes,
+                            scores: sc,
+                        });
+                    }
+                    Err(e) => errors.push(format!("--compare {cname}: {e}")),
+                }
+            }
+        }
+        write_report(dir, &runs)?;
+        if !a.quiet {
+            eprintln!(
+                "llnf-track: report written to {}",
+                dir.join("report.md").display()
+            );
+        }
     }
     let secs = t_start.elapsed().as_secs_f64();
     println!(

@@ -454,3 +454,93 @@ fn track_reads_y4m_from_a_file_and_from_stdin() {
         "--init",
     );
 }
+
+/// `synth` writes OTB folders; `eval` on them writes results, JSON, a report with plots and
+/// rendered frames.
+#[test]
+fn synth_then_eval_with_report_render_and_results() {
+    let d = tempfile::tempdir().unwrap();
+    let set = d.path().join("set");
+    let o = run(&[
+        "synth",
+        "--out",
+        set.to_str().unwrap(),
+        "--scenario",
+        "scale",
+        "--seed",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_dir(set.join("scale/img")).unwrap().count(),
+        80
+    );
+    let (rep, ren, res, js) = (
+        d.path().join("rep"),
+        d.path().join("ren"),
+        d.path().join("res"),
+        d.path().join("e.json"),
+    );
+    let o = run(&[
+        "eval",
+        set.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "-q",
+        "--report",
+        rep.to_str().unwrap(),
+        "--render",
+        ren.to_str().unwrap(),
+        "--results",
+        res.to_str().unwrap(),
+        "--json",
+        js.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
+    assert!(md.contains("| scale |") && md.contains("82.73"), "{md}");
+    for f in ["success.png", "precision.png", "overlap_scale.png"] {
+        assert!(std::fs::metadata(rep.join(f)).unwrap().len() > 5000, "{f}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(res.join("scale.txt"))
+            .unwrap()
+            .lines()
+            .count(),
+        80
+    );
+    assert!(ren.join("scale/0080.png").is_file());
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
+    let iou = v["sequences"][0]["mean_iou"].as_f64().unwrap();
+    assert!(iou > 0.6, "scale sequence from disk: mean IoU {iou}");
+    // the tracked folder, compared with itself through --compare: same score
+    let o = run(&[
+        "eval",
+        set.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "-q",
+        "--report",
+        rep.to_str().unwrap(),
+        "--compare",
+        &format!("again={}", res.display()),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
+    let row = |name: &str| {
+        md.lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap()
+            .split('|')
+            .nth(2)
+            .unwrap()
+            .trim()
+            .to_string()
+    };
+    let (a, b) = (row("llnf-track"), row("again"));
+    assert!(
+        (a.parse::<f64>().unwrap() - b.parse::<f64>().unwrap()).abs() < 0.2,
+        "{a} vs {b}"
+    );
+}

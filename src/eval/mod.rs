@@ -3,5 +3,7 @@
 pub mod batch;
 pub mod formats;
 pub mod metrics;
+pub mod render;
+pub mod report;
 pub mod runner;
 pub mod synth;

@@ -1,0 +1,375 @@
+//! `eval --report DIR`: a Markdown summary (per sequence and overall, with the paper's
+//! Table 1 as reference rows), the OTB success and precision plots, and a per-frame overlap
+//! plot per sequence (the paper's Fig. 3), as PNG made with plotters. Other trackers'
+//! result folders (`--compare NAME=DIR`) appear in the same tables and plots.
+
+use crate::error::{Error, Result};
+use crate::eval::metrics::{Scores, thresholds};
+use crate::geometry::BBox;
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The paper's Table 1 (BoBoT, mean overlap %, average over its 9 sequences).
+pub const PAPER_TABLE1: [(&str, f64); 6] = [
+    ("Histogram", 60.97),
+    ("Multi-comp", 61.70),
+    ("non-adaptive HCS", 58.08),
+    ("adaptive HCS", 77.54),
+    ("adaptive particle HCS", 75.54),
+    ("paper's proposed method (as published)", 82.73),
+];
+
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSansMono.ttf");
+
+/// One tracker's result on one sequence (one seed).
+#[derive(Debug, Clone)]
+pub struct ReportRun {
+    pub tracker: String,
+    pub sequence: String,
+    pub groundtruth: Vec<Option<BBox>>,
+    pub boxes: Vec<BBox>,
+    pub scores: Scores,
+}
+
+impl ReportRun {
+    fn ious(&self) -> Vec<Option<f64>> {
+        self.groundtruth
+            .iter()
+            .zip(&self.boxes)
+            .map(|(g, b)| g.map(|g| g.iou(b) as f64))
+            .collect()
+    }
+    fn errors(&self) -> Vec<f64> {
+        self.groundtruth
+            .iter()
+            .zip(&self.boxes)
+            .filter_map(|(g, b)| g.map(|g| g.center_distance(b) as f64))
+            .collect()
+    }
+}
+
+fn register_font() -> Result<()> {
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| Error::Config("the embedded plot font is unreadable".into()))
+}
+
+fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Frame {
+        path: path.to_path_buf(),
+        reason: format!("cannot draw the plot: {e}"),
+    }
+}
+
+const COLOURS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
+/// Curves `(x, y)` per tracker into a PNG line chart.
+fn line_chart(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    x_max: f64,
+    y_max: f64,
+    curves: &[(String, Vec<(f64, f64)>)],
+) -> Result<()> {
+    register_font()?;
+    let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+        .map_err(|e| plot_err(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc(xlabel)
+        .y_desc(ylabel)
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    for (k, (name, pts)) in curves.iter().enumerate() {
+        let c = COLOURS[k % COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+            .map_err(|e| plot_err(path, e))?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    root.present().map_err(|e| plot_err(path, e))?;
+    Ok(())
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        0.0
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+fn safe(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// Write `report.md`, `success.png`, `precision.png` and `overlap_<sequence>.png` into `dir`.
+pub fn write_report(dir: &Path, runs: &[ReportRun]) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut trackers: Vec<String> = Vec::new();
+    let mut sequences: Vec<String> = Vec::new();
+    for r in runs {
+        if !trackers.contains(&r.tracker) {
+            trackers.push(r.tracker.clone());
+        }
+        if !sequences.contains(&r.sequence) {
+            sequences.push(r.sequence.clone());
+        }
+    }
+    fn by<'a>(
+        runs: &'a [ReportRun],
+        t: &'a str,
+        s: &'a str,
+    ) -> impl Iterator<Item = &'a ReportRun> {
+        runs.iter()
+            .filter(move |r| r.tracker == t && r.sequence == s)
+    }
+    let mut md = String::new();
+    let _ = writeln!(md, "# llnf-track evaluation report\n");
+    let _ = writeln!(
+        md,
+        "Mean IoU and BoBoT overlap in %, success AUC over 21 IoU thresholds (OTB), precision at 20 px, failures = visible frames with IoU 0. Several seeds: mean over seeds.\n"
+    );
+    let _ = writeln!(
+        md,
+        "## Overall\n\n| tracker | mean IoU | BoBoT overlap | AUC | P@20 | failures | runs |\n|---|---|---|---|---|---|---|"
+    );
+    for t in &trackers {
+        let rs: Vec<&ReportRun> = runs.iter().filter(|r| &r.tracker == t).collect();
+        let f = |g: fn(&Scores) -> f64| mean(&rs.iter().map(|r| g(&r.scores)).collect::<Vec<_>>());
+        let _ = writeln!(
+            md,
+            "| {t} | {:.1} | {:.1} | {:.3} | {:.3} | {} | {} |",
+            100.0 * f(|s| s.mean_iou),
+            100.0 * f(|s| s.bobot),
+            f(|s| s.auc),
+            f(|s| s.precision_20px),
+            rs.iter().map(|r| r.scores.failures).sum::<usize>(),
+            rs.len()
+        );
+    }
+    for (name, v) in PAPER_TABLE1 {
+        let _ = writeln!(
+            md,
+            "| *{name}, BoBoT (paper's Table 1)* | | {v:.2} | | | | |"
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nThe Table 1 rows are the paper's published averages on BoBoT, for reference; they were not measured here.\n"
+    );
+    let _ = writeln!(md, "## Per sequence (mean IoU %)\n");
+    let _ = writeln!(
+        md,
+        "| sequence | {} |\n|---|{}",
+        trackers.join(" | "),
+        "---|".repeat(trackers.len())
+    );
+    for s in &sequences {
+        let cells: Vec<String> = trackers
+            .iter()
+            .map(|t| {
+                let v: Vec<f64> = by(runs, t, s).map(|r| r.scores.mean_iou).collect();
+                if v.is_empty() {
+                    "–".into()
+                } else {
+                    format!("{:.1}", 100.0 * mean(&v))
+                }
+            })
+            .collect();
+        let _ = writeln!(md, "| {s} | {} |", cells.join(" | "));
+    }
+    let _ = writeln!(
+        md,
+        "\n![success](success.png)\n\n![precision](precision.png)\n"
+    );
+    // success and precision curves, averaged over sequences and seeds
+    let mut success = Vec::new();
+    let mut precision = Vec::new();
+    for t in &trackers {
+        let rs: Vec<&ReportRun> = runs.iter().filter(|r| &r.tracker == t).collect();
+        let sc: Vec<(f64, f64)> = thresholds()
+            .iter()
+            .map(|&th| {
+                let per: Vec<f64> = rs
+                    .iter()
+                    .map(|r| {
+                        let v: Vec<f64> = r.ious().into_iter().flatten().collect();
+                        if v.is_empty() {
+                            0.0
+                        } else {
+                            v.iter().filter(|&&x| x > th).count() as f64 / v.len() as f64
+                        }
+                    })
+                    .collect();
+                (th, mean(&per))
+            })
+            .collect();
+        let auc = mean(&sc.iter().map(|p| p.1).collect::<Vec<_>>());
+        success.push((format!("{t} [{auc:.3}]"), sc));
+        let pc: Vec<(f64, f64)> = (0..=50)
+            .map(|px| {
+                let per: Vec<f64> = rs
+                    .iter()
+                    .map(|r| {
+                        let e = r.errors();
+                        if e.is_empty() {
+                            0.0
+                        } else {
+                            e.iter().filter(|&&d| d <= px as f64).count() as f64 / e.len() as f64
+                        }
+                    })
+                    .collect();
+                (px as f64, mean(&per))
+            })
+            .collect();
+        let p20 = pc[20].1;
+        precision.push((format!("{t} [{p20:.3}]"), pc));
+    }
+    line_chart(
+        &dir.join("success.png"),
+        "Success plot (OTB)",
+        "overlap threshold",
+        "success rate",
+        1.0,
+        1.0,
+        &success,
+    )?;
+    line_chart(
+        &dir.join("precision.png"),
+        "Precision plot",
+        "location error threshold (px)",
+        "precision",
+        50.0,
+        1.0,
+        &precision,
+    )?;
+    let _ = writeln!(md, "## Overlap per frame (the paper's Fig. 3)\n");
+    for s in &sequences {
+        let mut curves = Vec::new();
+        let mut n_max = 1usize;
+        for t in &trackers {
+            // first seed's run: a per-frame curve is one run
+            if let Some(r) = by(runs, t, s).next() {
+                let pts: Vec<(f64, f64)> = r
+                    .ious()
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, v)| v.map(|v| ((i + 1) as f64, 100.0 * v)))
+                    .collect();
+                n_max = n_max.max(r.boxes.len());
+                curves.push((t.clone(), pts));
+            }
+        }
+        let file = format!("overlap_{}.png", safe(s));
+        line_chart(
+            &dir.join(&file),
+            &format!("{s}: overlap per frame"),
+            "frame",
+            "overlap %",
+            n_max as f64,
+            100.0,
+            &curves,
+        )?;
+        let _ = writeln!(md, "![{s}]({file})\n");
+    }
+    let p = dir.join("report.md");
+    std::fs::write(&p, md).map_err(|e| Error::io(&p, e))
+}
+
+/// Per-sequence scores of many runs keyed by tracker (for tests and callers).
+pub fn group_by_tracker(runs: &[ReportRun]) -> BTreeMap<String, Vec<Scores>> {
+    let mut m: BTreeMap<String, Vec<Scores>> = BTreeMap::new();
+    for r in runs {
+        m.entry(r.tracker.clone()).or_default().push(r.scores);
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eval::metrics::score;
+
+    #[test]
+    fn report_files_are_written_and_not_empty() {
+        let gt: Vec<Option<BBox>> = (0..20)
+            .map(|i| {
+                if i == 5 {
+                    None
+                } else {
+                    Some(BBox::new(i as f32, 10.0, 20.0, 20.0))
+                }
+            })
+            .collect();
+        let good: Vec<BBox> = gt
+            .iter()
+            .map(|g| g.unwrap_or(BBox::new(0.0, 0.0, 1.0, 1.0)))
+            .collect();
+        let bad: Vec<BBox> = (0..20)
+            .map(|i| BBox::new(2.0 * i as f32, 10.0, 20.0, 20.0))
+            .collect();
+        let mk = |t: &str, b: &Vec<BBox>| ReportRun {
+            tracker: t.into(),
+            sequence: "s1".into(),
+            groundtruth: gt.clone(),
+            boxes: b.clone(),
+            scores: score(&gt, &b.iter().map(|x| Some(*x)).collect::<Vec<_>>(), b),
+        };
+        let runs = vec![mk("ours", &good), mk("other", &bad)];
+        let d = tempfile::tempdir().unwrap();
+        write_report(d.path(), &runs).unwrap();
+        let md = std::fs::read_to_string(d.path().join("report.md")).unwrap();
+        assert!(
+            md.contains("| ours | 100.0") && md.contains("82.73") && md.contains("overlap_s1.png"),
+            "{md}"
+        );
+        for f in ["success.png", "precision.png", "overlap_s1.png"] {
+            let img = image::open(d.path().join(f)).unwrap().to_rgb8();
+            assert_eq!(img.dimensions(), (800, 500));
+            // not blank: some pixels are neither white nor one flat colour
+            let distinct = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+            assert!(
+                distinct > 2000,
+                "{f} looks empty ({distinct} non-white pixels)"
+            );
+        }
+        assert_eq!(group_by_tracker(&runs).len(), 2);
+    }
+}
