@@ -166,6 +166,14 @@ pub struct EvalArgs {
     /// Sequences per GPU batch.
     #[arg(long, default_value_t = 64)]
     pub batch_size: usize,
+    /// Only the sequences of shard K of N (1-based), chosen by a hash of each sequence's
+    /// name: every machine of a job array runs `--shard $K/$N` over the same corpus.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Do not track: score the `--results` folders of earlier runs (e.g. one per shard)
+    /// for the given sequences, and write one JSON/report over all of them (repeatable).
+    #[arg(long, value_name = "DIR")]
+    pub merge: Vec<PathBuf>,
     /// Sequences tracked in parallel on the CPU (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,

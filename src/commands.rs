@@ -237,6 +237,83 @@ fn track(a: TrackArgs) -> Result<i32> {
     Ok(0)
 }
 
+/// Peak resident memory of this process (Linux: VmHWM), in MiB; `None` elsewhere.
+fn peak_rss_mb() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+/// `K/N` of `--shard` (1 ≤ K ≤ N).
+fn parse_shard(s: &str) -> Result<(u64, u64)> {
+    let bad = || anyhow::anyhow!("--shard {s:?}: expected K/N with 1 <= K <= N, e.g. 2/8");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (u64, u64) = (
+        k.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// The shard (0-based) of a sequence: FNV-1a of its name modulo N, so the split depends
+/// only on the names (not on the order or the other sequences of the corpus).
+fn shard_of(name: &str, n: u64) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in name.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h % n
+}
+
+/// A sequence's results from the first `--merge` folder that has `<name>.txt` (found/score
+/// from `<name>.scores.csv` when present).
+fn read_results(dirs: &[PathBuf], name: &str) -> std::result::Result<RunResult, String> {
+    for d in dirs {
+        let p = d.join(format!("{name}.txt"));
+        if !p.is_file() {
+            continue;
+        }
+        let boxes = llnf_track::eval::formats::read_otb_boxes(&p).map_err(|e| e.to_string())?;
+        let mut found = vec![true; boxes.len()];
+        let mut scores = vec![0.0f32; boxes.len()];
+        let sp = d.join(format!("{name}.scores.csv"));
+        if let Ok(text) = std::fs::read_to_string(&sp) {
+            for (i, line) in text.lines().skip(1).enumerate() {
+                let f: Vec<&str> = line.split(',').collect();
+                if f.len() != 3 || i >= found.len() {
+                    return Err(format!(
+                        "{}:{}: expected frame,found,score",
+                        sp.display(),
+                        i + 2
+                    ));
+                }
+                found[i] = f[1].trim() == "1";
+                scores[i] = f[2].trim().parse().unwrap_or(0.0);
+            }
+        }
+        let tracks = boxes
+            .iter()
+            .zip(found.iter().zip(&scores))
+            .map(|(b, (&f, &s))| llnf_track::Track {
+                bbox: b.unwrap_or(BBox::new(0.0, 0.0, 0.0, 0.0)),
+                found: f,
+                score: s,
+            })
+            .collect();
+        return Ok(RunResult {
+            tracks,
+            backend: "merged".into(),
+            ..Default::default()
+        });
+    }
+    Err(format!("{name}: no {name}.txt in any --merge folder"))
+}
+
 /// Write annotated frames (when `every_frame`) and a contact sheet of 12 frames.
 fn render_run(
     dir: &Path,
@@ -283,6 +360,7 @@ fn stats_json(res: &RunResult, cfg: &TrackerConfig) -> serde_json::Value {
         "seed": cfg.seed,
         "rules": res.rules,
         "not_found": res.tracks.iter().filter(|t| !t.found).count(),
+        "peak_rss_mb": peak_rss_mb(),
         "bad_frames": res.bad_frames,
     })
 }
@@ -498,6 +576,16 @@ fn eval(a: EvalArgs) -> Result<i32> {
             .with_context(|| format!("{}: cannot create --results folder", d.display()))?;
     }
     let mut json_file = a.json.as_deref().map(create).transpose()?;
+    if let Some(sh) = &a.shard {
+        let (k, n) = parse_shard(sh)?;
+        data.retain(|(_, d)| shard_of(d.name(), n) == k - 1);
+        if !a.quiet {
+            eprintln!(
+                "llnf-track: shard {k}/{n}: {} sequence run(s) of this shard",
+                data.len()
+            );
+        }
+    }
     let jobs: Vec<(usize, usize)> = (0..variants.len())
         .flat_map(|v| (0..data.len()).map(move |d| (v, d)))
         .collect();
@@ -520,89 +608,103 @@ fn eval(a: EvalArgs) -> Result<i32> {
             Backend::Auto => GpuContext::new(AdapterChoice::HardwareOnly).ok(),
         }
     };
-    let results: Vec<JobResult> = match gpu_ctx {
-        Some(mut ctx) => {
-            if !a.quiet {
-                eprintln!(
-                    "llnf-track: eval: {} runs in GPU batches of up to {} on {}",
-                    jobs.len(),
-                    a.batch_size,
-                    ctx.adapter_name()
-                );
-            }
-            let mut all = Vec::new();
-            for chunk in jobs.chunks(a.batch_size.max(1)) {
-                let batch: Vec<BatchJob> = chunk
-                    .iter()
-                    .map(|&(v, d)| {
-                        let (seed, seq) = &data[d];
-                        let mut cfg = variants[v].cfg.clone();
-                        cfg.seed = *seed;
-                        let source = match seq.as_ref() {
-                            Data::Disk(s) => FrameSource::disk(s.frames.clone(), 2),
-                            Data::Memory(_, f, _) => FrameSource::memory(f),
-                        };
-                        BatchJob {
-                            cfg,
-                            init: seq.groundtruth()[0].expect("checked"),
-                            source,
-                        }
-                    })
-                    .collect();
-                let res = run_batch(batch, &mut ctx, |_| {})?;
-                for (&(v, d), r) in chunk.iter().zip(res) {
-                    let seq = &data[d].1;
-                    let r = r.map_err(|e| format!("{}: {e}", seq.name())).map(|res| {
-                        let s = score(seq.groundtruth(), &res.reported(), &res.boxes());
-                        (res, s)
-                    });
-                    all.push((v, d, r));
+    let results: Vec<JobResult> = if !a.merge.is_empty() {
+        // no tracking: score the result folders of earlier (sharded) runs
+        jobs.iter()
+            .map(|&(v, d)| {
+                let seq = &data[d].1;
+                let r = read_results(&a.merge, seq.name()).map(|res| {
+                    let s = score(seq.groundtruth(), &res.reported(), &res.boxes());
+                    (res, s)
+                });
+                (v, d, r)
+            })
+            .collect()
+    } else {
+        match gpu_ctx {
+            Some(mut ctx) => {
+                if !a.quiet {
+                    eprintln!(
+                        "llnf-track: eval: {} runs in GPU batches of up to {} on {}",
+                        jobs.len(),
+                        a.batch_size,
+                        ctx.adapter_name()
+                    );
                 }
-                pb.set_position(all.len() as u64);
-            }
-            all
-        }
-        None => {
-            let next = AtomicUsize::new(0);
-            let done = AtomicUsize::new(0);
-            let results: Mutex<Vec<JobResult>> = Mutex::new(Vec::new());
-            std::thread::scope(|sc| {
-                for _ in 0..threads.min(jobs.len()) {
-                    sc.spawn(|| {
-                        loop {
-                            let k = next.fetch_add(1, Ordering::SeqCst);
-                            let Some(&(v, d)) = jobs.get(k) else { break };
+                let mut all = Vec::new();
+                for chunk in jobs.chunks(a.batch_size.max(1)) {
+                    let batch: Vec<BatchJob> = chunk
+                        .iter()
+                        .map(|&(v, d)| {
                             let (seed, seq) = &data[d];
                             let mut cfg = variants[v].cfg.clone();
                             cfg.seed = *seed;
-                            let gt = seq.groundtruth();
-                            let init = gt[0].expect("checked");
-                            let opts = RunOptions {
-                                backend: a.backend,
-                                strict: false,
-                                quiet: true,
-                            };
-                            let src = match seq.as_ref() {
-                                Data::Disk(s) => FrameSource::disk(s.frames.clone(), 8),
+                            let source = match seq.as_ref() {
+                                Data::Disk(s) => FrameSource::disk(s.frames.clone(), 2),
                                 Data::Memory(_, f, _) => FrameSource::memory(f),
                             };
-                            let r = run_seq(&cfg, init, src, opts, |_| {})
-                                .map_err(|e| format!("{}: {e}", seq.name()));
-                            let r = r.map(|res| {
-                                let s = score(gt, &res.reported(), &res.boxes());
-                                (res, s)
-                            });
-                            let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                            pb.set_position(n as u64);
-                            results
-                                .lock()
-                                .expect("no panics while held")
-                                .push((v, d, r));
-                        }
-                    });
+                            BatchJob {
+                                cfg,
+                                init: seq.groundtruth()[0].expect("checked"),
+                                source,
+                            }
+                        })
+                        .collect();
+                    let res = run_batch(batch, &mut ctx, |_| {})?;
+                    for (&(v, d), r) in chunk.iter().zip(res) {
+                        let seq = &data[d].1;
+                        let r = r.map_err(|e| format!("{}: {e}", seq.name())).map(|res| {
+                            let s = score(seq.groundtruth(), &res.reported(), &res.boxes());
+                            (res, s)
+                        });
+                        all.push((v, d, r));
+                    }
+                    pb.set_position(all.len() as u64);
                 }
-            });
-            results.into_inner().expect("threads joined")
+                all
+            }
+            None => {
+                let next = AtomicUsize::new(0);
+                let done = AtomicUsize::new(0);
+                let results: Mutex<Vec<JobResult>> = Mutex::new(Vec::new());
+                std::thread::scope(|sc| {
+                    for _ in 0..threads.min(jobs.len()) {
+                        sc.spawn(|| {
+                            loop {
+                                let k = next.fetch_add(1, Ordering::SeqCst);
+                                let Some(&(v, d)) = jobs.get(k) else { break };
+                                let (seed, seq) = &data[d];
+                                let mut cfg = variants[v].cfg.clone();
+                                cfg.seed = *seed;
+                                let gt = seq.groundtruth();
+                                let init = gt[0].expect("checked");
+                                let opts = RunOptions {
+                                    backend: a.backend,
+                                    strict: false,
+                                    quiet: true,
+                                };
+                                let src = match seq.as_ref() {
+                                    Data::Disk(s) => FrameSource::disk(s.frames.clone(), 8),
+                                    Data::Memory(_, f, _) => FrameSource::memory(f),
+                                };
+                                let r = run_seq(&cfg, init, src, opts, |_| {})
+                                    .map_err(|e| format!("{}: {e}", seq.name()));
+                                let r = r.map(|res| {
+                                    let s = score(gt, &res.reported(), &res.boxes());
+                                    (res, s)
+                                });
+                                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                                pb.set_position(n as u64);
+                                results
+                                    .lock()
+                                    .expect("no panics while held")
+                                    .push((v, d, r));
+                            }
+                        });
+                    }
+                });
+                results.into_inner().expect("threads joined")
+            }
         }
     };
     pb.finish_and_clear();

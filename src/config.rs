@@ -194,10 +194,10 @@ impl TrackerConfig {
                     hue: HueMode::Plain,
                 },
                 sampling: SamplingMode::Balanced {
-                    factor: 3.0,
+                    factor: 5.0,
                     inside: 0.5,
                 },
-                clusters: 10,
+                clusters: 32,
                 clusterer: ClustererKind::Kmeans,
                 fitness: FitnessWeights {
                     separation_nonempty: true,
@@ -210,16 +210,17 @@ impl TrackerConfig {
                 search_scale: 2.0,
                 search_margin: 24.0,
                 estimator: Estimator::Search,
-                scale_steps: 7,
-                scale_min: 0.85,
-                scale_max: 1.18,
-                scale_prior: 10.0,
+                scale_steps: 5,
+                scale_min: 0.95,
+                scale_max: 1.05,
+                scale_prior: 1.0,
                 area_gamma: 0.0,
-                ring_scale: 1.6,
+                ring_scale: 1.4,
                 motion_prior: 0.1,
                 motion_sigma: 1.0,
                 lost_ratio: 0.4,
                 reacquire_ratio: 0.6,
+                refresh_interval: 0,
                 predictor: PredictorConfig {
                     mutation: 0.05,
                     velocity_gain: 0.7,
@@ -479,7 +480,13 @@ mod tests {
             ..Default::default()
         };
         assert!(bad.validate().unwrap_err().to_string().contains("clusters"));
-        let s = TrackerConfig::default().scales();
+        let c = TrackerConfig {
+            scale_steps: 7,
+            scale_min: 0.85,
+            scale_max: 1.18,
+            ..Default::default()
+        };
+        let s = c.scales();
         assert_eq!(s.len(), 7);
         assert!(
             (s[0] - 0.85).abs() < 1e-5 && (s[6] - 1.18).abs() < 1e-5 && (s[3] - 1.0).abs() < 0.01

@@ -192,6 +192,8 @@ pub struct Tracker {
     centres: Vec<Feature>,
     since_refresh: usize,
     refresh_due: bool,
+    anchor_len: usize,
+    ring_pos: usize,
 }
 
 impl Tracker {
@@ -225,6 +227,8 @@ impl Tracker {
             centres: Vec::new(),
             since_refresh: 0,
             refresh_due: false,
+            anchor_len: 0,
+            ring_pos: 0,
         })
     }
 
@@ -325,6 +329,8 @@ impl Tracker {
         self.eval.set_model(&self.model)?;
         self.centres = centres;
         if self.cfg.refresh_interval > 0 {
+            self.anchor_len = feats.len();
+            self.ring_pos = 0;
             self.pool_feats = feats;
             self.pool_labels = labels.clone();
         }
@@ -395,13 +401,14 @@ impl Tracker {
     }
 
     /// The cautious model refresh (after `finish`, on the same frame): when the last frame
-    /// was confidently found and `refresh_interval` frames have passed, a share
-    /// `refresh_share` of the sample pool is replaced by samples of this frame — half inside
-    /// the inner 80 % of the box (label 1), half in the band between 1.3× and 3× the box
-    /// (label 0), leaving out the uncertain edge — and the clusters are refined by a few
-    /// Lloyd iterations from the current centres before the LLNF is rebuilt. The first
-    /// frame's samples are replaced only gradually, so the model follows slow appearance
-    /// change (illumination) without forgetting the target.
+    /// was confidently found and `refresh_interval` frames have passed, `refresh_share × N`
+    /// samples of this frame — half inside the inner 80 % of the box (label 1), half in the
+    /// band between 1.3× and 3× the box (label 0), leaving out the uncertain edge — join the
+    /// sample pool, and the clusters are refined by a few Lloyd iterations from the current
+    /// centres before the LLNF is rebuilt. The first frame's `N` samples are an anchor that
+    /// is never replaced; the refreshed samples form a ring of the last two refreshes. So
+    /// the model follows slow appearance change (illumination) without forgetting the
+    /// target, and a wrong refresh is forgotten two refreshes later.
     pub fn refresh_if_due(&mut self, frame: &Frame) -> Result<bool> {
         if !self.refresh_due || self.pool_feats.is_empty() {
             return Ok(false);
@@ -444,10 +451,18 @@ impl Tracker {
         let mut feats = Vec::with_capacity(pts.len());
         self.eval
             .features(frame, &pts, &self.cfg.features, &mut feats)?;
+        // the first frame's samples are the anchor and stay; the recent part is a ring
+        let cap = self.anchor_len + n_new * 2;
         for (f, l) in feats.into_iter().zip(labels) {
-            let k = self.rng.random_range(0..self.pool_feats.len());
-            self.pool_feats[k] = f;
-            self.pool_labels[k] = l;
+            if self.pool_feats.len() < cap {
+                self.pool_feats.push(f);
+                self.pool_labels.push(l);
+            } else {
+                let k = self.anchor_len + self.ring_pos % (cap - self.anchor_len);
+                self.pool_feats[k] = f;
+                self.pool_labels[k] = l;
+                self.ring_pos += 1;
+            }
         }
         crate::model::kmeans::lloyd(&self.pool_feats, &mut self.centres, 5);
         let asg = assign(&self.pool_feats, &self.centres);

@@ -544,3 +544,83 @@ fn synth_then_eval_with_report_render_and_results() {
         "{a} vs {b}"
     );
 }
+
+/// `--shard K/N` splits a corpus into disjoint parts that cover it; `--merge` scores the
+/// shards' result folders as one run, with the unsharded run's numbers.
+#[test]
+fn shards_cover_the_corpus_and_merge_back() {
+    let d = tempfile::tempdir().unwrap();
+    let mut total = 0;
+    let mut merge_args = vec![
+        "eval".to_string(),
+        "--synth".into(),
+        "--seed".into(),
+        "1".into(),
+        "--backend".into(),
+        "cpu".into(),
+        "-q".into(),
+    ];
+    for k in 1..=3 {
+        let res = d.path().join(format!("shard{k}"));
+        let js = d.path().join(format!("s{k}.json"));
+        let o = run(&[
+            "eval",
+            "--synth",
+            "--seed",
+            "1",
+            "--backend",
+            "cpu",
+            "-q",
+            "--shard",
+            &format!("{k}/3"),
+            "--results",
+            res.to_str().unwrap(),
+            "--json",
+            js.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
+        total += v["sequences"].as_array().unwrap().len();
+        merge_args.push("--merge".into());
+        merge_args.push(res.to_str().unwrap().into());
+    }
+    assert_eq!(
+        total, 8,
+        "the shards must cover the 8 synthetic sequences exactly once"
+    );
+    let js = d.path().join("merged.json");
+    merge_args.push("--json".into());
+    merge_args.push(js.to_str().unwrap().into());
+    let o = bin().args(&merge_args).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let whole = d.path().join("whole.json");
+    let o = run(&[
+        "eval",
+        "--synth",
+        "--seed",
+        "1",
+        "--backend",
+        "cpu",
+        "-q",
+        "--json",
+        whole.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let m = |p: &Path| -> f64 {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        v["mean"]["mean_iou"].as_f64().unwrap()
+    };
+    assert!(
+        (m(&js) - m(&whole)).abs() < 1e-3,
+        "merged {} vs whole {}",
+        m(&js),
+        m(&whole)
+    );
+    assert_error(
+        &run(&["eval", "--synth", "--backend", "cpu", "--shard", "4/3"]),
+        1,
+        "--shard",
+    );
+}

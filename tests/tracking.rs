@@ -47,22 +47,22 @@ fn assert_floor(name: &str, floor: f64) {
 
 #[test]
 fn smooth_motion() {
-    assert_floor("smooth", 83.0);
+    assert_floor("smooth", 86.0);
 }
 
 #[test]
 fn fast_motion() {
-    assert_floor("fast", 69.0);
+    assert_floor("fast", 83.0);
 }
 
 #[test]
 fn scale_change() {
-    assert_floor("scale", 71.0);
+    assert_floor("scale", 81.0);
 }
 
 #[test]
 fn similar_coloured_distractor() {
-    assert_floor("distractor", 81.0);
+    assert_floor("distractor", 85.0);
 }
 
 /// Full occlusion: the target is reported lost while hidden and found again afterwards.
@@ -88,7 +88,7 @@ fn full_occlusion_and_reappearance() {
     );
 }
 
-const OCCLUSION_FLOOR: f64 = 69.0;
+const OCCLUSION_FLOOR: f64 = 70.0;
 
 /// The paper preset, as written: it runs; the whole-frame sample share inside the box is
 /// tiny (DESIGN.md §1b), which is why it scores low.
@@ -117,9 +117,9 @@ fn paper_preset_runs_and_scores_as_measured() {
 fn every_clusterer_tracks() {
     use llnf_track::model::ClustererKind;
     for (c, floor) in [
-        (ClustererKind::Pso, 79.0),
-        (ClustererKind::Ga, 81.0),
-        (ClustererKind::Kmeans, 83.0),
+        (ClustererKind::Pso, 87.0),
+        (ClustererKind::Ga, 87.0),
+        (ClustererKind::Kmeans, 86.0),
     ] {
         let cfg = TrackerConfig {
             clusterer: c,
@@ -222,4 +222,4 @@ fn real_sequence_crossing() {
     );
 }
 
-const CROSSING_FLOOR: f64 = 42.0;
+const CROSSING_FLOOR: f64 = 54.0;
