@@ -159,11 +159,48 @@ impl Grid {
         (mean_in - mean_ring) as f32
     }
 
-    fn center(&self, i: usize, j: usize) -> (f32, f32) {
-        (
-            self.x0 + (i as f32 + 0.5) * self.stride,
-            self.y0 + (j as f32 + 0.5) * self.stride,
-        )
+    /// Sum and count over cells `[i0, i1) × [j0, j1)` (clamped to the grid).
+    #[inline]
+    fn sum_cells(&self, i0: isize, i1: isize, j0: isize, j1: isize) -> (f64, usize) {
+        let cl = |v: isize, n: usize| v.clamp(0, n as isize) as usize;
+        let (i0, i1, j0, j1) = (
+            cl(i0, self.gw),
+            cl(i1, self.gw),
+            cl(j0, self.gh),
+            cl(j1, self.gh),
+        );
+        if i1 <= i0 || j1 <= j0 {
+            return (0.0, 0);
+        }
+        let w1 = self.gw + 1;
+        let s =
+            self.integral[j1 * w1 + i1] - self.integral[j0 * w1 + i1] - self.integral[j1 * w1 + i0]
+                + self.integral[j0 * w1 + i0];
+        (s, (i1 - i0) * (j1 - j0))
+    }
+
+    /// [`contrast`](Self::contrast) of the box centred on cell `(i, j)` whose cells extend
+    /// `(lo, hi)` from the centre cell (box `b`, ring `r`, per axis).
+    #[inline]
+    fn contrast_cells(
+        &self,
+        i: usize,
+        j: usize,
+        bx: (isize, isize),
+        by: (isize, isize),
+        rx: (isize, isize),
+        ry: (isize, isize),
+    ) -> f32 {
+        let (i, j) = (i as isize, j as isize);
+        let (si, ni) = self.sum_cells(i - bx.0, i + bx.1, j - by.0, j + by.1);
+        if ni == 0 {
+            return -1.0;
+        }
+        let (so, no) = self.sum_cells(i - rx.0, i + rx.1, j - ry.0, j + ry.1);
+        let mean_in = si / ni as f64;
+        let nr = no.saturating_sub(ni);
+        let mean_ring = if nr == 0 { 0.0 } else { (so - si) / nr as f64 };
+        (mean_in - mean_ring) as f32
     }
 }
 
@@ -605,15 +642,25 @@ impl Tracker {
             let (w, h) = (self.bbox.w * s, self.bbox.h * s);
             let scale_term = (s * s).powf(cfg.area_gamma);
             let scale_pen = cfg.scale_prior * s.ln().powi(2);
-            for j in 0..self.grid.gh {
-                for i in 0..self.grid.gw {
-                    let (cx, cy) = self.grid.center(i, j);
-                    let b = BBox::from_center(cx, cy, w, h);
-                    let c = self.grid.contrast(&b, cfg.ring_scale);
-                    let d2 = (cx - pred.cx()).powi(2) + (cy - pred.cy()).powi(2);
+            // A box centred on a cell covers the cells whose centre lies inside it: a fixed
+            // offset range per scale (integer arithmetic in the inner loop).
+            let g = &self.grid;
+            let half = |len: f32| {
+                let r = len / (2.0 * g.stride);
+                (r.floor() as isize, r.ceil() as isize)
+            };
+            let (bx, by) = (half(w), half(h));
+            let (rx, ry) = (half(w * cfg.ring_scale), half(h * cfg.ring_scale));
+            for j in 0..g.gh {
+                let cy = g.y0 + (j as f32 + 0.5) * g.stride;
+                let dy2 = (cy - pred.cy()).powi(2);
+                for i in 0..g.gw {
+                    let c = g.contrast_cells(i, j, bx, by, rx, ry);
+                    let cx = g.x0 + (i as f32 + 0.5) * g.stride;
+                    let d2 = (cx - pred.cx()).powi(2) + dy2;
                     let score = c * scale_term - inv2s2 * d2 - scale_pen;
                     if score > best.0 {
-                        best = (score, b, c);
+                        best = (score, BBox::from_center(cx, cy, w, h), c);
                     }
                 }
             }

@@ -1,18 +1,20 @@
 //! The CPU evaluator: the reference implementation of the hot path, and the shipped CPU
 //! backend. Features by [`crate::features::feature_at`] (twin of `shaders/features.wgsl`),
-//! outputs by [`Llnf::eval`] (twin of `shaders/llnf.wgsl`).
+//! outputs by [`Llnf::eval`] (twin of `shaders/llnf.wgsl`), run through its bit-identical
+//! structure-of-arrays layout [`LlnfSoa`].
 
 use super::Evaluator;
 use crate::error::Result;
 use crate::features::{CropTables, Feature, FeatureParams, feature_at, features_at};
 use crate::frame::Frame;
 use crate::geometry::Point;
-use crate::model::llnf::Llnf;
+use crate::model::llnf::{Llnf, LlnfSoa};
 
 /// The CPU evaluator. Holds the model; allocation-free per frame once `out` has grown.
 #[derive(Debug, Default, Clone)]
 pub struct CpuEvaluator {
     model: Llnf,
+    soa: LlnfSoa,
     tables: CropTables,
 }
 
@@ -49,6 +51,7 @@ impl Evaluator for CpuEvaluator {
 
     fn set_model(&mut self, model: &Llnf) -> Result<()> {
         self.model.clone_from(model);
+        self.soa = LlnfSoa::new(model);
         Ok(())
     }
 
@@ -63,13 +66,14 @@ impl Evaluator for CpuEvaluator {
         if let Some(crop) = CropTables::pays(frame, points, params) {
             // dense grid: each crop pixel converted once (summed-area tables)
             self.tables.build(frame, crop, params);
-            let (t, m) = (&self.tables, &self.model);
+            let (t, m) = (&self.tables, &self.soa);
             out.extend(points.iter().map(|&p| m.eval(&t.feature(frame, p, params))));
         } else {
+            let m = &self.soa;
             out.extend(
                 points
                     .iter()
-                    .map(|&p| self.model.eval(&feature_at(frame, p, params))),
+                    .map(|&p| m.eval(&feature_at(frame, p, params))),
             );
         }
         Ok(())

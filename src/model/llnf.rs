@@ -203,6 +203,75 @@ impl Llnf {
     }
 }
 
+/// The model laid out rule-minor (structure of arrays) for the CPU hot path: the distance
+/// loop runs over the rules innermost, which the compiler vectorises. Every rule's distance
+/// adds the same terms in the same order as [`mahalanobis`], so [`LlnfSoa::eval`] returns
+/// bit for bit what [`Llnf::eval`] returns (a test checks it).
+#[derive(Debug, Clone, Default)]
+pub struct LlnfSoa {
+    n: usize,
+    c: [Vec<f32>; FEAT_DIM],
+    iv: [Vec<f32>; FEAT_DIM],
+    a: [Vec<f32>; FEAT_DIM],
+    a0: Vec<f32>,
+    linear: bool,
+}
+
+impl LlnfSoa {
+    /// Lay out `m` (at most [`MAX_RULES`] rules are used, as in `eval`).
+    pub fn new(m: &Llnf) -> LlnfSoa {
+        let rules = &m.rules[..m.rules.len().min(MAX_RULES)];
+        LlnfSoa {
+            n: rules.len(),
+            c: std::array::from_fn(|d| rules.iter().map(|r| r.centre[d]).collect()),
+            iv: std::array::from_fn(|d| rules.iter().map(|r| r.inv_var[d]).collect()),
+            a: std::array::from_fn(|d| rules.iter().map(|r| r.a[d]).collect()),
+            a0: rules.iter().map(|r| r.a0).collect(),
+            linear: rules.iter().any(|r| r.a.iter().any(|&v| v != 0.0)),
+        }
+    }
+
+    /// eq. 7–9, equal to [`Llnf::eval`].
+    pub fn eval(&self, x: &Feature) -> f32 {
+        let n = self.n;
+        if n == 0 {
+            return 0.0;
+        }
+        let mut q = [0.0f32; MAX_RULES];
+        let q = &mut q[..n];
+        for d in 0..FEAT_DIM {
+            let xd = x[d];
+            let (c, iv) = (&self.c[d][..n], &self.iv[d][..n]);
+            for r in 0..n {
+                let t = xd - c[r];
+                q[r] += t * t * iv[r];
+            }
+        }
+        let q_min = q.iter().copied().fold(f32::INFINITY, f32::min);
+        if q_min > Q_FAR {
+            return 0.0;
+        }
+        let mut num = 0.0f32;
+        let mut den = 0.0f32;
+        for r in 0..n {
+            if q[r] - q_min > Q_SKIP {
+                continue;
+            }
+            let w = (-(q[r] - q_min)).exp();
+            let mut a = self.a0[r];
+            // with zero slopes the six terms add exact zeros: skipped, same result
+            if self.linear {
+                for d in 0..FEAT_DIM {
+                    a += self.a[d][r] * x[d];
+                }
+            }
+            num += w * a;
+            den += w;
+        }
+        num / den
+    }
+}
+
 /// `(x − c)ᵀ Σ⁻¹ (x − c)` for a diagonal Σ.
 #[inline]
 pub fn mahalanobis(x: &Feature, r: &Rule) -> f32 {
@@ -345,6 +414,38 @@ mod tests {
             Consequents::Constant,
         );
         assert!((m1.rules[0].inv_var[0] - 400.0).abs() < 1e-2);
+    }
+
+    /// The structure-of-arrays layout gives exactly `eval`'s outputs.
+    #[test]
+    fn soa_layout_is_bit_identical() {
+        use rand::{Rng as _, SeedableRng};
+        let mut rng = crate::Rng::seed_from_u64(4);
+        for linear in [false, true] {
+            let m = Llnf {
+                rules: (0..32)
+                    .map(|_| Rule {
+                        centre: std::array::from_fn(|_| rng.random()),
+                        inv_var: std::array::from_fn(|_| {
+                            1.0 / rng.random_range(0.02f32..0.4).powi(2)
+                        }),
+                        a: std::array::from_fn(|_| {
+                            if linear {
+                                rng.random_range(-0.3..0.3)
+                            } else {
+                                0.0
+                            }
+                        }),
+                        a0: rng.random(),
+                    })
+                    .collect(),
+            };
+            let soa = LlnfSoa::new(&m);
+            for _ in 0..2000 {
+                let x: Feature = std::array::from_fn(|_| rng.random());
+                assert_eq!(m.eval(&x).to_bits(), soa.eval(&x).to_bits(), "{x:?}");
+            }
+        }
     }
 
     #[test]
