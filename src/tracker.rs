@@ -136,27 +136,12 @@ impl Grid {
     /// Sum and count of the outputs of the cells inside `b`.
     fn sum(&self, b: &BBox) -> (f64, usize) {
         let (i0, i1, j0, j1) = self.cells(b);
-        if i1 <= i0 || j1 <= j0 {
-            return (0.0, 0);
-        }
-        let w1 = self.gw + 1;
-        let s =
-            self.integral[j1 * w1 + i1] - self.integral[j0 * w1 + i1] - self.integral[j1 * w1 + i0]
-                + self.integral[j0 * w1 + i0];
-        (s, (i1 - i0) * (j1 - j0))
+        self.sum_cells(i0 as isize, i1 as isize, j0 as isize, j1 as isize)
     }
 
     /// `mean inside b − mean in the ring (ring·b minus b)`.
     fn contrast(&self, b: &BBox, ring: f32) -> f32 {
-        let (si, ni) = self.sum(b);
-        if ni == 0 {
-            return -1.0;
-        }
-        let (so, no) = self.sum(&b.scaled(ring));
-        let mean_in = si / ni as f64;
-        let nr = no.saturating_sub(ni);
-        let mean_ring = if nr == 0 { 0.0 } else { (so - si) / nr as f64 };
-        (mean_in - mean_ring) as f32
+        contrast_of(self.sum(b), self.sum(&b.scaled(ring)))
     }
 
     /// Sum and count over cells `[i0, i1) × [j0, j1)` (clamped to the grid).
@@ -192,16 +177,23 @@ impl Grid {
         ry: (isize, isize),
     ) -> f32 {
         let (i, j) = (i as isize, j as isize);
-        let (si, ni) = self.sum_cells(i - bx.0, i + bx.1, j - by.0, j + by.1);
-        if ni == 0 {
-            return -1.0;
-        }
-        let (so, no) = self.sum_cells(i - rx.0, i + rx.1, j - ry.0, j + ry.1);
-        let mean_in = si / ni as f64;
-        let nr = no.saturating_sub(ni);
-        let mean_ring = if nr == 0 { 0.0 } else { (so - si) / nr as f64 };
-        (mean_in - mean_ring) as f32
+        contrast_of(
+            self.sum_cells(i - bx.0, i + bx.1, j - by.0, j + by.1),
+            self.sum_cells(i - rx.0, i + rx.1, j - ry.0, j + ry.1),
+        )
     }
+}
+
+/// `mean inside − mean in the ring` from the (sum, count) of the box and of the box with
+/// its ring; −1 for an empty box.
+fn contrast_of((si, ni): (f64, usize), (so, no): (f64, usize)) -> f32 {
+    if ni == 0 {
+        return -1.0;
+    }
+    let mean_in = si / ni as f64;
+    let nr = no.saturating_sub(ni);
+    let mean_ring = if nr == 0 { 0.0 } else { (so - si) / nr as f64 };
+    (mean_in - mean_ring) as f32
 }
 
 /// The tracker. See the module docs for what `init` and `update` do.

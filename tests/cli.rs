@@ -164,31 +164,19 @@ fn annotation_and_init_box_errors() {
     );
     std::fs::remove_file(seq.join("groundtruth_rect.txt")).unwrap();
     assert_error(&run(&["track", s, "--backend", "cpu"]), 1, "--init");
-    assert_error(
-        &run(&["track", s, "--backend", "cpu", "--init", "1,2,0,5"]),
-        1,
-        "--init",
-    );
-    assert_error(
-        &run(&["track", s, "--backend", "cpu", "--init", "1,2,-3,5"]),
-        1,
-        "--init",
-    );
-    assert_error(
-        &run(&["track", s, "--backend", "cpu", "--init", "NaN,2,3,5"]),
-        1,
-        "--init",
-    );
-    assert_error(
-        &run(&["track", s, "--backend", "cpu", "--init", "1,2,3"]),
-        1,
-        "--init",
-    );
-    assert_error(
-        &run(&["track", s, "--backend", "cpu", "--init", "900,900,20,20"]),
-        1,
-        "outside",
-    );
+    for (init, needle) in [
+        ("1,2,0,5", "--init"),
+        ("1,2,-3,5", "--init"),
+        ("NaN,2,3,5", "--init"),
+        ("1,2,3", "--init"),
+        ("900,900,20,20", "outside"),
+    ] {
+        assert_error(
+            &run(&["track", s, "--backend", "cpu", "--init", init]),
+            1,
+            needle,
+        );
+    }
     // partly outside: clipped and tracked
     let o = run(&[
         "track",
