@@ -88,6 +88,9 @@ pub struct TrackerConfig {
     pub sigma_floor: f32,
     /// eq. 7 consequents (paper: constant `a_0r`).
     pub consequents: Consequents,
+    /// Weight of each feature dimension (r, g, b, h, s, v) in the rules' distance: Σ⁻¹ is
+    /// multiplied by it (0 ignores a dimension; paper: all 1).
+    pub feature_weights: [f32; 6],
     /// Decision threshold on `y` for "object" (0..1; paper: 0.5).
     pub threshold: f32,
     /// Sample points per frame `M` (16..=1 000 000; paper: 1000). For the search estimator,
@@ -163,6 +166,7 @@ impl TrackerConfig {
             sigma: SigmaMode::Max,
             sigma_floor: 0.01,
             consequents: Consequents::Constant,
+            feature_weights: [1.0; 6],
             threshold: 0.5,
             frame_samples: 1000,
             search_scale: 2.0,
@@ -313,6 +317,10 @@ impl TrackerConfig {
                     SamplingMode::WholeFrame
                 };
             }
+            "weight_rgb" => self.feature_weights[..3].iter_mut().for_each(|w| *w = f),
+            "weight_h" => self.feature_weights[3] = f,
+            "weight_s" => self.feature_weights[4] = f,
+            "weight_v" => self.feature_weights[5] = f,
             "linear_consequents" => {
                 self.consequents = if f > 0.0 {
                     Consequents::Linear

@@ -355,6 +355,7 @@ impl Tracker {
             cfg.sigma_floor,
             cfg.consequents,
         );
+        self.model.weight_dimensions(&self.cfg.feature_weights);
         self.eval.set_model(&self.model)?;
         self.centres = centres;
         if self.cfg.refresh_interval > 0 {
@@ -437,17 +438,26 @@ impl Tracker {
     /// centres before the LLNF is rebuilt. The first frame's `N` samples are an anchor that
     /// is never replaced; the refreshed samples form a ring of the last two refreshes. So
     /// the model follows slow appearance change (illumination) without forgetting the
-    /// target, and a wrong refresh is forgotten two refreshes later.
+    /// target, and a wrong refresh is forgotten two refreshes later. A refreshed model is kept
+    /// only if it separates the box from its ring on this frame at least as well as the old
+    /// one (else everything is restored).
     pub fn refresh_if_due(&mut self, frame: &Frame) -> Result<bool> {
         if !self.refresh_due || self.pool_feats.is_empty() {
             return Ok(false);
         }
         self.refresh_due = false;
         self.since_refresh = 0;
-        let n_new = ((self.pool_feats.len() as f32) * self.cfg.refresh_share).round() as usize;
+        let n_new = ((self.anchor_len as f32) * self.cfg.refresh_share).round() as usize;
         if n_new < 2 {
             return Ok(false);
         }
+        let saved = (
+            self.model.clone(),
+            self.centres.clone(),
+            self.pool_feats.clone(),
+            self.pool_labels.clone(),
+            self.ring_pos,
+        );
         let b = self.bbox;
         let inner = b.scaled(0.8).clip_to(self.width, self.height);
         let outer = b.scaled(3.0).clip_to(self.width, self.height);
@@ -505,8 +515,48 @@ impl Tracker {
             cfg.sigma_floor,
             cfg.consequents,
         );
-        self.eval.set_model(&self.model)?;
-        Ok(true)
+        self.model.weight_dimensions(&self.cfg.feature_weights);
+        // validate on this frame: keep the new model only if it separates the box from its
+        // ring at least as well as the old one did
+        let region = self.search_region(&b);
+        let new_model = std::mem::replace(&mut self.model, saved.0.clone());
+        let c_old = self.contrast_with(frame, &region, &b, &saved.0)?;
+        let c_new = self.contrast_with(frame, &region, &b, &new_model)?;
+        if c_new >= c_old {
+            self.model = new_model;
+            Ok(true)
+        } else {
+            (
+                self.model,
+                self.centres,
+                self.pool_feats,
+                self.pool_labels,
+                self.ring_pos,
+            ) = saved;
+            self.eval.set_model(&self.model)?;
+            Ok(false)
+        }
+    }
+
+    /// The contrast of box `b` on `frame` under `model` (which stays set in the evaluator).
+    fn contrast_with(
+        &mut self,
+        frame: &Frame,
+        region: &BBox,
+        b: &BBox,
+        model: &Llnf,
+    ) -> Result<f32> {
+        self.eval.set_model(model)?;
+        self.grid
+            .build(region, self.cfg.frame_samples, &mut self.points);
+        let mut ys = std::mem::take(&mut self.ys);
+        let r = self
+            .eval
+            .evaluate(frame, &self.points, &self.cfg.features, &mut ys);
+        self.grid.integrate(&ys);
+        self.ys = ys;
+        r?;
+        Ok(self.grid.contrast(b, self.cfg.ring_scale))
     }
 
     /// First half of `update`: predict the box, lay out the sample points of this frame in

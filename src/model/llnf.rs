@@ -154,6 +154,18 @@ impl Llnf {
         model
     }
 
+    /// Scale every rule's Σ⁻¹ per dimension (a weight of 0 ignores that feature).
+    pub fn weight_dimensions(&mut self, w: &Feature) {
+        if w.iter().all(|&x| x == 1.0) {
+            return;
+        }
+        for r in &mut self.rules {
+            for d in 0..FEAT_DIM {
+                r.inv_var[d] *= w[d];
+            }
+        }
+    }
+
     /// Local weighted least squares for every rule (Nelles): minimise
     /// `Σ_i Φ_r(x_i) (y_i − a_r·x_i − a_0r)² + λ |a_r|²` with `Φ_r` the normalised validity.
     pub fn fit_linear_consequents(&mut self, feats: &[Feature], labels: &[f32], lambda: f32) {
