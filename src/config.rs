@@ -111,6 +111,9 @@ pub struct TrackerConfig {
     pub scale_min: f32,
     /// Largest scale change per frame (≥ 1).
     pub scale_max: f32,
+    /// Search estimator: scale width and height separately (every pair of the scales), so
+    /// the aspect ratio can follow the target.
+    pub anisotropic: bool,
     /// Search estimator: weight of the log-scale prior `λ_s · (ln s)²` (≥ 0).
     pub scale_prior: f32,
     /// Search estimator: score multiplier `s^area_gamma` against shrinking onto the most
@@ -177,6 +180,7 @@ impl TrackerConfig {
             scale_min: 1.0,
             scale_max: 1.0,
             scale_prior: 0.0,
+            anisotropic: false,
             area_gamma: 0.0,
             ring_scale: 1.5,
             motion_prior: 0.0,
@@ -278,6 +282,7 @@ impl TrackerConfig {
             "scale_min" => self.scale_min = f,
             "scale_max" => self.scale_max = f,
             "scale_prior" => self.scale_prior = f,
+            "anisotropic" => self.anisotropic = f > 0.0,
             "area_gamma" => self.area_gamma = f,
             "ring_scale" => self.ring_scale = f,
             "motion_prior" => self.motion_prior = f,

@@ -208,7 +208,8 @@ pub struct Tracker {
     bbox: BBox,
     init_score: f32,
     lost_frames: u32,
-    scales: Vec<f32>,
+    /// (width, height) scale pairs of the search: isotropic, or every pair with `anisotropic`.
+    scale_pairs: Vec<(f32, f32)>,
     points: Vec<Point>,
     ys: Vec<f32>,
     grid: Grid,
@@ -236,7 +237,16 @@ impl Tracker {
         cfg.validate()?;
         Ok(Tracker {
             rng: Rng::seed_from_u64(cfg.seed),
-            scales: cfg.scales(),
+            scale_pairs: {
+                let sc = cfg.scales();
+                if cfg.anisotropic {
+                    sc.iter()
+                        .flat_map(|&a| sc.iter().map(move |&b| (a, b)))
+                        .collect()
+                } else {
+                    sc.iter().map(|&a| (a, a)).collect()
+                }
+            },
             cfg,
             eval,
             model: Llnf::default(),
@@ -680,10 +690,10 @@ impl Tracker {
             cfg.motion_prior / (2.0 * sigma * sigma)
         };
         let mut best = (f32::NEG_INFINITY, self.bbox, -1.0f32);
-        for &s in &self.scales {
-            let (w, h) = (self.bbox.w * s, self.bbox.h * s);
-            let scale_term = (s * s).powf(cfg.area_gamma);
-            let scale_pen = cfg.scale_prior * s.ln().powi(2);
+        for &(sw, sh) in &self.scale_pairs {
+            let (w, h) = (self.bbox.w * sw, self.bbox.h * sh);
+            let scale_term = (sw * sh).powf(cfg.area_gamma);
+            let scale_pen = cfg.scale_prior * 0.5 * (sw.ln().powi(2) + sh.ln().powi(2));
             // A box centred on a cell covers the cells whose centre lies inside it: a fixed
             // offset range per scale (integer arithmetic in the inner loop).
             let g = &self.grid;
