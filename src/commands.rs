@@ -389,13 +389,14 @@ fn demo(a: DemoArgs) -> Result<i32> {
         "sequence", "meanIoU%", "AUC", "P@20", "fails", "init ms", "trk fps"
     );
     let mut all = Vec::new();
-    for name in scenarios(&a.scenario)? {
+    for (k, name) in scenarios(&a.scenario)?.into_iter().enumerate() {
         let s = synth::generate(name, a.seed).expect("known scenario");
         let init = s.groundtruth[0].expect("synthetic sequences start visible");
         let opts = RunOptions {
             backend: a.tracker.backend,
             strict: true,
-            quiet: a.tracker.quiet,
+            // the backend note once, not per sequence
+            quiet: a.tracker.quiet || k > 0,
         };
         let res = run_seq(&cfg, init, FrameSource::memory(&s.frames), opts, |_| {})?;
         let sc = score(&s.groundtruth, &res.reported(), &res.boxes());
