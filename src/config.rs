@@ -214,7 +214,7 @@ impl TrackerConfig {
                 sigma: SigmaMode::Quantile(0.9),
                 sigma_floor: 0.02,
                 threshold: 0.5,
-                frame_samples: 4096,
+                frame_samples: 3000,
                 search_scale: 2.0,
                 search_margin: 24.0,
                 estimator: Estimator::Search,

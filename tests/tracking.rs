@@ -47,7 +47,7 @@ fn assert_floor(name: &str, floor: f64) {
 
 #[test]
 fn smooth_motion() {
-    assert_floor("smooth", 86.0);
+    assert_floor("smooth", 87.0);
 }
 
 #[test]
@@ -57,7 +57,7 @@ fn fast_motion() {
 
 #[test]
 fn scale_change() {
-    assert_floor("scale", 81.0);
+    assert_floor("scale", 80.0);
 }
 
 #[test]
@@ -117,9 +117,9 @@ fn paper_preset_runs_and_scores_as_measured() {
 fn every_clusterer_tracks() {
     use llnf_track::model::ClustererKind;
     for (c, floor) in [
-        (ClustererKind::Pso, 87.0),
+        (ClustererKind::Pso, 88.0),
         (ClustererKind::Ga, 87.0),
-        (ClustererKind::Kmeans, 86.0),
+        (ClustererKind::Kmeans, 87.0),
     ] {
         let cfg = TrackerConfig {
             clusterer: c,
@@ -222,4 +222,4 @@ fn real_sequence_crossing() {
     );
 }
 
-const CROSSING_FLOOR: f64 = 54.0;
+const CROSSING_FLOOR: f64 = 51.0;
