@@ -291,3 +291,54 @@ fn lockstep_batch_matches_cpu_runs() {
         );
     }
 }
+
+/// The resource counter behind `no_gpu_resources_created_after_the_first_frame` really
+/// counts: 2 pipelines + 8 buffers + 1 bind group at start, and more when a call outgrows
+/// the capacity (so a test that sees no change proves something).
+#[test]
+fn resource_counter_counts_growth() {
+    let Some(mut gpu) = common::gpu("resource_counter_counts_growth") else {
+        return;
+    };
+    assert_eq!(gpu.context().creations(), 11);
+    let mut rng = Rng::seed_from_u64(10);
+    let frame = random_frame(200, 150, &mut rng);
+    let model = random_model(4, &mut rng);
+    let small: Vec<[u32; 2]> = (0..100).map(|i| [i % 200, i % 150]).collect();
+    let big: Vec<[u32; 2]> = (0..30000).map(|i| [i % 200, (i / 200) % 150]).collect();
+    let p = FeatureParams::default();
+    let mut out = Vec::new();
+    gpu.context_mut()
+        .evaluate_batch(
+            &[BatchItem {
+                frame: &frame,
+                points: &small,
+                params: p,
+                model: &model,
+            }],
+            &mut out,
+        )
+        .unwrap();
+    assert_eq!(
+        gpu.context().creations(),
+        11,
+        "a call within capacity creates nothing"
+    );
+    gpu.context_mut()
+        .evaluate_batch(
+            &[BatchItem {
+                frame: &frame,
+                points: &big,
+                params: p,
+                model: &model,
+            }],
+            &mut out,
+        )
+        .unwrap();
+    assert_eq!(out.len(), 30000);
+    assert_eq!(
+        gpu.context().creations(),
+        11 + 9,
+        "growing rebuilds the 8 buffers and the bind group once"
+    );
+}

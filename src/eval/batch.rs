@@ -88,10 +88,11 @@ pub fn run_batch<'a>(
         }
     }
     let mut ys = Vec::new();
+    let mut active: Vec<usize> = Vec::with_capacity(live.len());
     let mut steps = 0usize;
     loop {
         // decode and prepare every live tracker
-        let mut active = Vec::new();
+        active.clear();
         for (i, l) in live.iter_mut().enumerate() {
             let Some(l) = l.as_mut().filter(|l| !l.done) else {
                 continue;
@@ -101,34 +102,13 @@ pub fn run_batch<'a>(
                 continue;
             };
             l.res.decode_secs += d.decode_secs;
-            let frame = d.frame.and_then(|f| {
-                if (f.width, f.height) != l.size {
-                    Err(Error::FrameSize {
-                        path: d.path.clone(),
-                        got_w: f.width,
-                        got_h: f.height,
-                        want_w: l.size.0,
-                        want_h: l.size.1,
-                    })
-                } else {
-                    Ok(f)
-                }
-            });
-            match frame {
+            match d.into_frame(l.size) {
                 Ok(f) => {
                     l.tracker.prepare(&f)?;
                     l.frame = Some(f);
                     active.push(i);
                 }
-                Err(e) => {
-                    eprintln!("llnf-track: warning: {e}; holding the last box for this frame");
-                    l.res.bad_frames.push(e.to_string());
-                    let last = *l.res.tracks.last().expect("frame 0 is there");
-                    l.res.tracks.push(Track {
-                        found: false,
-                        ..last
-                    });
-                }
+                Err(e) => l.res.hold_bad_frame(&e),
             }
         }
         if active.is_empty() {

@@ -169,6 +169,38 @@ impl RunResult {
     }
 }
 
+impl Decoded {
+    /// The frame, checked against the sequence's size: a frame of another size is an error
+    /// naming its file, as a corrupt one is.
+    pub fn into_frame(self, size: (u32, u32)) -> Result<Frame> {
+        let Decoded { path, frame, .. } = self;
+        let f = frame?;
+        if (f.width, f.height) != size {
+            return Err(Error::FrameSize {
+                path,
+                got_w: f.width,
+                got_h: f.height,
+                want_w: size.0,
+                want_h: size.1,
+            });
+        }
+        Ok(f)
+    }
+}
+
+impl RunResult {
+    /// An unusable frame: warn naming it, and hold the last box with `found = false`.
+    pub fn hold_bad_frame(&mut self, e: &Error) {
+        eprintln!("llnf-track: warning: {e}; holding the last box for this frame");
+        self.bad_frames.push(e.to_string());
+        let last = *self.tracks.last().expect("frame 0 is there");
+        self.tracks.push(Track {
+            found: false,
+            ..last
+        });
+    }
+}
+
 /// Options of a run.
 #[derive(Debug, Clone, Copy)]
 pub struct RunOptions {
@@ -215,38 +247,18 @@ pub fn run(
     progress(1);
     while let Some(d) = source.next_frame() {
         res.decode_secs += d.decode_secs;
-        let frame = d.frame.and_then(|f| {
-            if f.width != f0.width || f.height != f0.height {
-                Err(Error::FrameSize {
-                    path: d.path.clone(),
-                    got_w: f.width,
-                    got_h: f.height,
-                    want_w: f0.width,
-                    want_h: f0.height,
-                })
-            } else {
-                Ok(f)
-            }
-        });
-        match frame {
+        let index = d.index;
+        match d.into_frame((f0.width, f0.height)) {
             Ok(f) => {
                 let t = Instant::now();
                 let tr = tracker.update(&f)?;
                 res.update_secs += t.elapsed().as_secs_f64();
                 res.tracks.push(tr);
             }
-            Err(e) if !opts.strict => {
-                eprintln!("llnf-track: warning: {e}; holding the last box for this frame");
-                res.bad_frames.push(e.to_string());
-                let last = *res.tracks.last().expect("frame 0 is there");
-                res.tracks.push(Track {
-                    found: false,
-                    ..last
-                });
-            }
+            Err(e) if !opts.strict => res.hold_bad_frame(&e),
             Err(e) => return Err(e),
         }
-        progress(d.index + 1);
+        progress(index + 1);
     }
     res.wall_secs = wall.elapsed().as_secs_f64();
     Ok(res)

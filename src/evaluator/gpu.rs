@@ -20,7 +20,7 @@ use crate::geometry::Point;
 use crate::model::llnf::Llnf;
 use bytemuck::{Pod, Zeroable};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 
 /// The WGSL module: common bindings + features kernel + LLNF kernel.
 pub const SHADER_SOURCE: &str = concat!(
@@ -32,6 +32,12 @@ pub const SHADER_SOURCE: &str = concat!(
 );
 
 const WORKGROUP: u32 = 64;
+
+// States of the staging buffer's map request.
+const MAP_IDLE: u8 = 0;
+const MAP_PENDING: u8 = 1;
+const MAP_DONE: u8 = 2;
+const MAP_FAILED: u8 = 3;
 
 /// Keep in sync with `struct Globals` in `shaders/common.wgsl`.
 #[repr(C)]
@@ -125,6 +131,9 @@ pub struct GpuContext {
     bufs: Buffers,
     bind_group: wgpu::BindGroup,
     creations: usize,
+    /// State of the staging buffer's map request, set by the `map_async` callback (shared,
+    /// so the readback allocates no channel per frame).
+    map_state: Arc<AtomicU8>,
     lost: Arc<AtomicBool>,
     max_storage: u64,
     // host-side scratch, reused
@@ -231,7 +240,9 @@ impl GpuContext {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = |entry: &str| {
+        let mut creations = 0usize;
+        let mut pipeline = |entry: &str| {
+            creations += 1;
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
                 layout: Some(&pl),
@@ -255,8 +266,8 @@ impl GpuContext {
             targets: 16,
             rules: 256,
         };
-        let bufs = Self::make_buffers(&device, caps);
-        let bind_group = Self::make_bind_group(&device, &layout, &bufs);
+        let bufs = Self::make_buffers(&device, caps, &mut creations);
+        let bind_group = Self::make_bind_group(&device, &layout, &bufs, &mut creations);
         let max_storage = limits.max_storage_buffer_binding_size;
         Ok(GpuContext {
             device,
@@ -268,8 +279,8 @@ impl GpuContext {
             caps,
             bufs,
             bind_group,
-            // 2 pipelines + 8 buffers + 1 bind group
-            creations: 11,
+            creations,
+            map_state: Arc::new(AtomicU8::new(MAP_IDLE)),
             lost,
             max_storage,
             pixel_data: Vec::new(),
@@ -289,51 +300,55 @@ impl GpuContext {
         self.creations
     }
 
-    fn make_buffers(device: &wgpu::Device, c: Caps) -> Buffers {
-        let storage = |label: &str, bytes: u64, extra: wgpu::BufferUsages| {
+    /// Every buffer of the context, each created through `buffer`, which counts it.
+    fn make_buffers(device: &wgpu::Device, c: Caps, count: &mut usize) -> Buffers {
+        let mut buffer = |label: &str, bytes: u64, usage: wgpu::BufferUsages| {
+            *count += 1;
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: bytes.max(16),
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | extra,
+                usage,
                 mapped_at_creation: false,
             })
         };
+        let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
         let out_bytes = c.points * FEAT_DIM as u64 * 4;
         Buffers {
-            globals: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("globals"),
-                size: std::mem::size_of::<GpuGlobals>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
-            pixels: storage("pixels", c.pixels * 4, wgpu::BufferUsages::empty()),
-            points: storage("points", c.points * 16, wgpu::BufferUsages::empty()),
-            targets: storage(
+            globals: buffer(
+                "globals",
+                std::mem::size_of::<GpuGlobals>() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ),
+            pixels: buffer("pixels", c.pixels * 4, storage),
+            points: buffer("points", c.points * 16, storage),
+            targets: buffer(
                 "targets",
                 c.targets * std::mem::size_of::<GpuTarget>() as u64,
-                wgpu::BufferUsages::empty(),
+                storage,
             ),
-            rules: storage(
+            rules: buffer(
                 "rules",
                 c.rules * std::mem::size_of::<GpuRule>() as u64,
-                wgpu::BufferUsages::empty(),
+                storage,
             ),
-            feats: storage("feats", out_bytes, wgpu::BufferUsages::COPY_SRC),
-            ys: storage("ys", c.points * 4, wgpu::BufferUsages::COPY_SRC),
-            staging: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("staging"),
-                size: out_bytes.max(16),
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
+            feats: buffer("feats", out_bytes, storage | wgpu::BufferUsages::COPY_SRC),
+            ys: buffer("ys", c.points * 4, storage | wgpu::BufferUsages::COPY_SRC),
+            staging: buffer(
+                "staging",
+                out_bytes,
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            ),
         }
     }
 
+    /// The bind group over `b` (counted).
     fn make_bind_group(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
         b: &Buffers,
+        count: &mut usize,
     ) -> wgpu::BindGroup {
+        *count += 1;
         fn e(binding: u32, buf: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
             wgpu::BindGroupEntry {
                 binding,
@@ -380,10 +395,10 @@ impl GpuContext {
                 self.max_storage
             )));
         }
-        self.bufs = Self::make_buffers(&self.device, caps);
-        self.bind_group = Self::make_bind_group(&self.device, &self.layout, &self.bufs);
+        self.bufs = Self::make_buffers(&self.device, caps, &mut self.creations);
+        self.bind_group =
+            Self::make_bind_group(&self.device, &self.layout, &self.bufs, &mut self.creations);
         self.caps = caps;
-        self.creations += 9;
         Ok(())
     }
 
@@ -516,9 +531,13 @@ impl GpuContext {
         enc.copy_buffer_to_buffer(src, 0, &self.bufs.staging, 0, bytes);
         q.submit(Some(enc.finish()));
         let slice = self.bufs.staging.slice(..bytes);
-        let (tx, rx) = std::sync::mpsc::channel();
+        self.map_state.store(MAP_PENDING, Ordering::SeqCst);
+        let state = self.map_state.clone();
         slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
+            state.store(
+                if r.is_ok() { MAP_DONE } else { MAP_FAILED },
+                Ordering::SeqCst,
+            );
         });
         self.device
             .poll(wgpu::PollType::Wait {
@@ -526,10 +545,10 @@ impl GpuContext {
                 timeout: Some(std::time::Duration::from_secs(30)),
             })
             .map_err(|e| gpu_err("waiting for the GPU (device lost or hung)", e))?;
-        match rx.try_recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(gpu_err("reading results back", e)),
-            Err(_) => return Err(Error::Gpu(
+        match self.map_state.load(Ordering::SeqCst) {
+            MAP_DONE => {}
+            MAP_FAILED => return Err(Error::Gpu("reading results back: mapping the staging buffer failed; rerun, or use --backend cpu".into())),
+            _ => return Err(Error::Gpu(
                 "the GPU did not finish the readback (device lost?); rerun, or use --backend cpu"
                     .into(),
             )),
