@@ -12,6 +12,7 @@
 //!   box chosen by a search over positions and scales scored by inside-vs-ring contrast,
 //!   loss detection with re-detection, and a predictor swarm that explores (mutation).
 
+use crate::colour::ColourNorm;
 use crate::error::{Error, Result};
 use crate::features::{FeatureParams, HueMode};
 use crate::model::ClustererKind;
@@ -140,6 +141,16 @@ pub struct TrackerConfig {
     pub min_object_samples: usize,
     /// eq. 10–11 swarm.
     pub predictor: PredictorConfig,
+    /// Per-frame colour correction back to the first frame's light (crate::colour;
+    /// paper: none).
+    pub colour_norm: ColourNorm,
+    /// Dead band of the colour correction: changes of a channel's mean up to this many
+    /// levels (0..=255), and of its spread up to `colour_band_gain` (relative, 0..=1), are
+    /// taken for a change of scene content, not of light, and left alone; only the excess
+    /// is corrected.
+    pub colour_band_mean: f32,
+    /// See `colour_band_mean`.
+    pub colour_band_gain: f32,
 }
 
 impl Default for TrackerConfig {
@@ -157,6 +168,7 @@ impl TrackerConfig {
             features: FeatureParams {
                 radius: 2,
                 hue: HueMode::Plain,
+                ..FeatureParams::default()
             },
             init_samples: 5000,
             sampling: SamplingMode::WholeFrame,
@@ -192,6 +204,9 @@ impl TrackerConfig {
             refresh_min_ratio: 0.8,
             min_object_samples: 5,
             predictor: PredictorConfig::default(),
+            colour_norm: ColourNorm::Off,
+            colour_band_mean: 0.0,
+            colour_band_gain: 0.0,
         };
         match p {
             Preset::Paper => paper,
@@ -200,6 +215,7 @@ impl TrackerConfig {
                 features: FeatureParams {
                     radius: 2,
                     hue: HueMode::Plain,
+                    ..FeatureParams::default()
                 },
                 sampling: SamplingMode::Balanced {
                     factor: 5.0,
@@ -229,6 +245,9 @@ impl TrackerConfig {
                 lost_ratio: 0.4,
                 reacquire_ratio: 0.6,
                 refresh_interval: 0,
+                colour_norm: ColourNorm::Affine,
+                colour_band_mean: 6.0,
+                colour_band_gain: 0.05,
                 predictor: PredictorConfig {
                     mutation: 0.05,
                     velocity_gain: 0.7,
@@ -254,6 +273,19 @@ impl TrackerConfig {
     /// Set one numeric field by name (`--set name=value` on the command line), for
     /// ablations without a rebuild. The error names the field.
     pub fn set(&mut self, name: &str, value: &str) -> Result<()> {
+        if name == "colour_norm" {
+            self.colour_norm = match value.trim() {
+                "off" | "0" => ColourNorm::Off,
+                "gain" | "1" => ColourNorm::Gain,
+                "affine" | "2" => ColourNorm::Affine,
+                _ => {
+                    return Err(Error::Config(format!(
+                        "--set colour_norm={value}: expected off, gain or affine"
+                    )));
+                }
+            };
+            return Ok(());
+        }
         let v: f64 = value
             .trim()
             .parse()
@@ -290,6 +322,8 @@ impl TrackerConfig {
             "lost_ratio" => self.lost_ratio = f,
             "reacquire_ratio" => self.reacquire_ratio = f,
             "refresh_interval" => self.refresh_interval = u,
+            "colour_band_mean" => self.colour_band_mean = f,
+            "colour_band_gain" => self.colour_band_gain = f,
             "refresh_share" => self.refresh_share = f,
             "refresh_min_ratio" => self.refresh_min_ratio = f,
             "predictor_coast" => self.predictor.coast = f,
@@ -465,6 +499,14 @@ impl TrackerConfig {
         check(
             finite_in(self.predictor.max_scale_step, 1.0, 10.0),
             "predictor.max_scale_step must be in 1..10",
+        )?;
+        check(
+            finite_in(self.colour_band_mean, 0.0, 255.0),
+            "colour_band_mean must be in 0..=255",
+        )?;
+        check(
+            finite_in(self.colour_band_gain, 0.0, 1.0),
+            "colour_band_gain must be in 0..=1",
         )?;
         Ok(())
     }

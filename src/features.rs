@@ -16,6 +16,7 @@
 //! The HSV conversion picks its branch on the integer channel values, so the CPU and the
 //! GPU always take the same branch; keep the arithmetic in the same order as the shader.
 
+use crate::colour::ColourMap;
 use crate::frame::Frame;
 use crate::geometry::Point;
 
@@ -41,6 +42,10 @@ pub struct FeatureParams {
     pub radius: u32,
     /// How hue is averaged.
     pub hue: HueMode,
+    /// Colour correction of every pixel before the means (the tracker sets it per frame;
+    /// identity in a configuration).
+    #[serde(skip)]
+    pub colour: ColourMap,
 }
 
 impl Default for FeatureParams {
@@ -48,6 +53,7 @@ impl Default for FeatureParams {
         FeatureParams {
             radius: 2,
             hue: HueMode::Circular,
+            colour: ColourMap::IDENTITY,
         }
     }
 }
@@ -105,14 +111,19 @@ pub fn feature_at(frame: &Frame, p: Point, params: &FeatureParams) -> Feature {
     let y0 = (p[1] as i64 - d).max(0);
     let y1 = (p[1] as i64 + d).min(h - 1);
     let mut acc = [0.0f32; 7]; // r g b hue(plain or cos) hue-sin s v
+    let cm = &params.colour;
+    let mapped = !cm.is_identity();
     for y in y0..=y1 {
         let row = &frame.rgb[(y * w) as usize * 3..((y + 1) * w) as usize * 3];
         for x in x0..=x1 {
-            let px = [
+            let mut px = [
                 row[x as usize * 3],
                 row[x as usize * 3 + 1],
                 row[x as usize * 3 + 2],
             ];
+            if mapped {
+                px = std::array::from_fn(|c| cm.apply(c, px[c]));
+            }
             let hsv = rgb_to_hsv(px);
             acc[0] += px[0] as f32;
             acc[1] += px[1] as f32;
@@ -213,12 +224,20 @@ impl CropTables {
         self.sat.clear();
         self.sat.resize(w1 * (self.h + 1), [0.0; 7]);
         let fw = frame.width as usize;
+        let lut = (!params.colour.is_identity()).then(|| params.colour.lut());
         for j in 0..self.h {
             let mut row = [0.0f64; 7];
             let base = ((y0 as usize + j) * fw + x0 as usize) * 3;
             for i in 0..self.w {
                 let k = base + 3 * i;
-                let px = [frame.rgb[k], frame.rgb[k + 1], frame.rgb[k + 2]];
+                let mut px = [frame.rgb[k], frame.rgb[k + 1], frame.rgb[k + 2]];
+                if let Some(l) = &lut {
+                    px = [
+                        l[0][px[0] as usize],
+                        l[1][px[1] as usize],
+                        l[2][px[2] as usize],
+                    ];
+                }
                 let hsv = rgb_to_hsv(px);
                 let (hc, hs) = match params.hue {
                     HueMode::Plain => (hsv[0], 0.0),
@@ -312,6 +331,7 @@ mod tests {
         let params = FeatureParams {
             radius: 1,
             hue: HueMode::Plain,
+            ..Default::default()
         };
         let c = feature_at(&f, [1, 1], &params);
         assert!(close(c[0], 40.0 / 255.0), "{c:?}");
@@ -339,7 +359,11 @@ mod tests {
             .flat_map(|y| (0..40).step_by(2).map(move |x| [x, y]))
             .collect();
         for hue in [HueMode::Plain, HueMode::Circular] {
-            let p = FeatureParams { radius: 2, hue };
+            let p = FeatureParams {
+                radius: 2,
+                hue,
+                ..Default::default()
+            };
             let crop = CropTables::pays(&f, &pts, &p).expect("a dense grid pays");
             let mut t = CropTables::default();
             t.build(&f, crop, &p);
@@ -371,6 +395,7 @@ mod tests {
             &FeatureParams {
                 radius: 1,
                 hue: HueMode::Plain,
+                ..Default::default()
             },
         );
         let circ = feature_at(
@@ -379,6 +404,7 @@ mod tests {
             &FeatureParams {
                 radius: 1,
                 hue: HueMode::Circular,
+                ..Default::default()
             },
         );
         assert!(close(plain[3], 0.5), "{plain:?}");

@@ -31,10 +31,11 @@
 //! (a velocity on the size amplifies noise).
 
 use crate::Rng;
+use crate::colour::{ColourMap, ColourNorm, ColourStats};
 use crate::config::{Estimator, TrackerConfig};
 use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, cpu::CpuEvaluator};
-use crate::features::Feature;
+use crate::features::{Feature, FeatureParams};
 use crate::frame::Frame;
 use crate::geometry::{BBox, Point};
 use crate::model::ga::Ga;
@@ -224,6 +225,11 @@ pub struct Tracker {
     refresh_due: bool,
     anchor_len: usize,
     ring_pos: usize,
+    /// The first frame's colour statistics (colour correction).
+    colour_ref: ColourStats,
+    /// The feature parameters of the current frame: the configuration's, with this frame's
+    /// colour correction.
+    fparams: FeatureParams,
 }
 
 impl Tracker {
@@ -235,6 +241,7 @@ impl Tracker {
     /// A tracker whose hot path runs on `eval` (CPU or GPU).
     pub fn with_evaluator(cfg: TrackerConfig, eval: Box<dyn Evaluator>) -> Result<Tracker> {
         cfg.validate()?;
+        let cfg_features = cfg.features;
         Ok(Tracker {
             rng: Rng::seed_from_u64(cfg.seed),
             scale_pairs: {
@@ -268,7 +275,15 @@ impl Tracker {
             refresh_due: false,
             anchor_len: 0,
             ring_pos: 0,
+            colour_ref: ColourStats::default(),
+            fparams: cfg_features,
         })
+    }
+
+    /// The feature parameters for the current frame (the configuration's, with the
+    /// frame's colour correction): what an external evaluator must use after `prepare`.
+    pub fn feature_params(&self) -> &FeatureParams {
+        &self.fparams
     }
 
     /// The configuration.
@@ -330,6 +345,11 @@ impl Tracker {
         self.width = frame.width;
         self.height = frame.height;
         self.rng = Rng::seed_from_u64(self.cfg.seed);
+        self.fparams = self.cfg.features;
+        self.fparams.colour = ColourMap::IDENTITY;
+        if self.cfg.colour_norm != ColourNorm::Off {
+            self.colour_ref = ColourStats::of(frame.width, frame.height, &frame.rgb);
+        }
         let cfg = &self.cfg;
         let (pts, labels) = initial_samples(
             frame.width,
@@ -391,7 +411,7 @@ impl Tracker {
             self.grid
                 .build(&region, self.cfg.frame_samples, &mut self.points);
             self.eval
-                .evaluate(frame, &self.points, &self.cfg.features, &mut self.ys)?;
+                .evaluate(frame, &self.points, &self.fparams, &mut self.ys)?;
             self.grid.integrate(&self.ys);
             self.init_score = self.grid.contrast(&b, self.cfg.ring_scale);
         }
@@ -432,7 +452,7 @@ impl Tracker {
         let mut ys = std::mem::take(&mut self.ys);
         let r = self
             .eval
-            .evaluate(frame, &self.points, &self.cfg.features, &mut ys);
+            .evaluate(frame, &self.points, &self.fparams, &mut ys);
         let t = r.and_then(|_| self.finish(&ys));
         self.ys = ys;
         let t = t?;
@@ -498,8 +518,7 @@ impl Tracker {
             }
         }
         let mut feats = Vec::with_capacity(pts.len());
-        self.eval
-            .features(frame, &pts, &self.cfg.features, &mut feats)?;
+        self.eval.features(frame, &pts, &self.fparams, &mut feats)?;
         // the first frame's samples are the anchor and stay; the recent part is a ring
         let cap = self.anchor_len + n_new * 2;
         for (f, l) in feats.into_iter().zip(labels) {
@@ -562,7 +581,7 @@ impl Tracker {
         let mut ys = std::mem::take(&mut self.ys);
         let r = self
             .eval
-            .evaluate(frame, &self.points, &self.cfg.features, &mut ys);
+            .evaluate(frame, &self.points, &self.fparams, &mut ys);
         self.grid.integrate(&ys);
         self.ys = ys;
         r?;
@@ -582,6 +601,15 @@ impl Tracker {
                 "frame is {}x{}, but the tracker was initialised on {}x{}",
                 frame.width, frame.height, self.width, self.height
             )));
+        }
+        if self.cfg.colour_norm != ColourNorm::Off {
+            let now = ColourStats::of(frame.width, frame.height, &frame.rgb);
+            self.fparams.colour = ColourMap::between(
+                &now,
+                &self.colour_ref,
+                self.cfg.colour_norm,
+                (self.cfg.colour_band_mean, self.cfg.colour_band_gain),
+            );
         }
         let predicted = swarm.predict();
         // position from the swarm, size from the last estimate

@@ -5,6 +5,7 @@
 
 mod common;
 
+use llnf_track::colour::ColourMap;
 use llnf_track::eval::runner::{FrameSource, RunOptions, run};
 use llnf_track::eval::synth;
 use llnf_track::evaluator::Evaluator;
@@ -66,7 +67,8 @@ fn check_outputs(cpu: &[f32], gpu: &[f32], tol: f32) {
 }
 
 /// Tiny hand-made frames, odd sizes, every pixel as a sample (borders included), counts
-/// that are not multiples of the workgroup size, both hue modes, several radii.
+/// that are not multiples of the workgroup size, both hue modes, several radii, with and
+/// without a colour correction.
 #[test]
 fn features_and_llnf_match_on_small_and_odd_frames() {
     let Some(mut gpu) = common::gpu("features_and_llnf_match_on_small_and_odd_frames") else {
@@ -77,9 +79,23 @@ fn features_and_llnf_match_on_small_and_odd_frames() {
     for &(w, h) in &[(1u32, 1u32), (3, 2), (7, 5), (33, 17), (65, 3), (101, 63)] {
         let frame = random_frame(w, h, &mut rng);
         let points: Vec<[u32; 2]> = (0..h).flat_map(|y| (0..w).map(move |x| [x, y])).collect();
-        for hue in [HueMode::Plain, HueMode::Circular] {
+        // the identity, and a colour correction that clips at both ends
+        let shifted = ColourMap {
+            gain: [0.7, 1.3, 1.0],
+            offset: [20.0, -15.0, 3.5],
+        };
+        for (hue, colour) in [
+            (HueMode::Plain, ColourMap::IDENTITY),
+            (HueMode::Circular, ColourMap::IDENTITY),
+            (HueMode::Plain, shifted),
+            (HueMode::Circular, shifted),
+        ] {
             for radius in [0u32, 1, 2, 4] {
-                let p = FeatureParams { radius, hue };
+                let p = FeatureParams {
+                    radius,
+                    hue,
+                    colour,
+                };
                 let (mut fc, mut fg) = (Vec::new(), Vec::new());
                 cpu.features(&frame, &points, &p, &mut fc).unwrap();
                 gpu.features(&frame, &points, &p, &mut fg).unwrap();
@@ -226,7 +242,7 @@ fn whole_sequence_parity_synthetic() {
     if common::gpu("whole_sequence_parity_synthetic").is_none() {
         return;
     }
-    for name in ["smooth", "distractor"] {
+    for name in ["smooth", "distractor", "illumination"] {
         let seq = synth::generate(name, 1).unwrap();
         let cfg = TrackerConfig {
             seed: 1,
@@ -265,7 +281,7 @@ fn lockstep_batch_matches_cpu_runs() {
         return;
     };
     use llnf_track::eval::batch::{BatchJob, run_batch};
-    let seqs: Vec<_> = ["smooth", "fast", "scale"]
+    let seqs: Vec<_> = ["smooth", "fast", "illumination"]
         .iter()
         .map(|n| synth::generate(n, 2).unwrap())
         .collect();

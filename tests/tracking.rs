@@ -65,6 +65,20 @@ fn similar_coloured_distractor() {
     assert_floor("distractor", 85.0);
 }
 
+/// The light dims to 55 % and warms (an affine change per channel): the colour
+/// correction keeps the features on the first frame's model (without it: 28 %).
+#[test]
+fn illumination_change() {
+    assert_floor("illumination", 86.0);
+}
+
+/// The camera pans: the scene's colour statistics move, which the colour correction's
+/// dead band must not take for a change of light.
+#[test]
+fn camera_pan() {
+    assert_floor("pan", 79.0);
+}
+
 /// Full occlusion: the target is reported lost while hidden and found again afterwards.
 #[test]
 fn full_occlusion_and_reappearance() {

@@ -125,7 +125,7 @@ pub fn run_batch<'a>(
                 BatchItem {
                     frame: l.frame.as_ref().expect("prepared"),
                     points: l.tracker.points(),
-                    params: l.tracker.config().features,
+                    params: *l.tracker.feature_params(),
                     model: l.tracker.model(),
                 }
             })

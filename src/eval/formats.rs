@@ -30,7 +30,7 @@ pub struct Sequence {
 /// Parse one OTB box line (1-based). `Ok(None)` for an absent target.
 pub fn parse_box_line(line: &str) -> std::result::Result<Option<BBox>, String> {
     let fields: Vec<&str> = line
-        .split([',', '\t', ' ', ';'])
+        .split([',', '\t', ' ', ';', '\r', '\n'])
         .filter(|s| !s.is_empty())
         .collect();
     if fields.len() == 1 && fields[0].eq_ignore_ascii_case("nan") {
@@ -305,6 +305,11 @@ mod tests {
         );
         assert_eq!(
             parse_box_line("205 151  17 50").unwrap(),
+            Some(BBox::new(204.0, 150.0, 17.0, 50.0))
+        );
+        // a line copied from a CRLF file (Crossing's ground truth is one)
+        assert_eq!(
+            parse_box_line("205,151,17,50\r").unwrap(),
             Some(BBox::new(204.0, 150.0, 17.0, 50.0))
         );
         assert_eq!(parse_box_line("NaN,NaN,NaN,NaN").unwrap(), None);

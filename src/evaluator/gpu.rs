@@ -430,13 +430,23 @@ impl GpuContext {
             }
             let (cw, ch) = (x1 - x0 + 1, y1 - y0 + 1);
             let base = self.pixel_data.len() as u32;
+            // the colour correction is applied here, on the host, to the same bytes the
+            // CPU evaluator maps (crate::colour)
+            let lut = (!it.params.colour.is_identity()).then(|| it.params.colour.lut());
             for y in y0..=y1 {
                 let row = &f.rgb[3 * (y as usize * f.width as usize + x0 as usize)
                     ..3 * (y as usize * f.width as usize + x1 as usize + 1)];
-                self.pixel_data.extend(
-                    row.chunks_exact(3)
-                        .map(|c| c[0] as u32 | (c[1] as u32) << 8 | (c[2] as u32) << 16),
-                );
+                match &lut {
+                    None => self.pixel_data.extend(
+                        row.chunks_exact(3)
+                            .map(|c| c[0] as u32 | (c[1] as u32) << 8 | (c[2] as u32) << 16),
+                    ),
+                    Some(l) => self.pixel_data.extend(row.chunks_exact(3).map(|c| {
+                        l[0][c[0] as usize] as u32
+                            | (l[1][c[1] as usize] as u32) << 8
+                            | (l[2][c[2] as usize] as u32) << 16
+                    })),
+                }
             }
             let rule_base = self.rule_data.len() as u32;
             self.rule_data
