@@ -111,7 +111,7 @@ fn soft(x: f32, t: f32) -> f32 {
 pub struct ColourStats(pub [(f32, f32); 3]);
 
 /// About how many pixels [`ColourStats::of`] reads (a regular subsample of the frame).
-pub const STATS_PIXELS: usize = 16_384;
+pub const STATS_PIXELS: usize = 4096;
 
 impl ColourStats {
     /// Statistics of a regular subsample of about [`STATS_PIXELS`] pixels of an RGB frame.

@@ -151,6 +151,20 @@ pub struct TrackerConfig {
     pub colour_band_mean: f32,
     /// See `colour_band_mean`.
     pub colour_band_gain: f32,
+    /// Re-check: a found frame whose confidence is below this share of the first frame's
+    /// is weak (0 = never re-check).
+    pub recheck_ratio: f32,
+    /// Re-check: every this many consecutive weak frames, the next frame is searched over
+    /// the whole frame (0 = never).
+    pub recheck_interval: usize,
+    /// Re-check: a box elsewhere replaces the local one when its confidence is this many
+    /// times higher (≥ 1) and at least `recheck_accept` of the first frame's.
+    pub recheck_margin: f32,
+    /// See `recheck_margin` (0..=2).
+    pub recheck_accept: f32,
+    /// Restart the predictor swarm's motion at a box found again after a loss (else the
+    /// jump from the last box is learnt as a velocity).
+    pub restart_on_reacquire: bool,
 }
 
 impl Default for TrackerConfig {
@@ -207,6 +221,11 @@ impl TrackerConfig {
             colour_norm: ColourNorm::Off,
             colour_band_mean: 0.0,
             colour_band_gain: 0.0,
+            recheck_ratio: 0.0,
+            recheck_interval: 0,
+            recheck_margin: 1.3,
+            recheck_accept: 0.9,
+            restart_on_reacquire: false,
         };
         match p {
             Preset::Paper => paper,
@@ -248,6 +267,9 @@ impl TrackerConfig {
                 colour_norm: ColourNorm::Affine,
                 colour_band_mean: 6.0,
                 colour_band_gain: 0.05,
+                recheck_ratio: 0.8,
+                recheck_interval: 5,
+                restart_on_reacquire: true,
                 predictor: PredictorConfig {
                     mutation: 0.05,
                     velocity_gain: 0.7,
@@ -324,6 +346,11 @@ impl TrackerConfig {
             "refresh_interval" => self.refresh_interval = u,
             "colour_band_mean" => self.colour_band_mean = f,
             "colour_band_gain" => self.colour_band_gain = f,
+            "recheck_ratio" => self.recheck_ratio = f,
+            "recheck_interval" => self.recheck_interval = u,
+            "recheck_margin" => self.recheck_margin = f,
+            "recheck_accept" => self.recheck_accept = f,
+            "restart_on_reacquire" => self.restart_on_reacquire = f > 0.0,
             "refresh_share" => self.refresh_share = f,
             "refresh_min_ratio" => self.refresh_min_ratio = f,
             "predictor_coast" => self.predictor.coast = f,
@@ -507,6 +534,18 @@ impl TrackerConfig {
         check(
             finite_in(self.colour_band_gain, 0.0, 1.0),
             "colour_band_gain must be in 0..=1",
+        )?;
+        check(
+            finite_in(self.recheck_ratio, 0.0, 1.0),
+            "recheck_ratio must be in 0..=1",
+        )?;
+        check(
+            finite_in(self.recheck_margin, 1.0, 100.0),
+            "recheck_margin must be in 1..=100",
+        )?;
+        check(
+            finite_in(self.recheck_accept, 0.0, 2.0),
+            "recheck_accept must be in 0..=2",
         )?;
         Ok(())
     }

@@ -198,6 +198,20 @@ impl PredictorSwarm {
         )
     }
 
+    /// Restart the motion at the box `b` (a re-detection far from the track): position and
+    /// size become `b`'s, the velocity zero; the predictors and their weights are kept.
+    pub fn jump_to(&mut self, b: &BBox) {
+        let x = [
+            b.cx() / self.width,
+            b.cy() / self.height,
+            b.w / self.width,
+            b.h / self.height,
+        ];
+        self.xt = x;
+        self.xt1 = x;
+        self.last.iter_mut().for_each(|l| *l = x);
+    }
+
     /// Feed the observed box of this frame (`None` when the target was not found: the
     /// swarm then holds the last state and does not learn). Updates the errors, weights and
     /// predictors (eq. 11).
@@ -290,6 +304,28 @@ fn argmin(v: &[f32]) -> usize {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    /// A restart at a far box predicts that box (zero velocity), where learning the jump
+    /// as an observation would overshoot by the jump.
+    #[test]
+    fn jump_to_restarts_the_motion() {
+        let mut rng = Rng::seed_from_u64(12);
+        let b = BBox::new(50.0, 60.0, 20.0, 30.0);
+        let far = BBox::new(250.0, 160.0, 20.0, 30.0);
+        let mut a = PredictorSwarm::new(PredictorConfig::default(), &b, 640, 480, &mut rng);
+        let mut o = a.clone();
+        a.predict();
+        a.jump_to(&far);
+        let p = a.predict();
+        assert!(p.center_distance(&far) < 0.5, "{p} vs {far}");
+        o.predict();
+        o.observe(Some(&far), &mut rng);
+        let q = o.predict();
+        assert!(
+            q.center_distance(&far) > 50.0,
+            "observe() learns the jump: {q}"
+        );
+    }
 
     /// Constant-velocity motion: after a few frames the swarm predicts within a pixel.
     #[test]

@@ -227,6 +227,19 @@ pub struct Tracker {
     ring_pos: usize,
     /// The first frame's colour statistics (colour correction).
     colour_ref: ColourStats,
+    /// Frames on probation so far (re-check).
+    weak_frames: usize,
+    /// Re-acquired after a loss, and not yet confidently found.
+    probation: bool,
+    /// This frame's box came from the whole-frame re-check, away from the track.
+    jumped: bool,
+    /// This frame is a whole-frame re-check: `points` holds the local grid's points, then
+    /// those of the whole-frame grid `global`.
+    checking: bool,
+    global: Grid,
+    global_points: Vec<Point>,
+    /// How many of `points` belong to the local grid.
+    n_local: usize,
     /// The feature parameters of the current frame: the configuration's, with this frame's
     /// colour correction.
     fparams: FeatureParams,
@@ -276,6 +289,13 @@ impl Tracker {
             anchor_len: 0,
             ring_pos: 0,
             colour_ref: ColourStats::default(),
+            weak_frames: 0,
+            probation: false,
+            jumped: false,
+            checking: false,
+            global: Grid::default(),
+            global_points: Vec::new(),
+            n_local: 0,
             fparams: cfg_features,
         })
     }
@@ -405,6 +425,9 @@ impl Tracker {
         ));
         self.bbox = b;
         self.lost_frames = 0;
+        self.weak_frames = 0;
+        self.probation = false;
+        self.checking = false;
         self.init_score = 0.0;
         if self.cfg.estimator == Estimator::Search {
             let region = self.search_region(&b);
@@ -614,6 +637,10 @@ impl Tracker {
         let predicted = swarm.predict();
         // position from the swarm, size from the last estimate
         let pred = BBox::from_center(predicted.cx(), predicted.cy(), self.bbox.w, self.bbox.h);
+        self.checking = self.weak_frames > 0
+            && self.cfg.recheck_interval > 0
+            && self.weak_frames % self.cfg.recheck_interval == 0
+            && self.cfg.estimator == Estimator::Search;
         let region = self.search_region(&pred);
         match self.cfg.estimator {
             Estimator::Centroid => {
@@ -627,9 +654,19 @@ impl Tracker {
                         .push([self.rng.random_range(x0..x1), self.rng.random_range(y0..y1)]);
                 }
             }
-            Estimator::Search => self
-                .grid
-                .build(&region, self.cfg.frame_samples, &mut self.points),
+            Estimator::Search => {
+                self.grid
+                    .build(&region, self.cfg.frame_samples, &mut self.points);
+                if self.checking {
+                    let whole = BBox::new(0.0, 0.0, self.width as f32, self.height as f32);
+                    self.global
+                        .build(&whole, self.cfg.frame_samples, &mut self.global_points);
+                }
+            }
+        }
+        self.n_local = self.points.len();
+        if self.checking {
+            self.points.extend_from_slice(&self.global_points);
         }
         self.pending = Some(pred);
         Ok(&self.points)
@@ -655,10 +692,34 @@ impl Tracker {
             Estimator::Search => self.estimate_search(ys, &pred),
         };
         let swarm = self.swarm.as_mut().expect("prepare checked it");
+        // A box taken again after a loss may be a look-alike: the track is on probation
+        // until its confidence is no longer weak, and every `recheck_interval` frames of
+        // probation the whole frame is searched for a clearly better candidate. A track
+        // followed since the first frame is trusted (re-checking it measured harmful on
+        // Crossing, whose look-alikes elsewhere outscore the true target).
+        if found && self.lost_frames > 0 {
+            self.probation = true;
+        }
+        if !found || score >= self.cfg.recheck_ratio * self.init_score {
+            self.probation = false;
+        }
+        if self.probation {
+            self.weak_frames += 1;
+        } else {
+            self.weak_frames = 0;
+        }
+        let restart =
+            self.jumped || (found && self.lost_frames > 0 && self.cfg.restart_on_reacquire);
+        self.jumped = false;
         if found {
             self.bbox = estimate;
             self.lost_frames = 0;
-            swarm.observe(Some(&estimate), &mut self.rng);
+            if restart {
+                // the velocity into a re-detected box is not the target's motion
+                swarm.jump_to(&estimate);
+            } else {
+                swarm.observe(Some(&estimate), &mut self.rng);
+            }
             self.since_refresh += 1;
             self.refresh_due = self.cfg.refresh_interval > 0
                 && self.since_refresh >= self.cfg.refresh_interval
@@ -708,7 +769,8 @@ impl Tracker {
     }
 
     fn estimate_search(&mut self, ys: &[f32], pred: &BBox) -> (BBox, f32, bool) {
-        self.grid.integrate(ys);
+        let n_local = self.n_local.min(ys.len());
+        self.grid.integrate(&ys[..n_local]);
         let cfg = &self.cfg;
         let lost = self.lost_frames > 0;
         let sigma = cfg.motion_sigma * (pred.w * pred.h).sqrt().max(1.0);
@@ -717,35 +779,35 @@ impl Tracker {
         } else {
             cfg.motion_prior / (2.0 * sigma * sigma)
         };
-        let mut best = (f32::NEG_INFINITY, self.bbox, -1.0f32);
-        for &(sw, sh) in &self.scale_pairs {
-            let (w, h) = (self.bbox.w * sw, self.bbox.h * sh);
-            let scale_term = (sw * sh).powf(cfg.area_gamma);
-            let scale_pen = cfg.scale_prior * 0.5 * (sw.ln().powi(2) + sh.ln().powi(2));
-            // A box centred on a cell covers the cells whose centre lies inside it: a fixed
-            // offset range per scale (integer arithmetic in the inner loop).
-            let g = &self.grid;
-            let half = |len: f32| {
-                let r = len / (2.0 * g.stride);
-                (r.floor() as isize, r.ceil() as isize)
-            };
-            let (bx, by) = (half(w), half(h));
-            let (rx, ry) = (half(w * cfg.ring_scale), half(h * cfg.ring_scale));
-            for j in 0..g.gh {
-                let cy = g.y0 + (j as f32 + 0.5) * g.stride;
-                let dy2 = (cy - pred.cy()).powi(2);
-                for i in 0..g.gw {
-                    let c = g.contrast_cells(i, j, bx, by, rx, ry);
-                    let cx = g.x0 + (i as f32 + 0.5) * g.stride;
-                    let d2 = (cx - pred.cx()).powi(2) + dy2;
-                    let score = c * scale_term - inv2s2 * d2 - scale_pen;
-                    if score > best.0 {
-                        best = (score, BBox::from_center(cx, cy, w, h), c);
-                    }
-                }
+        let (_, mut b, mut contrast) = search_grid(
+            &self.grid,
+            &self.scale_pairs,
+            cfg,
+            &self.bbox,
+            pred,
+            inv2s2,
+            false,
+        );
+        if self.checking && n_local < ys.len() {
+            // re-check frame: the whole-frame grid, without the motion prior; a clearly
+            // better candidate elsewhere means the track had drifted onto a look-alike
+            self.global.integrate(&ys[n_local..]);
+            let (_, gb, gc) = search_grid(
+                &self.global,
+                &self.scale_pairs,
+                cfg,
+                &self.bbox,
+                pred,
+                0.0,
+                true,
+            );
+            if gc > cfg.recheck_margin * contrast.max(0.0)
+                && gc >= cfg.recheck_accept * self.init_score
+            {
+                (b, contrast) = (gb, gc);
+                self.jumped = true;
             }
         }
-        let (_, b, contrast) = best;
         // hysteresis: once lost, a higher contrast is needed to take a box again
         let ratio = if lost {
             cfg.reacquire_ratio.max(cfg.lost_ratio)
@@ -756,4 +818,58 @@ impl Tracker {
         let b = b.keep_center_inside(self.width, self.height);
         (b, contrast, found)
     }
+}
+
+/// The best box on a grid: every cell centre × every scale pair of the last box `last`,
+/// scored by contrast × `scale^area_gamma` − the motion prior `inv2s2 · d²` (distance to the
+/// prediction) − the log-scale prior. Returns (score, box, contrast). With `inside`, only
+/// boxes whose ring lies wholly on the grid are scored (at the frame's border a clipped
+/// ring would flatter a box).
+fn search_grid(
+    g: &Grid,
+    scale_pairs: &[(f32, f32)],
+    cfg: &TrackerConfig,
+    last: &BBox,
+    pred: &BBox,
+    inv2s2: f32,
+    inside: bool,
+) -> (f32, BBox, f32) {
+    let mut best = (f32::NEG_INFINITY, *last, -1.0f32);
+    for &(sw, sh) in scale_pairs {
+        let (w, h) = (last.w * sw, last.h * sh);
+        let scale_term = (sw * sh).powf(cfg.area_gamma);
+        let scale_pen = cfg.scale_prior * 0.5 * (sw.ln().powi(2) + sh.ln().powi(2));
+        // A box centred on a cell covers the cells whose centre lies inside it: a fixed
+        // offset range per scale (integer arithmetic in the inner loop).
+        let half = |len: f32| {
+            let r = len / (2.0 * g.stride);
+            (r.floor() as isize, r.ceil() as isize)
+        };
+        let (bx, by) = (half(w), half(h));
+        let (rx, ry) = (half(w * cfg.ring_scale), half(h * cfg.ring_scale));
+        let (ilo, ihi, jlo, jhi) = if inside {
+            (
+                rx.0.max(0) as usize,
+                (g.gw as isize - rx.1).max(0) as usize,
+                ry.0.max(0) as usize,
+                (g.gh as isize - ry.1).max(0) as usize,
+            )
+        } else {
+            (0, g.gw, 0, g.gh)
+        };
+        for j in jlo..jhi {
+            let cy = g.y0 + (j as f32 + 0.5) * g.stride;
+            let dy2 = (cy - pred.cy()).powi(2);
+            for i in ilo..ihi {
+                let c = g.contrast_cells(i, j, bx, by, rx, ry);
+                let cx = g.x0 + (i as f32 + 0.5) * g.stride;
+                let d2 = (cx - pred.cx()).powi(2) + dy2;
+                let score = c * scale_term - inv2s2 * d2 - scale_pen;
+                if score > best.0 {
+                    best = (score, BBox::from_center(cx, cy, w, h), c);
+                }
+            }
+        }
+    }
+    best
 }

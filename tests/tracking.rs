@@ -102,7 +102,36 @@ fn full_occlusion_and_reappearance() {
     );
 }
 
-const OCCLUSION_FLOOR: f64 = 70.0;
+const OCCLUSION_FLOOR: f64 = 72.0;
+
+/// After the occlusion of synthetic seed 3 the tracker takes a background look-alike
+/// (a weak box) and, without the re-check, stays on it while the target walks away
+/// (measured 40.3 %); the whole-frame re-check on probation finds the target again
+/// (measured 70.2 %).
+#[test]
+fn recheck_leaves_a_look_alike_after_occlusion() {
+    let s = synth::generate("occlusion", 3).unwrap();
+    let init = s.groundtruth[0].unwrap();
+    let mean = |cfg: &TrackerConfig| {
+        let r = track(cfg, &s.frames, init);
+        100.0 * score(&s.groundtruth, &r.reported(), &r.boxes()).mean_iou
+    };
+    let on = TrackerConfig {
+        seed: 3,
+        ..TrackerConfig::default()
+    };
+    let off = TrackerConfig {
+        recheck_interval: 0,
+        ..on.clone()
+    };
+    let (a, b) = (mean(&on), mean(&off));
+    eprintln!("occlusion seed 3: re-check {a:.1} %, without {b:.1} %");
+    assert!(a >= 67.0, "with the re-check: {a:.1} %");
+    assert!(
+        b < a - 15.0,
+        "without the re-check {b:.1} %: the case does not test it"
+    );
+}
 
 /// The paper preset, as written: it runs; the whole-frame sample share inside the box is
 /// tiny (DESIGN.md §1b), which is why it scores low.
