@@ -75,6 +75,53 @@ pub struct Scratch {
     count: Vec<u32>,
     sum_l: Vec<f32>,
     sum_l2: Vec<f32>,
+    /// The features, one array per dimension (so the nearest-centre search runs over
+    /// samples, which the compiler vectorises), and each sample's best (d², centre).
+    soa: [Vec<f32>; FEAT_DIM],
+    best_d2: Vec<f32>,
+    best_j: Vec<u32>,
+}
+
+/// Nearest centre of every sample into `s.best_j` / `s.best_d2`: the same result as
+/// [`nearest`] per sample (same summation order, first centre wins ties), laid out centre
+/// by centre over all samples.
+fn nearest_all(feats: &[Feature], centres: &[Feature], s: &mut Scratch) {
+    let n = feats.len();
+    for d in 0..FEAT_DIM {
+        let col = &mut s.soa[d];
+        col.clear();
+        col.extend(feats.iter().map(|x| x[d]));
+    }
+    s.best_d2.clear();
+    s.best_d2.resize(n, f32::INFINITY);
+    s.best_j.clear();
+    s.best_j.resize(n, 0);
+    // in blocks of samples that stay in the L1 cache across all centres
+    const BLOCK: usize = 512;
+    let mut acc = [0.0f32; BLOCK];
+    for b0 in (0..n).step_by(BLOCK) {
+        let b1 = (b0 + BLOCK).min(n);
+        let len = b1 - b0;
+        for (j, c) in centres.iter().enumerate() {
+            let acc = &mut acc[..len];
+            acc.fill(0.0);
+            for d in 0..FEAT_DIM {
+                let (col, cd) = (&s.soa[d][b0..b1], c[d]);
+                for (a, &x) in acc.iter_mut().zip(col) {
+                    let t = x - cd;
+                    *a += t * t;
+                }
+            }
+            // branch-free select (a mask), so this loop vectorises
+            let ju = j as u32;
+            let (bd, bj) = (&mut s.best_d2[b0..b1], &mut s.best_j[b0..b1]);
+            for i in 0..len {
+                let m = ((acc[i] < bd[i]) as u32).wrapping_neg();
+                bj[i] = (ju & m) | (bj[i] & !m);
+                bd[i] = f32::from_bits((acc[i].to_bits() & m) | (bd[i].to_bits() & !m));
+            }
+        }
+    }
 }
 
 /// The unweighted terms of eq. 6 for `centres`.
@@ -93,12 +140,15 @@ pub fn terms(
     s.sum_l2.clear();
     s.sum_l2.resize(r, 0.0);
     let mut compactness = 0.0f32;
-    for (x, &l) in feats.iter().zip(labels) {
-        let (j, d2) = nearest(x, centres);
-        compactness += d2.sqrt();
-        s.count[j] += 1;
-        s.sum_l[j] += l;
-        s.sum_l2[j] += l * l;
+    if r > 0 {
+        nearest_all(feats, centres, s);
+        for (i, &l) in labels.iter().enumerate().take(feats.len()) {
+            let j = s.best_j[i] as usize;
+            compactness += s.best_d2[i].sqrt();
+            s.count[j] += 1;
+            s.sum_l[j] += l;
+            s.sum_l2[j] += l * l;
+        }
     }
     let mut label_variance = 0.0;
     for j in 0..r {
