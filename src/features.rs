@@ -58,6 +58,28 @@ impl Default for FeatureParams {
     }
 }
 
+const INV255: f32 = 1.0 / 255.0;
+/// `1/k` for k = 0..=255 (entry 0 unused).
+static RECIP: [f32; 256] = {
+    let mut t = [0.0f32; 256];
+    let mut k = 1;
+    while k < 256 {
+        t[k] = 1.0 / k as f32;
+        k += 1;
+    }
+    t
+};
+/// `1/(6k)` for k = 0..=255 (entry 0 unused).
+static RECIP6: [f32; 256] = {
+    let mut t = [0.0f32; 256];
+    let mut k = 1;
+    while k < 256 {
+        t[k] = 1.0 / (6.0 * k as f32);
+        k += 1;
+    }
+    t
+};
+
 /// HSV of one 8-bit RGB pixel, each in `[0, 1]` (h in `[0, 1)`).
 /// Twin of `rgb_to_hsv` in `shaders/features.wgsl`.
 #[inline]
@@ -66,24 +88,27 @@ pub fn rgb_to_hsv(p: [u8; 3]) -> [f32; 3] {
     let mx = r.max(g).max(b);
     let mn = r.min(g).min(b);
     let delta = mx - mn;
-    let v = mx as f32 / 255.0;
+    // divisions by 255, mx and 6·delta as products with tabled reciprocals (the hot path
+    // converts every crop pixel): within an ulp of the shader's divisions, which WGSL does
+    // not round exactly either
+    let v = mx as f32 * INV255;
     let s = if mx > 0 {
-        delta as f32 / mx as f32
+        delta as f32 * RECIP[mx as usize]
     } else {
         0.0
     };
     let mut h = 0.0f32;
     if delta > 0 {
-        let dl = 6.0 * delta as f32;
+        let idl = RECIP6[delta as usize];
         if mx == r {
-            h = (g - b) as f32 / dl;
+            h = (g - b) as f32 * idl;
             if h < 0.0 {
                 h += 1.0;
             }
         } else if mx == g {
-            h = (b - r) as f32 / dl + 1.0 / 3.0;
+            h = (b - r) as f32 * idl + 1.0 / 3.0;
         } else {
-            h = (r - g) as f32 / dl + 2.0 / 3.0;
+            h = (r - g) as f32 * idl + 2.0 / 3.0;
         }
     }
     [h, s, v]

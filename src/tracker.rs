@@ -178,6 +178,29 @@ impl Grid {
         ry: (isize, isize),
     ) -> f32 {
         let (i, j) = (i as isize, j as isize);
+        if i >= rx.0
+            && i + rx.1 <= self.gw as isize
+            && j >= ry.0
+            && j + ry.1 <= self.gh as isize
+            && bx.0 <= rx.0
+            && bx.1 <= rx.1
+            && by.0 <= ry.0
+            && by.1 <= ry.1
+        {
+            // box and ring wholly on the grid: no clamping (the same sums)
+            let w1 = self.gw + 1;
+            let at = |ii: isize, jj: isize| self.integral[jj as usize * w1 + ii as usize];
+            let sum = |i0: isize, i1: isize, j0: isize, j1: isize| {
+                (
+                    at(i1, j1) - at(i1, j0) - at(i0, j1) + at(i0, j0),
+                    ((i1 - i0) * (j1 - j0)) as usize,
+                )
+            };
+            return contrast_of(
+                sum(i - bx.0, i + bx.1, j - by.0, j + by.1),
+                sum(i - rx.0, i + rx.1, j - ry.0, j + ry.1),
+            );
+        }
         contrast_of(
             self.sum_cells(i - bx.0, i + bx.1, j - by.0, j + by.1),
             self.sum_cells(i - rx.0, i + rx.1, j - ry.0, j + ry.1),

@@ -259,7 +259,19 @@ impl LlnfSoa {
                 q[r] += t * t * iv[r];
             }
         }
-        let q_min = q.iter().copied().fold(f32::INFINITY, f32::min);
+        // the minimum in four lanes (vectorises; a minimum has no rounding, so the value
+        // is the one a sequential fold gives)
+        let mut lanes = [f32::INFINITY; 4];
+        let mut chunks = q.chunks_exact(4);
+        for ch in &mut chunks {
+            for k in 0..4 {
+                lanes[k] = if ch[k] < lanes[k] { ch[k] } else { lanes[k] };
+            }
+        }
+        let mut q_min = lanes.iter().copied().fold(f32::INFINITY, f32::min);
+        for &v in chunks.remainder() {
+            q_min = q_min.min(v);
+        }
         if q_min > Q_FAR {
             return 0.0;
         }
