@@ -82,10 +82,19 @@ pub struct Scratch {
     best_j: Vec<u32>,
 }
 
-/// Nearest centre of every sample into `s.best_j` / `s.best_d2`: the same result as
+/// Nearest centre of every sample (its index and squared distance): the same result as
 /// [`nearest`] per sample (same summation order, first centre wins ties), laid out centre
-/// by centre over all samples.
-fn nearest_all(feats: &[Feature], centres: &[Feature], s: &mut Scratch) {
+/// by centre over blocks of samples so that it vectorises.
+pub fn nearest_all<'a>(
+    feats: &[Feature],
+    centres: &[Feature],
+    s: &'a mut Scratch,
+) -> (&'a [u32], &'a [f32]) {
+    nearest_all_into(feats, centres, s);
+    (&s.best_j, &s.best_d2)
+}
+
+fn nearest_all_into(feats: &[Feature], centres: &[Feature], s: &mut Scratch) {
     let n = feats.len();
     for d in 0..FEAT_DIM {
         let col = &mut s.soa[d];
@@ -141,7 +150,7 @@ pub fn terms(
     s.sum_l2.resize(r, 0.0);
     let mut compactness = 0.0f32;
     if r > 0 {
-        nearest_all(feats, centres, s);
+        nearest_all_into(feats, centres, s);
         for (i, &l) in labels.iter().enumerate().take(feats.len()) {
             let j = s.best_j[i] as usize;
             compactness += s.best_d2[i].sqrt();

@@ -1,7 +1,7 @@
 //! k-means (Lloyd's iterations, k-means++ seeding): the baseline the paper argues against.
 //! It minimises the compactness term of eq. 6 (squared) and ignores the labels.
 
-use super::fitness::{dist2, nearest};
+use super::fitness::{Scratch, dist2, nearest, nearest_all};
 use super::{ClusterData, Clusterer};
 use crate::Rng;
 use crate::features::{FEAT_DIM, Feature};
@@ -63,10 +63,12 @@ pub fn lloyd(feats: &[Feature], centres: &mut [Feature], iterations: usize) {
     let mut assign = vec![usize::MAX; feats.len()];
     let mut sums = vec![[0.0f64; FEAT_DIM]; r];
     let mut counts = vec![0usize; r];
+    let mut scratch = Scratch::default();
     for _ in 0..iterations {
         let mut changed = false;
-        for (a, x) in assign.iter_mut().zip(feats) {
-            let (j, _) = nearest(x, &*centres);
+        let (near, _) = nearest_all(feats, centres, &mut scratch);
+        for (a, &j) in assign.iter_mut().zip(near) {
+            let j = j as usize;
             if *a != j {
                 *a = j;
                 changed = true;
