@@ -193,16 +193,20 @@ pub fn features_at(
 
 /// eq. 3 at many points whose windows overlap (a dense grid), through summed-area tables
 /// of the crop the windows touch: each pixel of the crop is converted to HSV once instead
-/// of once per window that covers it. The same means as [`feature_at`] (sums in f64, so
-/// they agree with it to f32 rounding); used by the CPU evaluator when it is cheaper.
+/// of once per window that covers it. The same means as [`feature_at`] (integer channels
+/// summed exactly, hue and saturation in f64, so they agree with it to f32 rounding); used by
+/// the CPU evaluator when it is cheaper.
 #[derive(Debug, Default, Clone)]
 pub struct CropTables {
     x0: i64,
     y0: i64,
     w: usize,
     h: usize,
-    /// `(w+1)·(h+1)` prefix sums of r, g, b, hue (or cos), sin, s, v.
-    sat: Vec<[f64; 7]>,
+    /// `(w+1)·(h+1)` prefix sums of the integer channels r, g, b and `max(r, g, b)` (= 255·v),
+    /// exact in u32 (at most 2²⁰ pixels × 255).
+    isat: Vec<[u32; 4]>,
+    /// The same for hue (or its cos), its sin, and s, in f64.
+    fsat: Vec<[f64; 3]>,
 }
 
 /// The largest crop (pixels) the tables are built for; beyond it the direct path is used
@@ -246,12 +250,20 @@ impl CropTables {
         self.w = (x1 - x0 + 1) as usize;
         self.h = (y1 - y0 + 1) as usize;
         let w1 = self.w + 1;
-        self.sat.clear();
-        self.sat.resize(w1 * (self.h + 1), [0.0; 7]);
+        let len = w1 * (self.h + 1);
+        // every entry but the zero first row and column is written below: no clearing
+        if self.isat.len() < len {
+            self.isat.resize(len, [0; 4]);
+            self.fsat.resize(len, [0.0; 3]);
+        }
+        self.isat[..w1].fill([0; 4]);
+        self.fsat[..w1].fill([0.0; 3]);
         let fw = frame.width as usize;
         let lut = (!params.colour.is_identity()).then(|| params.colour.lut());
         for j in 0..self.h {
-            let mut row = [0.0f64; 7];
+            let (mut irow, mut frow) = ([0u32; 4], [0.0f64; 3]);
+            self.isat[(j + 1) * w1] = [0; 4];
+            self.fsat[(j + 1) * w1] = [0.0; 3];
             let base = ((y0 as usize + j) * fw + x0 as usize) * 3;
             for i in 0..self.w {
                 let k = base + 3 * i;
@@ -271,20 +283,24 @@ impl CropTables {
                         (a.cos(), a.sin())
                     }
                 };
-                let v = [
-                    px[0] as f32,
-                    px[1] as f32,
-                    px[2] as f32,
-                    hc,
-                    hs,
-                    hsv[1],
-                    hsv[2],
+                let iv = [
+                    px[0] as u32,
+                    px[1] as u32,
+                    px[2] as u32,
+                    px[0].max(px[1]).max(px[2]) as u32,
                 ];
+                let fv = [hc as f64, hs as f64, hsv[1] as f64];
                 let up = (j * w1 + i + 1, (j + 1) * w1 + i + 1);
-                for c in 0..7 {
-                    row[c] += v[c] as f64;
-                    self.sat[up.1][c] = self.sat[up.0][c] + row[c];
+                let above = self.isat[up.0];
+                for c in 0..4 {
+                    irow[c] += iv[c];
                 }
+                self.isat[up.1] = std::array::from_fn(|c| above[c] + irow[c]);
+                let above = self.fsat[up.0];
+                for c in 0..3 {
+                    frow[c] += fv[c];
+                }
+                self.fsat[up.1] = std::array::from_fn(|c| above[c] + frow[c]);
             }
         }
     }
@@ -300,24 +316,30 @@ impl CropTables {
         let (i0, i1) = ((x0 - self.x0) as usize, (x1 - self.x0 + 1) as usize);
         let (j0, j1) = ((y0 - self.y0) as usize, (y1 - self.y0 + 1) as usize);
         let (a, b, c, e) = (
-            &self.sat[j1 * w1 + i1],
-            &self.sat[j0 * w1 + i1],
-            &self.sat[j1 * w1 + i0],
-            &self.sat[j0 * w1 + i0],
+            j1 * w1 + i1,
+            j0 * w1 + i1,
+            j1 * w1 + i0,
+            j0 * w1 + i0,
         );
         let n = ((x1 - x0 + 1) * (y1 - y0 + 1)) as f64;
-        let m: [f64; 7] = std::array::from_fn(|k| (a[k] - b[k] - c[k] + e[k]) / n);
+        let (ia, ib, ic, ie) = (self.isat[a], self.isat[b], self.isat[c], self.isat[e]);
+        // exact: the true window sum is ≥ 0 and < 2³², so wrapping arithmetic gives it
+        let mi: [f64; 4] = std::array::from_fn(|k| {
+            ia[k].wrapping_sub(ib[k]).wrapping_sub(ic[k]).wrapping_add(ie[k]) as f64 / n
+        });
+        let (fa, fb, fc, fe) = (self.fsat[a], self.fsat[b], self.fsat[c], self.fsat[e]);
+        let mf: [f64; 3] = std::array::from_fn(|k| (fa[k] - fb[k] - fc[k] + fe[k]) / n);
         let hue = match params.hue {
-            HueMode::Plain => m[3] as f32,
-            HueMode::Circular => circular_hue(m[3] as f32, m[4] as f32),
+            HueMode::Plain => mf[0] as f32,
+            HueMode::Circular => circular_hue(mf[0] as f32, mf[1] as f32),
         };
         [
-            (m[0] / 255.0) as f32,
-            (m[1] / 255.0) as f32,
-            (m[2] / 255.0) as f32,
+            (mi[0] / 255.0) as f32,
+            (mi[1] / 255.0) as f32,
+            (mi[2] / 255.0) as f32,
             hue,
-            m[5] as f32,
-            m[6] as f32,
+            mf[2] as f32,
+            (mi[3] / 255.0) as f32,
         ]
     }
 }
