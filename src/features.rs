@@ -315,17 +315,16 @@ impl CropTables {
         let w1 = self.w + 1;
         let (i0, i1) = ((x0 - self.x0) as usize, (x1 - self.x0 + 1) as usize);
         let (j0, j1) = ((y0 - self.y0) as usize, (y1 - self.y0 + 1) as usize);
-        let (a, b, c, e) = (
-            j1 * w1 + i1,
-            j0 * w1 + i1,
-            j1 * w1 + i0,
-            j0 * w1 + i0,
-        );
+        let (a, b, c, e) = (j1 * w1 + i1, j0 * w1 + i1, j1 * w1 + i0, j0 * w1 + i0);
         let n = ((x1 - x0 + 1) * (y1 - y0 + 1)) as f64;
         let (ia, ib, ic, ie) = (self.isat[a], self.isat[b], self.isat[c], self.isat[e]);
         // exact: the true window sum is ≥ 0 and < 2³², so wrapping arithmetic gives it
         let mi: [f64; 4] = std::array::from_fn(|k| {
-            ia[k].wrapping_sub(ib[k]).wrapping_sub(ic[k]).wrapping_add(ie[k]) as f64 / n
+            ia[k]
+                .wrapping_sub(ib[k])
+                .wrapping_sub(ic[k])
+                .wrapping_add(ie[k]) as f64
+                / n
         });
         let (fa, fb, fc, fe) = (self.fsat[a], self.fsat[b], self.fsat[c], self.fsat[e]);
         let mf: [f64; 3] = std::array::from_fn(|k| (fa[k] - fb[k] - fc[k] + fe[k]) / n);

@@ -250,6 +250,8 @@ pub struct Tracker {
     ring_pos: usize,
     /// The first frame's colour statistics (colour correction).
     colour_ref: ColourStats,
+    /// The next frame's statistics, when the caller already has them.
+    stats_hint: Option<ColourStats>,
     /// Frames on probation so far (re-check).
     weak_frames: usize,
     /// Re-acquired after a loss, and not yet confidently found.
@@ -312,6 +314,7 @@ impl Tracker {
             anchor_len: 0,
             ring_pos: 0,
             colour_ref: ColourStats::default(),
+            stats_hint: None,
             weak_frames: 0,
             probation: false,
             jumped: false,
@@ -321,6 +324,13 @@ impl Tracker {
             n_local: 0,
             fparams: cfg_features,
         })
+    }
+
+    /// The colour statistics of the frame the next `update`/`prepare` gets, computed by the
+    /// caller ([`ColourStats::of`] on that frame, e.g. on the thread that decoded it): saves
+    /// the tracker reading the frame for them. Used once.
+    pub fn hint_colour_stats(&mut self, stats: ColourStats) {
+        self.stats_hint = Some(stats);
     }
 
     /// The feature parameters for the current frame (the configuration's, with the
@@ -639,6 +649,7 @@ impl Tracker {
     /// [`model`](Self::model)), e.g. many trackers in one GPU batch, then call
     /// [`finish`](Self::finish) with the outputs.
     pub fn prepare(&mut self, frame: &Frame) -> Result<&[Point]> {
+        let hint = self.stats_hint.take();
         let Some(swarm) = self.swarm.as_mut() else {
             return Err(Error::NotInitialised);
         };
@@ -649,7 +660,8 @@ impl Tracker {
             )));
         }
         if self.cfg.colour_norm != ColourNorm::Off {
-            let now = ColourStats::of(frame.width, frame.height, &frame.rgb);
+            let now =
+                hint.unwrap_or_else(|| ColourStats::of(frame.width, frame.height, &frame.rgb));
             self.fparams.colour = ColourMap::between(
                 &now,
                 &self.colour_ref,

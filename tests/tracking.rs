@@ -133,6 +133,43 @@ fn recheck_leaves_a_look_alike_after_occlusion() {
     );
 }
 
+/// Colour statistics handed in by the caller (the decoding thread computes them) give the
+/// same boxes as the tracker computing them itself, and a hint is used for one frame only.
+#[test]
+fn colour_statistics_hint_changes_nothing() {
+    use llnf_track::colour::ColourStats;
+    let s = synth::generate("illumination", 2).unwrap();
+    let init = s.groundtruth[0].unwrap();
+    let boxes = |hint: bool| {
+        let mut t = Tracker::new(default_cfg()).unwrap();
+        t.init(&s.frames[0], init).unwrap();
+        s.frames[1..]
+            .iter()
+            .map(|f| {
+                if hint {
+                    t.hint_colour_stats(ColourStats::of(f.width, f.height, &f.rgb));
+                }
+                t.update(f).unwrap().bbox
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(boxes(true), boxes(false));
+    // a wrong hint is used once: it changes that frame's correction, not the next ones
+    let mut a = Tracker::new(default_cfg()).unwrap();
+    let mut b = Tracker::new(default_cfg()).unwrap();
+    a.init(&s.frames[0], init).unwrap();
+    b.init(&s.frames[0], init).unwrap();
+    let last = s.frames.last().unwrap();
+    let dark = ColourStats::of(last.width, last.height, &last.rgb);
+    a.hint_colour_stats(dark);
+    a.update(&s.frames[1]).unwrap();
+    b.update(&s.frames[1]).unwrap();
+    assert_ne!(a.feature_params().colour, b.feature_params().colour);
+    a.update(&s.frames[2]).unwrap();
+    b.update(&s.frames[2]).unwrap();
+    assert_eq!(a.feature_params().colour, b.feature_params().colour);
+}
+
 /// The paper preset, as written: it runs; the whole-frame sample share inside the box is
 /// tiny (DESIGN.md §1b), which is why it scores low.
 #[test]

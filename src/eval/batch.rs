@@ -102,8 +102,11 @@ pub fn run_batch<'a>(
                 continue;
             };
             l.res.decode_secs += d.decode_secs;
-            match d.into_frame(l.size) {
-                Ok(f) => {
+            match d.into_parts(l.size) {
+                Ok((f, stats)) => {
+                    if let Some(s) = stats {
+                        l.tracker.hint_colour_stats(s);
+                    }
                     l.tracker.prepare(&f)?;
                     l.frame = Some(f);
                     active.push(i);

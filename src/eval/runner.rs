@@ -2,6 +2,7 @@
 //! (bounded queue, order preserved), timings split into decoding, `init` and `update`.
 
 use crate::TrackerConfig;
+use crate::colour::ColourStats;
 use crate::error::{Error, Result};
 use crate::evaluator::{self, Backend};
 use crate::frame::Frame;
@@ -17,6 +18,9 @@ pub struct Decoded {
     pub path: PathBuf,
     pub frame: Result<Frame>,
     pub decode_secs: f64,
+    /// The frame's colour statistics, computed by the decoding thread while the frame is in
+    /// its cache (off the tracker's critical path); `None` for frames from memory.
+    pub stats: Option<ColourStats>,
 }
 
 /// Frames in order: from disk (decoded ahead on a worker thread) or from memory.
@@ -39,11 +43,14 @@ impl<'a> FrameSource<'a> {
             for (index, path) in paths.into_iter().enumerate() {
                 let t = Instant::now();
                 let frame = Frame::load(&path);
+                let decode_secs = t.elapsed().as_secs_f64();
+                let stats = frame.as_ref().ok().map(frame_stats);
                 let d = Decoded {
                     index,
                     path,
                     frame,
-                    decode_secs: t.elapsed().as_secs_f64(),
+                    decode_secs,
+                    stats,
                 };
                 if tx.send(d).is_err() {
                     return;
@@ -72,11 +79,14 @@ impl<'a> FrameSource<'a> {
                     return;
                 };
                 let stop = frame.is_err();
+                let decode_secs = t.elapsed().as_secs_f64();
+                let stats = frame.as_ref().ok().map(frame_stats);
                 let d = Decoded {
                     index,
                     path: PathBuf::from(format!("{name} frame {}", index + 1)),
                     frame,
-                    decode_secs: t.elapsed().as_secs_f64(),
+                    decode_secs,
+                    stats,
                 };
                 if tx.send(d).is_err() || stop {
                     return;
@@ -108,6 +118,7 @@ impl<'a> FrameSource<'a> {
                     path: PathBuf::from(format!("frame {}", i + 1)),
                     frame: Ok(f.clone()),
                     decode_secs: 0.0,
+                    stats: None,
                 })
             }
         }
@@ -173,7 +184,14 @@ impl Decoded {
     /// The frame, checked against the sequence's size: a frame of another size is an error
     /// naming its file, as a corrupt one is.
     pub fn into_frame(self, size: (u32, u32)) -> Result<Frame> {
-        let Decoded { path, frame, .. } = self;
+        self.into_parts(size).map(|(f, _)| f)
+    }
+
+    /// [`into_frame`](Self::into_frame), with the statistics the decoder computed.
+    pub fn into_parts(self, size: (u32, u32)) -> Result<(Frame, Option<ColourStats>)> {
+        let Decoded {
+            path, frame, stats, ..
+        } = self;
         let f = frame?;
         if (f.width, f.height) != size {
             return Err(Error::FrameSize {
@@ -184,8 +202,12 @@ impl Decoded {
                 want_h: size.1,
             });
         }
-        Ok(f)
+        Ok((f, stats))
     }
+}
+
+fn frame_stats(f: &Frame) -> ColourStats {
+    ColourStats::of(f.width, f.height, &f.rgb)
 }
 
 impl RunResult {
@@ -248,9 +270,12 @@ pub fn run(
     while let Some(d) = source.next_frame() {
         res.decode_secs += d.decode_secs;
         let index = d.index;
-        match d.into_frame((f0.width, f0.height)) {
-            Ok(f) => {
+        match d.into_parts((f0.width, f0.height)) {
+            Ok((f, stats)) => {
                 let t = Instant::now();
+                if let Some(s) = stats {
+                    tracker.hint_colour_stats(s);
+                }
                 let tr = tracker.update(&f)?;
                 res.update_secs += t.elapsed().as_secs_f64();
                 res.tracks.push(tr);
