@@ -5,7 +5,7 @@
 // evaluated as exp(−(q_r − q_min)) so it never underflows; y = 0 when q_min > Q_FAR.
 
 const Q_FAR: f32 = 60.0; // keep in sync with llnf::Q_FAR
-const Q_SKIP: f32 = 40.0; // keep in sync with llnf::Q_SKIP
+const Q_SKIP: f32 = 17.0; // keep in sync with llnf::Q_SKIP
 const MAX_RULES: u32 = 64u; // keep in sync with llnf::MAX_RULES
 
 fn mahalanobis(x: array<f32, 6>, r: Rule) -> f32 {

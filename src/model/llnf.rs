@@ -23,9 +23,11 @@ use crate::features::{FEAT_DIM, Feature};
 /// Keep in sync with `Q_FAR` in `shaders/llnf.wgsl`.
 pub const Q_FAR: f32 = 60.0;
 
-/// A rule whose distance exceeds the nearest one's by more than this contributes less
-/// than `e^−40` relative: below f32 resolution, skipped. Keep in sync with `shaders/llnf.wgsl`.
-pub const Q_SKIP: f32 = 40.0;
+/// A rule whose distance exceeds the nearest one's by more than this weighs less than
+/// `e^−17 ≈ 4.1·10⁻⁸` of the nearest (weight 1): under half an ulp of the weight sum (≥ 1),
+/// so leaving it out does not change that sum, and changes the output by at most
+/// `R · 4.1·10⁻⁸`. Skipped (its `exp` is the cost). Keep in sync with `shaders/llnf.wgsl`.
+pub const Q_SKIP: f32 = 17.0;
 
 /// Most rules a model may have (the clusters' upper bound). Keep in sync with `MAX_RULES`
 /// in `shaders/llnf.wgsl`.
@@ -84,7 +86,7 @@ impl Llnf {
             return 0.0;
         }
         // Pass 2: normalised weighted sum (eq. 9). Rules with q − q_min > Q_SKIP weigh
-        // below e^−40 of the nearest one: under f32 resolution, so they are left out.
+        // below e^−17 of the nearest one: under f32 resolution of the sum, left out.
         let mut num = 0.0f32;
         let mut den = 0.0f32;
         for (k, r) in self.rules.iter().enumerate().take(MAX_RULES) {
