@@ -8,9 +8,11 @@
 //!   predictor swarm of eq. 10–11 as written.
 //! - [`Preset::Default`] is built from the same parts with the changes that measured to
 //!   pay (DESIGN.md §1b and the README's ablation): balanced context sampling, k-means,
-//!   Σ from the 90 % quantile, circular hue, a dense LLNF map over the search region, the
-//!   box chosen by a search over positions and scales scored by inside-vs-ring contrast,
-//!   loss detection with re-detection, and a predictor swarm that explores (mutation).
+//!   32 rules, Σ from the 90 % quantile, the plain hue mean, a dense LLNF map over the search
+//!   region, the box chosen by a search over positions and scales scored by inside-vs-ring
+//!   contrast, loss detection with re-detection, a whole-frame re-check while a re-acquired
+//!   track is on probation, a per-frame colour correction back to the first frame's light,
+//!   and a predictor swarm that explores (mutation) and restarts at a re-detected box.
 
 use crate::colour::ColourNorm;
 use crate::error::{Error, Result};
