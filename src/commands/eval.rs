@@ -251,7 +251,9 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
         match a.backend {
             Backend::Cpu => None,
             Backend::Gpu => Some(GpuContext::new(AdapterChoice::Any)?),
-            Backend::Auto => GpuContext::new(AdapterChoice::HardwareOnly).ok(),
+            Backend::Auto => GpuContext::new(AdapterChoice::HardwareOnly)
+                .map_err(|e| llnf_track::evaluator::remember_no_hardware_gpu(e.to_string()))
+                .ok(),
         }
     };
     let results: Vec<JobResult> = if !a.merge.is_empty() {

@@ -4,7 +4,6 @@ mod eval;
 
 use crate::cli::{Cli, Command, DemoArgs, SynthArgs, TrackArgs, parse_init};
 use anyhow::{Context, Result, bail};
-use llnf_track::Backend;
 use llnf_track::config::TrackerConfig;
 use llnf_track::eval::formats::{Sequence, format_box, open_sequence};
 use llnf_track::eval::metrics::{Scores, score};
@@ -317,25 +316,16 @@ fn demo(a: DemoArgs) -> Result<i32> {
         "sequence", "meanIoU%", "AUC", "P@20", "fails", "init ms", "trk fps"
     );
     let mut all = Vec::new();
-    let mut backend = a.tracker.backend;
     for (k, name) in scenarios(&a.scenario)?.into_iter().enumerate() {
         let s = synth::generate(name, a.seed).expect("known scenario");
         let init = s.groundtruth[0].expect("synthetic sequences start visible");
         let opts = RunOptions {
-            backend,
+            backend: a.tracker.backend,
             strict: true,
             // the backend note once, not per sequence
             quiet: a.tracker.quiet || k > 0,
         };
         let res = run_seq(&cfg, init, FrameSource::memory(&s.frames), opts, |_| {})?;
-        if backend == Backend::Auto {
-            // probe the adapters once: the next sequences take what the first one got
-            backend = if res.backend == "gpu" {
-                Backend::Gpu
-            } else {
-                Backend::Cpu
-            };
-        }
         let sc = score(&s.groundtruth, &res.reported(), &res.boxes());
         println!(
             "{:<14} {:>8.1} {:>7.3} {:>7.3} {:>6} {:>9.1} {:>9.0}",

@@ -73,22 +73,81 @@ pub fn create(backend: Backend, quiet: bool) -> Result<Box<dyn Evaluator>> {
     match backend {
         Backend::Cpu => Ok(Box::new(cpu::CpuEvaluator::default())),
         Backend::Gpu => Ok(Box::new(gpu::GpuEvaluator::new(gpu::AdapterChoice::Any)?)),
-        Backend::Auto => match gpu::GpuEvaluator::new(gpu::AdapterChoice::HardwareOnly) {
-            Ok(g) => {
-                if !quiet {
-                    eprintln!(
-                        "llnf-track: backend auto: using GPU adapter {}",
-                        g.adapter().unwrap_or_default()
-                    );
-                }
-                Ok(Box::new(g))
+        Backend::Auto => {
+            // one probe at a time, so parallel runs starting together probe once
+            static PROBING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+            let _one = PROBING.lock().unwrap_or_else(|e| e.into_inner());
+            create_auto_cached(quiet)
+        }
+    }
+}
+
+fn create_auto_cached(quiet: bool) -> Result<Box<dyn Evaluator>> {
+    match AUTO_FOUND_NONE.get() {
+        // probed before in this process and nothing was there: do not probe again (each
+        // probe costs an instance and an adapter enumeration, and the Vulkan loader
+        // prints its warnings every time)
+        Some(reason) => {
+            if !quiet {
+                eprintln!("llnf-track: backend auto: using the CPU ({reason})");
             }
-            Err(e) => {
-                if !quiet {
-                    eprintln!("llnf-track: backend auto: using the CPU ({e})");
-                }
-                Ok(Box::new(cpu::CpuEvaluator::default()))
+            Ok(Box::new(cpu::CpuEvaluator::default()))
+        }
+        None => create_auto(quiet),
+    }
+}
+
+/// Why the last `Auto` probe found no hardware GPU (set once per process).
+static AUTO_FOUND_NONE: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+
+/// Remember that an `Auto` probe (here or elsewhere, e.g. for a GPU batch context) found no
+/// hardware GPU, so later `Auto` evaluators take the CPU without probing again.
+pub fn remember_no_hardware_gpu(reason: String) {
+    let _ = AUTO_FOUND_NONE.set(reason);
+}
+
+/// How many `Auto` probes this process made (tests).
+static AUTO_PROBES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+fn create_auto(quiet: bool) -> Result<Box<dyn Evaluator>> {
+    AUTO_PROBES.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    match gpu::GpuEvaluator::new(gpu::AdapterChoice::HardwareOnly) {
+        Ok(g) => {
+            if !quiet {
+                eprintln!(
+                    "llnf-track: backend auto: using GPU adapter {}",
+                    g.adapter().unwrap_or_default()
+                );
             }
-        },
+            Ok(Box::new(g))
+        }
+        Err(e) => {
+            if !quiet {
+                eprintln!("llnf-track: backend auto: using the CPU ({e})");
+            }
+            remember_no_hardware_gpu(e.to_string());
+            Ok(Box::new(cpu::CpuEvaluator::default()))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Without a hardware GPU (CI: lavapipe only, or none), `Auto` probes the adapters once
+    /// per process: later calls, from any thread, take the CPU at once.
+    #[test]
+    fn auto_probes_once_when_there_is_no_hardware_gpu() {
+        let threads: Vec<_> = (0..3)
+            .map(|_| std::thread::spawn(|| create(Backend::Auto, true).unwrap().backend_name()))
+            .collect();
+        let names: Vec<&str> = threads.into_iter().map(|t| t.join().unwrap()).collect();
+        if names.iter().all(|&n| n == "cpu") {
+            assert_eq!(create(Backend::Auto, true).unwrap().backend_name(), "cpu");
+            assert_eq!(AUTO_PROBES.load(std::sync::atomic::Ordering::SeqCst), 1);
+        } else {
+            eprintln!("a hardware GPU is there: Auto takes it each time (nothing to cache)");
+        }
     }
 }
