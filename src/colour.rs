@@ -61,9 +61,15 @@ impl ColourMap {
             .round() as u8
     }
 
-    /// The map as three 256-entry tables (the same values as [`apply`](Self::apply)).
-    pub fn lut(&self) -> [[u8; 256]; 3] {
-        std::array::from_fn(|c| std::array::from_fn(|v| self.apply(c, v as u8)))
+    /// The map as three 256-entry tables (the same values as [`apply`](Self::apply)); `None`
+    /// for the identity. Every user of the map (the CPU features, their summed-area tables,
+    /// the GPU's pixel packing) maps pixels through this one table.
+    pub fn lut(&self) -> Option<ColourLut> {
+        (!self.is_identity()).then(|| {
+            ColourLut(std::array::from_fn(|c| {
+                std::array::from_fn(|v| self.apply(c, v as u8))
+            }))
+        })
     }
 
     /// The map that takes colours with statistics `now` to colours with statistics
@@ -104,6 +110,31 @@ impl ColourMap {
 /// Soft threshold: `x` moved towards 0 by `t`, 0 inside `[−t, t]`.
 fn soft(x: f32, t: f32) -> f32 {
     x.signum() * (x.abs() - t).max(0.0)
+}
+
+/// A [`ColourMap`] tabled per channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ColourLut(pub [[u8; 256]; 3]);
+
+impl ColourLut {
+    /// One RGB pixel through the table.
+    #[inline(always)]
+    pub fn map(&self, px: [u8; 3]) -> [u8; 3] {
+        [
+            self.0[0][px[0] as usize],
+            self.0[1][px[1] as usize],
+            self.0[2][px[2] as usize],
+        ]
+    }
+}
+
+/// An RGB pixel through an optional table (`None` = identity).
+#[inline(always)]
+pub fn map_pixel(lut: Option<&ColourLut>, px: [u8; 3]) -> [u8; 3] {
+    match lut {
+        Some(l) => l.map(px),
+        None => px,
+    }
 }
 
 /// Per-channel `(mean, standard deviation)` of a frame's 8-bit values.
@@ -162,11 +193,12 @@ mod tests {
             ColourStats::of(w, h, &changed),
         );
         let m = ColourMap::between(&s1, &s0, ColourNorm::Affine, (0.0, 0.0));
-        let lut = m.lut();
+        let lut = m.lut().expect("not the identity");
         let mut worst = 0i32;
         for (i, (&a, &b)) in base.iter().zip(&changed).enumerate() {
-            worst = worst.max((lut[i % 3][b as usize] as i32 - a as i32).abs());
+            worst = worst.max((lut.0[i % 3][b as usize] as i32 - a as i32).abs());
         }
+        assert!(ColourMap::IDENTITY.lut().is_none());
         assert!(worst <= 2, "worst error {worst}");
         assert!(ColourMap::between(&s0, &s0, ColourNorm::Affine, (0.0, 0.0)).is_identity());
         assert!(ColourMap::between(&s1, &s0, ColourNorm::Off, (0.0, 0.0)).is_identity());

@@ -16,7 +16,7 @@
 //! The HSV conversion picks its branch on the integer channel values, so the CPU and the
 //! GPU always take the same branch; keep the arithmetic in the same order as the shader.
 
-use crate::colour::ColourMap;
+use crate::colour::{ColourLut, ColourMap, map_pixel};
 use crate::frame::Frame;
 use crate::geometry::Point;
 
@@ -129,6 +129,17 @@ pub fn circular_hue(c: f32, s: f32) -> f32 {
 
 /// The feature vector at one point (eq. 3). Twin of `features_at` in `shaders/features.wgsl`.
 pub fn feature_at(frame: &Frame, p: Point, params: &FeatureParams) -> Feature {
+    feature_at_mapped(frame, p, params, params.colour.lut().as_ref())
+}
+
+/// [`feature_at`] with `params.colour` already tabled (`lut`, `None` for the identity), so
+/// that a loop over points builds the table once.
+pub fn feature_at_mapped(
+    frame: &Frame,
+    p: Point,
+    params: &FeatureParams,
+    lut: Option<&ColourLut>,
+) -> Feature {
     let d = params.radius as i64;
     let (w, h) = (frame.width as i64, frame.height as i64);
     let x0 = (p[0] as i64 - d).max(0);
@@ -136,19 +147,17 @@ pub fn feature_at(frame: &Frame, p: Point, params: &FeatureParams) -> Feature {
     let y0 = (p[1] as i64 - d).max(0);
     let y1 = (p[1] as i64 + d).min(h - 1);
     let mut acc = [0.0f32; 7]; // r g b hue(plain or cos) hue-sin s v
-    let cm = &params.colour;
-    let mapped = !cm.is_identity();
     for y in y0..=y1 {
         let row = &frame.rgb[(y * w) as usize * 3..((y + 1) * w) as usize * 3];
         for x in x0..=x1 {
-            let mut px = [
-                row[x as usize * 3],
-                row[x as usize * 3 + 1],
-                row[x as usize * 3 + 2],
-            ];
-            if mapped {
-                px = std::array::from_fn(|c| cm.apply(c, px[c]));
-            }
+            let px = map_pixel(
+                lut,
+                [
+                    row[x as usize * 3],
+                    row[x as usize * 3 + 1],
+                    row[x as usize * 3 + 2],
+                ],
+            );
             let hsv = rgb_to_hsv(px);
             acc[0] += px[0] as f32;
             acc[1] += px[1] as f32;
@@ -188,7 +197,12 @@ pub fn features_at(
     out: &mut Vec<Feature>,
 ) {
     out.clear();
-    out.extend(points.iter().map(|&p| feature_at(frame, p, params)));
+    let lut = params.colour.lut();
+    out.extend(
+        points
+            .iter()
+            .map(|&p| feature_at_mapped(frame, p, params, lut.as_ref())),
+    );
 }
 
 /// eq. 3 at many points whose windows overlap (a dense grid), through summed-area tables
@@ -259,7 +273,7 @@ impl CropTables {
         self.isat[..w1].fill([0; 4]);
         self.fsat[..w1].fill([0.0; 3]);
         let fw = frame.width as usize;
-        let lut = (!params.colour.is_identity()).then(|| params.colour.lut());
+        let lut = params.colour.lut();
         for j in 0..self.h {
             let (mut irow, mut frow) = ([0u32; 4], [0.0f64; 3]);
             self.isat[(j + 1) * w1] = [0; 4];
@@ -267,14 +281,10 @@ impl CropTables {
             let base = ((y0 as usize + j) * fw + x0 as usize) * 3;
             for i in 0..self.w {
                 let k = base + 3 * i;
-                let mut px = [frame.rgb[k], frame.rgb[k + 1], frame.rgb[k + 2]];
-                if let Some(l) = &lut {
-                    px = [
-                        l[0][px[0] as usize],
-                        l[1][px[1] as usize],
-                        l[2][px[2] as usize],
-                    ];
-                }
+                let px = map_pixel(
+                    lut.as_ref(),
+                    [frame.rgb[k], frame.rgb[k + 1], frame.rgb[k + 2]],
+                );
                 let hsv = rgb_to_hsv(px);
                 let (hc, hs) = match params.hue {
                     HueMode::Plain => (hsv[0], 0.0),
@@ -389,7 +399,8 @@ mod tests {
         assert!(close(tl[5], 20.0 / 255.0));
     }
 
-    /// The summed-area path gives the direct window means (to f32 rounding), borders too.
+    /// The summed-area path gives the direct window means (to f32 rounding), borders too,
+    /// with and without a colour correction (both map pixels through the same table).
     #[test]
     fn crop_tables_equal_direct_means() {
         use rand::{Rng as _, SeedableRng};
@@ -404,11 +415,19 @@ mod tests {
             .step_by(2)
             .flat_map(|y| (0..40).step_by(2).map(move |x| [x, y]))
             .collect();
-        for hue in [HueMode::Plain, HueMode::Circular] {
+        let shifted = ColourMap {
+            gain: [0.8, 1.2, 1.0],
+            offset: [10.0, -20.0, 0.0],
+        };
+        for (hue, colour) in [
+            (HueMode::Plain, ColourMap::IDENTITY),
+            (HueMode::Circular, ColourMap::IDENTITY),
+            (HueMode::Plain, shifted),
+        ] {
             let p = FeatureParams {
                 radius: 2,
                 hue,
-                ..Default::default()
+                colour,
             };
             let crop = CropTables::pays(&f, &pts, &p).expect("a dense grid pays");
             let mut t = CropTables::default();
@@ -425,6 +444,21 @@ mod tests {
                 }
             }
         }
+        // the correction really reaches the features (both paths could ignore it alike)
+        let plain = FeatureParams {
+            radius: 2,
+            hue: HueMode::Plain,
+            colour: ColourMap::IDENTITY,
+        };
+        let mapped = FeatureParams {
+            colour: shifted,
+            ..plain
+        };
+        let (a, b) = (
+            feature_at(&f, [20, 15], &plain),
+            feature_at(&f, [20, 15], &mapped),
+        );
+        assert!((a[0] - b[0]).abs() > 0.02, "{a:?} vs {b:?}");
     }
 
     /// Around red the plain mean of hue is wrong: half h≈0.02, half h≈0.98 average to 0.5

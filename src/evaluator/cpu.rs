@@ -5,7 +5,7 @@
 
 use super::Evaluator;
 use crate::error::Result;
-use crate::features::{CropTables, Feature, FeatureParams, feature_at, features_at};
+use crate::features::{CropTables, Feature, FeatureParams, feature_at_mapped, features_at};
 use crate::frame::Frame;
 use crate::geometry::Point;
 use crate::model::llnf::{Llnf, LlnfSoa};
@@ -69,11 +69,12 @@ impl Evaluator for CpuEvaluator {
             let (t, m) = (&self.tables, &self.soa);
             out.extend(points.iter().map(|&p| m.eval(&t.feature(frame, p, params))));
         } else {
-            let m = &self.soa;
+            // sparse points: window sums per point, the colour table built once
+            let (m, lut) = (&self.soa, params.colour.lut());
             out.extend(
                 points
                     .iter()
-                    .map(|&p| m.eval(&feature_at(frame, p, params))),
+                    .map(|&p| m.eval(&feature_at_mapped(frame, p, params, lut.as_ref()))),
             );
         }
         Ok(())

@@ -13,6 +13,7 @@
 //! index.
 
 use super::Evaluator;
+use crate::colour::map_pixel;
 use crate::error::{Error, Result};
 use crate::features::{FEAT_DIM, Feature, FeatureParams, HueMode};
 use crate::frame::Frame;
@@ -432,21 +433,14 @@ impl GpuContext {
             let base = self.pixel_data.len() as u32;
             // the colour correction is applied here, on the host, to the same bytes the
             // CPU evaluator maps (crate::colour)
-            let lut = (!it.params.colour.is_identity()).then(|| it.params.colour.lut());
+            let lut = it.params.colour.lut();
             for y in y0..=y1 {
                 let row = &f.rgb[3 * (y as usize * f.width as usize + x0 as usize)
                     ..3 * (y as usize * f.width as usize + x1 as usize + 1)];
-                match &lut {
-                    None => self.pixel_data.extend(
-                        row.chunks_exact(3)
-                            .map(|c| c[0] as u32 | (c[1] as u32) << 8 | (c[2] as u32) << 16),
-                    ),
-                    Some(l) => self.pixel_data.extend(row.chunks_exact(3).map(|c| {
-                        l[0][c[0] as usize] as u32
-                            | (l[1][c[1] as usize] as u32) << 8
-                            | (l[2][c[2] as usize] as u32) << 16
-                    })),
-                }
+                self.pixel_data.extend(row.chunks_exact(3).map(|c| {
+                    let [r, g, b] = map_pixel(lut.as_ref(), [c[0], c[1], c[2]]);
+                    r as u32 | (g as u32) << 8 | (b as u32) << 16
+                }));
             }
             let rule_base = self.rule_data.len() as u32;
             self.rule_data
