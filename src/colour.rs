@@ -16,6 +16,8 @@
 //! the CPU evaluator and by the host when it packs the crop for the GPU, so both backends
 //! see the same corrected bytes.
 
+use crate::frame::Frame;
+
 /// Which colour correction the tracker applies per frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -145,9 +147,9 @@ pub struct ColourStats(pub [(f32, f32); 3]);
 pub const STATS_PIXELS: usize = 4096;
 
 impl ColourStats {
-    /// Statistics of a regular subsample of about [`STATS_PIXELS`] pixels of an RGB frame.
-    pub fn of(width: u32, height: u32, rgb: &[u8]) -> ColourStats {
-        let (w, h) = (width as usize, height as usize);
+    /// Statistics of a regular subsample of about [`STATS_PIXELS`] pixels of a frame.
+    pub fn of(frame: &Frame) -> ColourStats {
+        let (w, h, rgb) = (frame.width as usize, frame.height as usize, &frame.rgb);
         let step = (((w * h) as f64 / STATS_PIXELS as f64).sqrt().floor() as usize).max(1);
         let (mut s, mut ss, mut n) = ([0u64; 3], [0u64; 3], 0u64);
         for y in (step / 2..h).step_by(step) {
@@ -188,9 +190,10 @@ mod tests {
             .enumerate()
             .map(|(i, &v)| (v as f32 * g[i % 3] + o[i % 3]).round().clamp(0.0, 255.0) as u8)
             .collect();
+        let frame = |rgb: Vec<u8>| Frame::from_rgb(w, h, rgb).unwrap();
         let (s0, s1) = (
-            ColourStats::of(w, h, &base),
-            ColourStats::of(w, h, &changed),
+            ColourStats::of(&frame(base.clone())),
+            ColourStats::of(&frame(changed.clone())),
         );
         let m = ColourMap::between(&s1, &s0, ColourNorm::Affine, (0.0, 0.0));
         let lut = m.lut().expect("not the identity");
@@ -210,8 +213,8 @@ mod tests {
     /// A black frame gives the identity, not a division by zero.
     #[test]
     fn degenerate_frames_give_the_identity() {
-        let black = ColourStats::of(8, 8, &[0u8; 8 * 8 * 3]);
-        let grey = ColourStats::of(8, 8, &[100u8; 8 * 8 * 3]);
+        let black = ColourStats::of(&Frame::from_rgb(8, 8, vec![0; 8 * 8 * 3]).unwrap());
+        let grey = ColourStats::of(&Frame::from_rgb(8, 8, vec![100; 8 * 8 * 3]).unwrap());
         for mode in [ColourNorm::Gain, ColourNorm::Affine] {
             assert!(ColourMap::between(&black, &grey, mode, (0.0, 0.0)).is_identity());
             assert!(ColourMap::between(&grey, &black, mode, (0.0, 0.0)).is_identity());

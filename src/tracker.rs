@@ -401,7 +401,7 @@ impl Tracker {
         self.fparams = self.cfg.features;
         self.fparams.colour = ColourMap::IDENTITY;
         if self.cfg.colour_norm != ColourNorm::Off {
-            self.colour_ref = ColourStats::of(frame.width, frame.height, &frame.rgb);
+            self.colour_ref = ColourStats::of(frame);
         }
         let cfg = &self.cfg;
         let (pts, labels) = initial_samples(
@@ -660,8 +660,7 @@ impl Tracker {
             )));
         }
         if self.cfg.colour_norm != ColourNorm::Off {
-            let now =
-                hint.unwrap_or_else(|| ColourStats::of(frame.width, frame.height, &frame.rgb));
+            let now = hint.unwrap_or_else(|| ColourStats::of(frame));
             self.fparams.colour = ColourMap::between(
                 &now,
                 &self.colour_ref,

@@ -147,7 +147,7 @@ fn colour_statistics_hint_changes_nothing() {
             .iter()
             .map(|f| {
                 if hint {
-                    t.hint_colour_stats(ColourStats::of(f.width, f.height, &f.rgb));
+                    t.hint_colour_stats(ColourStats::of(f));
                 }
                 t.update(f).unwrap().bbox
             })
@@ -160,7 +160,7 @@ fn colour_statistics_hint_changes_nothing() {
     a.init(&s.frames[0], init).unwrap();
     b.init(&s.frames[0], init).unwrap();
     let last = s.frames.last().unwrap();
-    let dark = ColourStats::of(last.width, last.height, &last.rgb);
+    let dark = ColourStats::of(last);
     a.hint_colour_stats(dark);
     a.update(&s.frames[1]).unwrap();
     b.update(&s.frames[1]).unwrap();

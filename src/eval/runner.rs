@@ -44,7 +44,7 @@ impl<'a> FrameSource<'a> {
                 let t = Instant::now();
                 let frame = Frame::load(&path);
                 let decode_secs = t.elapsed().as_secs_f64();
-                let stats = frame.as_ref().ok().map(frame_stats);
+                let stats = frame.as_ref().ok().map(ColourStats::of);
                 let d = Decoded {
                     index,
                     path,
@@ -80,7 +80,7 @@ impl<'a> FrameSource<'a> {
                 };
                 let stop = frame.is_err();
                 let decode_secs = t.elapsed().as_secs_f64();
-                let stats = frame.as_ref().ok().map(frame_stats);
+                let stats = frame.as_ref().ok().map(ColourStats::of);
                 let d = Decoded {
                     index,
                     path: PathBuf::from(format!("{name} frame {}", index + 1)),
@@ -204,10 +204,6 @@ impl Decoded {
         }
         Ok((f, stats))
     }
-}
-
-fn frame_stats(f: &Frame) -> ColourStats {
-    ColourStats::of(f.width, f.height, &f.rgb)
 }
 
 impl RunResult {
