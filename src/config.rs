@@ -153,11 +153,11 @@ pub struct TrackerConfig {
     pub colour_band_mean: f32,
     /// See `colour_band_mean`.
     pub colour_band_gain: f32,
-    /// Re-check: a found frame whose confidence is below this share of the first frame's
-    /// is weak (0 = never re-check).
+    /// Re-check: a track found again after a loss is on probation until its confidence
+    /// reaches this share of the first frame's (0..=1; 0 ends probation at once).
     pub recheck_ratio: f32,
-    /// Re-check: every this many consecutive weak frames, the next frame is searched over
-    /// the whole frame (0 = never).
+    /// Re-check: every this many frames of probation, the next frame is also searched over
+    /// the whole frame (0 = never re-check).
     pub recheck_interval: usize,
     /// Re-check: a box elsewhere replaces the local one when its confidence is this many
     /// times higher (≥ 1) and at least `recheck_accept` of the first frame's.
