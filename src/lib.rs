@@ -36,6 +36,7 @@ pub mod frame;
 pub mod geometry;
 pub mod model;
 pub mod predictor;
+pub mod simd;
 pub mod tracker;
 
 pub use config::{Estimator, Preset, TrackerConfig};

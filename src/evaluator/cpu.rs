@@ -5,7 +5,8 @@
 
 use super::Evaluator;
 use crate::error::Result;
-use crate::features::{CropTables, Feature, FeatureParams, feature_at_mapped, features_at};
+use crate::features::lattice::{LatticeSums, lattice_prefix};
+use crate::features::{CropTables, Feature, FeatureParams, feature_at_mapped};
 use crate::frame::Frame;
 use crate::geometry::Point;
 use crate::model::llnf::{Llnf, LlnfSoa};
@@ -16,6 +17,54 @@ pub struct CpuEvaluator {
     model: Llnf,
     soa: LlnfSoa,
     tables: CropTables,
+    lattice: LatticeSums,
+}
+
+/// The smallest lattice (points) worth the separable path.
+const MIN_LATTICE: usize = 16;
+
+impl CpuEvaluator {
+    /// eq. 3 at every point, in order, each passed to `emit`: lattices of points (the
+    /// search grid; [`lattice_prefix`]) by separable window sums, any other points by
+    /// summed-area tables where their windows overlap enough, else window by window.
+    fn each_feature(
+        &mut self,
+        frame: &Frame,
+        mut points: &[Point],
+        params: &FeatureParams,
+        mut emit: impl FnMut(Feature),
+    ) {
+        let lut = params.colour.lut();
+        while !points.is_empty() {
+            match lattice_prefix(points) {
+                Some((cols, rows)) if cols > 1 && rows > 1 && cols * rows >= MIN_LATTICE => {
+                    let n = cols * rows;
+                    self.lattice.features(
+                        frame,
+                        &points[..n],
+                        (cols, rows),
+                        params,
+                        lut.as_ref(),
+                        &mut emit,
+                    );
+                    points = &points[n..];
+                }
+                _ => {
+                    if let Some(crop) = CropTables::pays(frame, points, params) {
+                        self.tables.build(frame, crop, params);
+                        for &p in points {
+                            emit(self.tables.feature(frame, p, params));
+                        }
+                    } else {
+                        for &p in points {
+                            emit(feature_at_mapped(frame, p, params, lut.as_ref()));
+                        }
+                    }
+                    return;
+                }
+            }
+        }
+    }
 }
 
 impl Evaluator for CpuEvaluator {
@@ -34,18 +83,8 @@ impl Evaluator for CpuEvaluator {
         params: &FeatureParams,
         out: &mut Vec<Feature>,
     ) -> Result<()> {
-        match CropTables::pays(frame, points, params) {
-            Some(crop) => {
-                self.tables.build(frame, crop, params);
-                out.clear();
-                out.extend(
-                    points
-                        .iter()
-                        .map(|&p| self.tables.feature(frame, p, params)),
-                );
-            }
-            None => features_at(frame, points, params, out),
-        }
+        out.clear();
+        self.each_feature(frame, points, params, |f| out.push(f));
         Ok(())
     }
 
@@ -63,20 +102,10 @@ impl Evaluator for CpuEvaluator {
         out: &mut Vec<f32>,
     ) -> Result<()> {
         out.clear();
-        if let Some(crop) = CropTables::pays(frame, points, params) {
-            // dense grid: each crop pixel converted once (summed-area tables)
-            self.tables.build(frame, crop, params);
-            let (t, m) = (&self.tables, &self.soa);
-            out.extend(points.iter().map(|&p| m.eval(&t.feature(frame, p, params))));
-        } else {
-            // sparse points: window sums per point, the colour table built once
-            let (m, lut) = (&self.soa, params.colour.lut());
-            out.extend(
-                points
-                    .iter()
-                    .map(|&p| m.eval(&feature_at_mapped(frame, p, params, lut.as_ref()))),
-            );
-        }
+        // the model is moved out for the loop (each_feature borrows the evaluator)
+        let soa = std::mem::take(&mut self.soa);
+        self.each_feature(frame, points, params, |f| out.push(soa.eval(&f)));
+        self.soa = soa;
         Ok(())
     }
 }

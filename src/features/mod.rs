@@ -16,6 +16,8 @@
 //! The HSV conversion picks its branch on the integer channel values, so the CPU and the
 //! GPU always take the same branch; keep the arithmetic in the same order as the shader.
 
+pub mod lattice;
+
 use crate::colour::{ColourLut, ColourMap, map_pixel};
 use crate::frame::Frame;
 use crate::geometry::Point;

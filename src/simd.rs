@@ -1,0 +1,16 @@
+//! Run-time CPU feature checks for the hot loops that are compiled twice (baseline and
+//! AVX2). Both builds run the same IEEE operations in the same order — no fused
+//! multiply-add — so they return the same bits; AVX2 only does more of them per
+//! instruction.
+
+/// Whether this CPU has AVX2 (the check is cached by the standard library). Setting
+/// `LLNF_NO_AVX2` in the environment forces the baseline build (for comparisons).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub fn avx2() -> bool {
+    use std::sync::OnceLock;
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(|| {
+        std::is_x86_feature_detected!("avx2") && std::env::var_os("LLNF_NO_AVX2").is_none()
+    })
+}
