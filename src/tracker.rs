@@ -84,6 +84,8 @@ struct Grid {
     gw: usize,
     gh: usize,
     integral: Vec<f64>,
+    /// Scratch of `search_grid`: per column, its box's and ring's cell ranges.
+    cols: Vec<[usize; 4]>,
 }
 
 impl Grid {
@@ -163,48 +165,6 @@ impl Grid {
             self.integral[j1 * w1 + i1] - self.integral[j0 * w1 + i1] - self.integral[j1 * w1 + i0]
                 + self.integral[j0 * w1 + i0];
         (s, (i1 - i0) * (j1 - j0))
-    }
-
-    /// [`contrast`](Self::contrast) of the box centred on cell `(i, j)` whose cells extend
-    /// `(lo, hi)` from the centre cell (box `b`, ring `r`, per axis).
-    #[inline]
-    fn contrast_cells(
-        &self,
-        i: usize,
-        j: usize,
-        bx: (isize, isize),
-        by: (isize, isize),
-        rx: (isize, isize),
-        ry: (isize, isize),
-    ) -> f32 {
-        let (i, j) = (i as isize, j as isize);
-        if i >= rx.0
-            && i + rx.1 <= self.gw as isize
-            && j >= ry.0
-            && j + ry.1 <= self.gh as isize
-            && bx.0 <= rx.0
-            && bx.1 <= rx.1
-            && by.0 <= ry.0
-            && by.1 <= ry.1
-        {
-            // box and ring wholly on the grid: no clamping (the same sums)
-            let w1 = self.gw + 1;
-            let at = |ii: isize, jj: isize| self.integral[jj as usize * w1 + ii as usize];
-            let sum = |i0: isize, i1: isize, j0: isize, j1: isize| {
-                (
-                    at(i1, j1) - at(i1, j0) - at(i0, j1) + at(i0, j0),
-                    ((i1 - i0) * (j1 - j0)) as usize,
-                )
-            };
-            return contrast_of(
-                sum(i - bx.0, i + bx.1, j - by.0, j + by.1),
-                sum(i - rx.0, i + rx.1, j - ry.0, j + ry.1),
-            );
-        }
-        contrast_of(
-            self.sum_cells(i - bx.0, i + bx.1, j - by.0, j + by.1),
-            self.sum_cells(i - rx.0, i + rx.1, j - ry.0, j + ry.1),
-        )
     }
 }
 
@@ -814,7 +774,7 @@ impl Tracker {
             cfg.motion_prior / (2.0 * sigma * sigma)
         };
         let (_, mut b, mut contrast) = search_grid(
-            &self.grid,
+            &mut self.grid,
             &self.scale_pairs,
             cfg,
             &self.bbox,
@@ -827,7 +787,7 @@ impl Tracker {
             // better candidate elsewhere means the track had drifted onto a look-alike
             self.global.integrate(&ys[n_local..]);
             let (_, gb, gc) = search_grid(
-                &self.global,
+                &mut self.global,
                 &self.scale_pairs,
                 cfg,
                 &self.bbox,
@@ -860,7 +820,7 @@ impl Tracker {
 /// boxes whose ring lies wholly on the grid are scored (at the frame's border a clipped
 /// ring would flatter a box).
 fn search_grid(
-    g: &Grid,
+    g: &mut Grid,
     scale_pairs: &[(f32, f32)],
     cfg: &TrackerConfig,
     last: &BBox,
@@ -891,11 +851,40 @@ fn search_grid(
         } else {
             (0, g.gw, 0, g.gh)
         };
+        // each column's box and ring cell range clamped to the grid, once per scale (the
+        // same clamps as `sum_cells`; a row's are the same for every cell of it)
+        let cl = |v: isize, n: usize| v.clamp(0, n as isize) as usize;
+        let mut cols = std::mem::take(&mut g.cols);
+        cols.clear();
+        cols.extend((ilo..ihi).map(|i| {
+            let i = i as isize;
+            [
+                cl(i - bx.0, g.gw),
+                cl(i + bx.1, g.gw),
+                cl(i - rx.0, g.gw),
+                cl(i + rx.1, g.gw),
+            ]
+        }));
+        let w1 = g.gw + 1;
+        let at = &g.integral;
         for j in jlo..jhi {
             let cy = g.y0 + (j as f32 + 0.5) * g.stride;
             let dy2 = (cy - pred.cy()).powi(2);
-            for i in ilo..ihi {
-                let c = g.contrast_cells(i, j, bx, by, rx, ry);
+            let jj = j as isize;
+            let (bj0, bj1) = (cl(jj - by.0, g.gh), cl(jj + by.1, g.gh));
+            let (rj0, rj1) = (cl(jj - ry.0, g.gh), cl(jj + ry.1, g.gh));
+            let (bh, rh) = (bj1 - bj0, rj1 - rj0);
+            let (bj0, bj1, rj0, rj1) = (bj0 * w1, bj1 * w1, rj0 * w1, rj1 * w1);
+            for (i, &[bi0, bi1, ri0, ri1]) in (ilo..ihi).zip(cols.iter()) {
+                // `contrast_of(sum_cells(box), sum_cells(ring))`, sums in the same order
+                let ni = (bi1 - bi0) * bh;
+                let c = if ni == 0 {
+                    -1.0
+                } else {
+                    let si = at[bj1 + bi1] - at[bj0 + bi1] - at[bj1 + bi0] + at[bj0 + bi0];
+                    let so = at[rj1 + ri1] - at[rj0 + ri1] - at[rj1 + ri0] + at[rj0 + ri0];
+                    contrast_of((si, ni), (so, (ri1 - ri0) * rh))
+                };
                 let cx = g.x0 + (i as f32 + 0.5) * g.stride;
                 let d2 = (cx - pred.cx()).powi(2) + dy2;
                 let score = c * scale_term - inv2s2 * d2 - scale_pen;
@@ -904,6 +893,7 @@ fn search_grid(
                 }
             }
         }
+        g.cols = cols;
     }
     best
 }
