@@ -86,22 +86,21 @@ impl Llnf {
             return 0.0;
         }
         // Pass 2: normalised weighted sum (eq. 9). Rules with q − q_min > Q_SKIP weigh
-        // below e^−17 of the nearest one: under f32 resolution of the sum, left out.
-        let mut num = 0.0f32;
-        let mut den = 0.0f32;
+        // below e^−17 of the nearest one: under f32 resolution of the sum, left out. The
+        // sums run in LANES interleaved partial sums (rule k into lane k mod LANES), folded
+        // in lane order: the order of the vectorised twin `LlnfSoa::eval`.
+        let mut num = [0.0f32; LANES];
+        let mut den = [0.0f32; LANES];
         for (k, r) in self.rules.iter().enumerate().take(MAX_RULES) {
-            if q[k] - q_min > Q_SKIP {
-                continue;
-            }
-            let w = (-(q[k] - q_min)).exp();
+            let w = weight(q[k] - q_min);
             let mut a = r.a0;
             for i in 0..FEAT_DIM {
                 a += r.a[i] * x[i];
             }
-            num += w * a;
-            den += w;
+            num[k % LANES] += w * a;
+            den[k % LANES] += w;
         }
-        num / den
+        fold(&num) / fold(&den)
     }
 
     /// Build the model from a clustering (§6).
@@ -235,67 +234,145 @@ impl LlnfSoa {
     /// Lay out `m` (at most [`MAX_RULES`] rules are used, as in `eval`).
     pub fn new(m: &Llnf) -> LlnfSoa {
         let rules = &m.rules[..m.rules.len().min(MAX_RULES)];
+        // padded with zero rules to whole vectors of LANES (`eval` sets their distance to ∞)
+        let pad = rules.len().div_ceil(LANES) * LANES;
+        let col = |f: &dyn Fn(&Rule) -> f32| -> Vec<f32> {
+            let mut v: Vec<f32> = rules.iter().map(f).collect();
+            v.resize(pad, 0.0);
+            v
+        };
         LlnfSoa {
             n: rules.len(),
-            c: std::array::from_fn(|d| rules.iter().map(|r| r.centre[d]).collect()),
-            iv: std::array::from_fn(|d| rules.iter().map(|r| r.inv_var[d]).collect()),
-            a: std::array::from_fn(|d| rules.iter().map(|r| r.a[d]).collect()),
-            a0: rules.iter().map(|r| r.a0).collect(),
+            c: std::array::from_fn(|d| col(&|r| r.centre[d])),
+            iv: std::array::from_fn(|d| col(&|r| r.inv_var[d])),
+            a: std::array::from_fn(|d| col(&|r| r.a[d])),
+            a0: col(&|r| r.a0),
             linear: rules.iter().any(|r| r.a.iter().any(|&v| v != 0.0)),
         }
     }
 
-    /// eq. 7–9, equal to [`Llnf::eval`].
+    /// eq. 7–9, equal to [`Llnf::eval`]. Where the CPU has AVX2 the same code is compiled
+    /// for it (eight rules per instruction instead of four); IEEE operations in the same
+    /// order, no fused multiply-add, so the same bits either way.
     pub fn eval(&self, x: &Feature) -> f32 {
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::avx2() {
+            // SAFETY: the CPU has AVX2 (checked at run time)
+            return unsafe { self.eval_avx2(x) };
+        }
+        self.eval_body(x)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn eval_avx2(&self, x: &Feature) -> f32 {
+        self.eval_body(x)
+    }
+
+    #[inline(always)]
+    fn eval_body(&self, x: &Feature) -> f32 {
         let n = self.n;
         if n == 0 {
             return 0.0;
         }
+        // the rules padded to whole vectors (the padding's distance is set to ∞ below)
+        let np = self.c[0].len();
         let mut q = [0.0f32; MAX_RULES];
-        let q = &mut q[..n];
+        let q = &mut q[..np];
         for d in 0..FEAT_DIM {
             let xd = x[d];
-            let (c, iv) = (&self.c[d][..n], &self.iv[d][..n]);
-            for r in 0..n {
+            let (c, iv) = (&self.c[d][..np], &self.iv[d][..np]);
+            for r in 0..np {
                 let t = xd - c[r];
                 q[r] += t * t * iv[r];
             }
         }
-        // the minimum in four lanes (vectorises; a minimum has no rounding, so the value
-        // is the one a sequential fold gives)
-        let mut lanes = [f32::INFINITY; 4];
-        let mut chunks = q.chunks_exact(4);
-        for ch in &mut chunks {
-            for k in 0..4 {
+        q[n..].fill(f32::INFINITY);
+        // the minimum in lanes (vectorises; a minimum has no rounding, so the value is the
+        // one a sequential fold gives)
+        let mut lanes = [f32::INFINITY; LANES];
+        for ch in q.chunks_exact(LANES) {
+            for k in 0..LANES {
                 lanes[k] = if ch[k] < lanes[k] { ch[k] } else { lanes[k] };
             }
         }
-        let mut q_min = lanes.iter().copied().fold(f32::INFINITY, f32::min);
-        for &v in chunks.remainder() {
-            q_min = q_min.min(v);
-        }
+        let q_min = lanes.iter().copied().fold(f32::INFINITY, f32::min);
         if q_min > Q_FAR {
             return 0.0;
         }
-        let mut num = 0.0f32;
-        let mut den = 0.0f32;
-        for r in 0..n {
-            if q[r] - q_min > Q_SKIP {
-                continue;
-            }
-            let w = (-(q[r] - q_min)).exp();
-            let mut a = self.a0[r];
+        // every rule's weight and consequent at once, a vector of rules at a time (a far
+        // rule's weight is an exact 0, which adds nothing: the near rules' sum)
+        let mut num = [0.0f32; LANES];
+        let mut den = [0.0f32; LANES];
+        let lanes = |v: &[f32], j: usize| -> [f32; LANES] {
+            v[j * LANES..(j + 1) * LANES].try_into().expect("padded")
+        };
+        for j in 0..np / LANES {
+            let (qc, mut a) = (lanes(q, j), lanes(&self.a0, j));
             // with zero slopes the six terms add exact zeros: skipped, same result
             if self.linear {
                 for d in 0..FEAT_DIM {
-                    a += self.a[d][r] * x[d];
+                    let ad = lanes(&self.a[d], j);
+                    for k in 0..LANES {
+                        a[k] += ad[k] * x[d];
+                    }
                 }
             }
-            num += w * a;
-            den += w;
+            for k in 0..LANES {
+                let w = weight(qc[k] - q_min);
+                num[k] += w * a[k];
+                den[k] += w;
+            }
         }
-        num / den
+        fold(&num) / fold(&den)
     }
+}
+
+/// Partial sums per lane in the second pass of eq. 9 (a multiple of every vector width
+/// used: the baseline's 4, AVX2's 8).
+const LANES: usize = 8;
+
+/// Lanes folded in order.
+#[inline(always)]
+fn fold(v: &[f32; LANES]) -> f32 {
+    v.iter().fold(0.0, |a, &b| a + b)
+}
+
+/// eq. 8's validity relative to the nearest rule, `e^−(q − q_min)`, and an exact 0 beyond
+/// [`Q_SKIP`]. Branch-free (it vectorises).
+#[inline(always)]
+fn weight(t: f32) -> f32 {
+    let e = exp_neg(if t < Q_SKIP { t } else { Q_SKIP });
+    if t <= Q_SKIP { e } else { 0.0 }
+}
+
+/// `e^−t` for `0 ≤ t ≤ Q_SKIP`, within 2 ulp (checked against f64 in a test), in plain
+/// f32 operations that vectorise and give the same bits on every x86-64 and any vector
+/// width: `t = n·ln 2 + r` with `n` rounded to nearest (Cody–Waite: `ln 2` in two parts,
+/// the first exact in `n·C1`), `e^−r` by its Taylor series to degree 7 (`|r| ≤ ln 2 / 2`:
+/// truncation under 6·10⁻⁹), times `2^−n` built in the exponent bits.
+#[inline(always)]
+pub fn exp_neg(t: f32) -> f32 {
+    const ROUND: f32 = 12_582_912.0; // 1.5·2²³: adding and subtracting it rounds to integer
+    const C1: f32 = f32::from_bits(0x3f31_8000); // 0.693359375, ln 2 to 9 bits: n·C1 exact
+    const C2: f32 = -2.121_944_4e-4; // ln 2 − C1
+    let big = t * std::f32::consts::LOG2_E + ROUND;
+    let n = big - ROUND;
+    // n's integer value is in `big`'s low mantissa bits: 2^−n's exponent field is
+    // 127 − n = 127 + bits(ROUND) − bits(big) (no float-to-int conversion: it vectorises)
+    let scale = f32::from_bits(
+        (127u32 + ROUND.to_bits())
+            .wrapping_sub(big.to_bits())
+            .wrapping_shl(23),
+    );
+    let x = -((t - n * C1) - n * C2);
+    let p = 1.0
+        + x * (1.0
+            + x * (0.5
+                + x * (1.0 / 6.0
+                    + x * (1.0 / 24.0
+                        + x * (1.0 / 120.0 + x * (1.0 / 720.0 + x * (1.0 / 5040.0)))))));
+    p * scale
 }
 
 /// `(x − c)ᵀ Σ⁻¹ (x − c)` for a diagonal Σ.
@@ -466,12 +543,41 @@ mod tests {
                     })
                     .collect(),
             };
-            let soa = LlnfSoa::new(&m);
-            for _ in 0..2000 {
-                let x: Feature = std::array::from_fn(|_| rng.random());
-                assert_eq!(m.eval(&x).to_bits(), soa.eval(&x).to_bits(), "{x:?}");
+            // rule counts that fill the vectors, and that leave padding
+            for n in [32, 13, 1] {
+                let m = Llnf {
+                    rules: m.rules[..n].to_vec(),
+                };
+                let soa = LlnfSoa::new(&m);
+                for _ in 0..2000 {
+                    let x: Feature = std::array::from_fn(|_| rng.random());
+                    let want = m.eval(&x).to_bits();
+                    assert_eq!(want, soa.eval(&x).to_bits(), "{n} rules at {x:?}");
+                    // and the baseline build gives what the dispatched (AVX2 here) one does
+                    assert_eq!(want, soa.eval_body(&x).to_bits(), "{n} rules at {x:?}");
+                }
             }
         }
+    }
+
+    /// `exp_neg` against f64 over its range, and its exact 0 beyond `Q_SKIP`.
+    #[test]
+    fn exp_neg_within_two_ulp() {
+        let mut worst = 0.0f64;
+        for k in 0..=170_000 {
+            let t = k as f32 * (Q_SKIP / 170_000.0);
+            let want = (-(t as f64)).exp();
+            let got = exp_neg(t) as f64;
+            worst = worst.max(((got - want) / want).abs());
+        }
+        assert!(
+            worst < 2.0 * f32::EPSILON as f64,
+            "relative error {worst:e}"
+        );
+        assert_eq!(weight(0.0), 1.0);
+        assert_eq!(weight(Q_SKIP + 1e-3), 0.0);
+        assert_eq!(weight(f32::INFINITY), 0.0);
+        assert!(weight(Q_SKIP) > 0.0);
     }
 
     #[test]
