@@ -7,7 +7,7 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use llnf_track::eval::batch::{BatchJob, run_batch};
-use llnf_track::eval::runner::{FrameSource, RunOptions, run};
+use llnf_track::eval::runner::{FrameSource, RunOptions, ahead_of, run};
 use llnf_track::eval::synth;
 use llnf_track::evaluator::gpu::{AdapterChoice, GpuContext};
 use llnf_track::frame::Frame;
@@ -142,7 +142,7 @@ fn end_to_end_vs_decode(c: &mut Criterion) {
             run(
                 &cfg,
                 init,
-                FrameSource::disk(paths.clone(), 8),
+                FrameSource::disk(paths.clone(), ahead_of(paths.first().map(|p| p.as_path()))),
                 opts,
                 |_| {},
             )

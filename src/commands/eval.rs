@@ -10,7 +10,7 @@ use llnf_track::eval::batch::{BatchJob, run_batch};
 use llnf_track::eval::formats::{Sequence, detect, open_sequence};
 use llnf_track::eval::metrics::{Scores, score};
 use llnf_track::eval::report::{ReportRun, write_report};
-use llnf_track::eval::runner::{FrameSource, RunOptions, RunResult, run as run_seq};
+use llnf_track::eval::runner::{self, FrameSource, RunOptions, RunResult, run as run_seq};
 use llnf_track::eval::synth::{self, SCENARIOS};
 use llnf_track::evaluator::Backend;
 use llnf_track::evaluator::gpu::{AdapterChoice, GpuContext};
@@ -332,7 +332,10 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
                                     quiet: true,
                                 };
                                 let src = match seq.as_ref() {
-                                    Data::Disk(s) => FrameSource::disk(s.frames.clone(), 8),
+                                    Data::Disk(s) => FrameSource::disk(
+                                        s.frames.clone(),
+                                        runner::ahead_of(s.frames.first().map(|p| p.as_path())),
+                                    ),
                                     Data::Memory(_, f, _) => FrameSource::memory(f),
                                 };
                                 let r = run_seq(&cfg, init, src, opts, |_| {})

@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use llnf_track::config::TrackerConfig;
 use llnf_track::eval::formats::{Sequence, format_box, open_sequence};
 use llnf_track::eval::metrics::{Scores, score};
-use llnf_track::eval::runner::{FrameSource, RunOptions, RunResult, run as run_seq};
+use llnf_track::eval::runner::{self, FrameSource, RunOptions, RunResult, run as run_seq};
 use llnf_track::eval::synth::{self, SCENARIOS};
 use llnf_track::frame::Frame;
 use llnf_track::geometry::BBox;
@@ -117,7 +117,8 @@ fn track(a: TrackArgs) -> Result<i32> {
             frames: Vec::new(),
             groundtruth: Vec::new(),
         };
-        (seq, Some(FrameSource::y4m(r, name, 8)))
+        let depth = runner::ahead(r.width, r.height);
+        (seq, Some(FrameSource::y4m(r, name, depth)))
     } else {
         (open_sequence(&a.seq_dir, a.format)?, None)
     };
@@ -152,7 +153,10 @@ fn track(a: TrackArgs) -> Result<i32> {
     };
     let source = match y4m_source {
         Some(s) => s,
-        None => FrameSource::disk(seq.frames.clone(), 8),
+        None => FrameSource::disk(
+            seq.frames.clone(),
+            runner::ahead_of(seq.frames.first().map(|p| p.as_path())),
+        ),
     };
     let res = run_seq(
         &cfg,

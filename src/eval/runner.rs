@@ -23,6 +23,24 @@ pub struct Decoded {
     pub stats: Option<ColourStats>,
 }
 
+/// How many bytes of decoded frames [`ahead`] lets wait in the queue: enough that decoding
+/// goes on through the tracker's initialisation (milliseconds: dozens of small frames),
+/// few frames of a large video (5 at 1080p).
+pub const AHEAD_BYTES: usize = 32 << 20;
+
+/// Queue depth for frames of `width × height`: as many as fit in [`AHEAD_BYTES`], 2 to 64.
+pub fn ahead(width: u32, height: u32) -> usize {
+    (AHEAD_BYTES / (3 * width as usize * height as usize).max(1)).clamp(2, 64)
+}
+
+/// [`ahead`] for image files like `first` (its header read for the size; 8 when it cannot
+/// be read: the decoder then reports the error in order).
+pub fn ahead_of(first: Option<&std::path::Path>) -> usize {
+    first
+        .and_then(|p| image::image_dimensions(p).ok())
+        .map_or(8, |(w, h)| ahead(w, h))
+}
+
 /// Frames in order: from disk (decoded ahead on a worker thread) or from memory.
 pub enum FrameSource<'a> {
     Disk {
@@ -283,4 +301,21 @@ pub fn run(
     }
     res.wall_secs = wall.elapsed().as_secs_f64();
     Ok(res)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decode_ahead_depth_follows_the_frame_size() {
+        // Crossing-sized frames: the cap; 1080p: what fits in the budget; huge: the floor
+        assert_eq!(ahead(360, 240), 64);
+        assert_eq!(ahead(1920, 1080), 5);
+        assert_eq!(ahead(20_000, 20_000), 2);
+        assert_eq!(ahead(0, 0), 64);
+        // a missing file: the fixed depth, its error comes from the decoder in order
+        assert_eq!(ahead_of(Some(std::path::Path::new("/nonexistent.jpg"))), 8);
+        assert_eq!(ahead_of(None), 8);
+    }
 }

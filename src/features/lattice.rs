@@ -282,15 +282,17 @@ impl LatticeSums {
             Some(l) => {
                 for k in 0..np {
                     let o = src[k] as usize;
-                    r[k] = l.0[0][row[o] as usize];
-                    g[k] = l.0[1][row[o + 1] as usize];
-                    b[k] = l.0[2][row[o + 2] as usize];
+                    let p = &row[o..o + 3];
+                    r[k] = l.0[0][p[0] as usize];
+                    g[k] = l.0[1][p[1] as usize];
+                    b[k] = l.0[2][p[2] as usize];
                 }
             }
             None => {
                 for k in 0..np {
                     let o = src[k] as usize;
-                    (r[k], g[k], b[k]) = (row[o], row[o + 1], row[o + 2]);
+                    let p = &row[o..o + 3];
+                    (r[k], g[k], b[k]) = (p[0], p[1], p[2]);
                 }
             }
         }
