@@ -25,6 +25,15 @@ fn upscale(f: &Frame, w: u32, h: u32) -> Frame {
     Frame::from_rgb(w, h, rgb).unwrap()
 }
 
+/// The `k`-th frame of a run forth and back over frames `1..n` (the target moves on and
+/// comes back, as a tracked target does; wrapping round from the last frame to the first
+/// would make it jump, and the tracker lose it and search wider: not the steady state).
+fn ping_pong(k: usize, n: usize) -> usize {
+    let m = n - 2; // steps each way between frames 1 and n−1
+    let p = k % (2 * m);
+    1 + if p < m { p } else { 2 * m - p }
+}
+
 fn scaled_box(b: &BBox, sx: f32, sy: f32) -> BBox {
     BBox::new(b.x * sx, b.y * sy, b.w * sx, b.h * sy)
 }
@@ -41,11 +50,11 @@ fn update_vs_resolution_and_m(c: &mut Criterion) {
         );
         let mut t = Tracker::new(TrackerConfig::default()).unwrap();
         t.init(&frames[0], b).unwrap();
-        let mut i = 1;
+        let mut k = 0;
         g.bench_function(BenchmarkId::new("cpu", format!("{w}x{h}")), |bch| {
             bch.iter(|| {
-                t.update(&frames[i]).unwrap();
-                i = 1 + i % 11;
+                t.update(&frames[ping_pong(k, frames.len())]).unwrap();
+                k += 1;
             })
         });
     }
@@ -60,11 +69,11 @@ fn update_vs_resolution_and_m(c: &mut Criterion) {
         };
         let mut t = Tracker::new(cfg).unwrap();
         t.init(&s.frames[0], s.groundtruth[0].unwrap()).unwrap();
-        let mut i = 1;
+        let mut k = 0;
         g.bench_function(BenchmarkId::new("cpu", m), |bch| {
             bch.iter(|| {
-                t.update(&s.frames[i]).unwrap();
-                i = 1 + i % (s.frames.len() - 1);
+                t.update(&s.frames[ping_pong(k, s.frames.len())]).unwrap();
+                k += 1;
             })
         });
     }

@@ -84,8 +84,12 @@ struct Grid {
     gw: usize,
     gh: usize,
     integral: Vec<f64>,
-    /// Scratch of `search_grid`: per column, its box's and ring's cell ranges.
-    cols: Vec<[usize; 4]>,
+    /// The integral padded by `pad` entries on every side, replicating its border (see
+    /// `search_grid_body`), and scratch of the search.
+    padded: Vec<f64>,
+    box_widths: Vec<f64>,
+    ring_widths: Vec<f64>,
+    row_contrast: Vec<f32>,
 }
 
 impl Grid {
@@ -121,6 +125,21 @@ impl Grid {
                 self.integral[(j + 1) * w1 + i + 1] = self.integral[j * w1 + i + 1] + row;
             }
         }
+    }
+
+    /// [`padded`](Self::padded) from the integral: `(gh + 1 + 2·pad)` rows of
+    /// `(gw + 1 + 2·pad)`, entry `(j, i)` the integral's at the clamped `(j − pad, i − pad)`.
+    fn pad(&mut self, pad: usize) {
+        let (w1, h1) = (self.gw + 1, self.gh + 1);
+        let pw = w1 + 2 * pad;
+        self.padded.clear();
+        for j in 0..h1 + 2 * pad {
+            let src = &self.integral[j.saturating_sub(pad).min(h1 - 1) * w1..][..w1];
+            self.padded.extend(std::iter::repeat_n(src[0], pad));
+            self.padded.extend_from_slice(src);
+            self.padded.extend(std::iter::repeat_n(src[w1 - 1], pad));
+        }
+        debug_assert_eq!(self.padded.len(), pw * (h1 + 2 * pad));
     }
 
     /// Cells whose centre lies inside `b`: `[i0, i1) × [j0, j1)`.
@@ -828,64 +847,152 @@ fn search_grid(
     inv2s2: f32,
     inside: bool,
 ) -> (f32, BBox, f32) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::avx2() {
+        // SAFETY: the CPU has AVX2 (checked at run time)
+        return unsafe { search_grid_avx2(g, scale_pairs, cfg, last, pred, inv2s2, inside) };
+    }
+    search_grid_body(g, scale_pairs, cfg, last, pred, inv2s2, inside)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn search_grid_avx2(
+    g: &mut Grid,
+    scale_pairs: &[(f32, f32)],
+    cfg: &TrackerConfig,
+    last: &BBox,
+    pred: &BBox,
+    inv2s2: f32,
+    inside: bool,
+) -> (f32, BBox, f32) {
+    search_grid_body(g, scale_pairs, cfg, last, pred, inv2s2, inside)
+}
+
+/// [`search_grid`]'s code (compiled twice: the same IEEE operations, the same bits).
+///
+/// The contrasts of a row of cells are computed first, in a loop without branches that
+/// vectorises: the integral image is padded by replicating its border, so a box's sums read
+/// with unclamped indices are the clamped sums of `sum_cells`, bit for bit; the cell
+/// counts come from per-column and per-row clamped extents. Then the scores are scanned in
+/// order (the first of equal scores wins, as in a plain loop).
+#[inline(always)]
+fn search_grid_body(
+    g: &mut Grid,
+    scale_pairs: &[(f32, f32)],
+    cfg: &TrackerConfig,
+    last: &BBox,
+    pred: &BBox,
+    inv2s2: f32,
+    inside: bool,
+) -> (f32, BBox, f32) {
+    // A box centred on a cell covers the cells whose centre lies inside it: a fixed
+    // offset range per scale.
+    let stride = g.stride;
+    let half = |len: f32| {
+        let r = len / (2.0 * stride);
+        (r.floor() as isize, r.ceil() as isize)
+    };
+    let extents = |(sw, sh): (f32, f32)| {
+        let (w, h) = (last.w * sw, last.h * sh);
+        (
+            half(w),
+            half(h),
+            half(w * cfg.ring_scale),
+            half(h * cfg.ring_scale),
+        )
+    };
+    let pad = scale_pairs
+        .iter()
+        .map(|&p| {
+            let (bx, by, rx, ry) = extents(p);
+            [bx.0, bx.1, by.0, by.1, rx.0, rx.1, ry.0, ry.1]
+                .into_iter()
+                .max()
+                .unwrap_or(0)
+        })
+        .max()
+        .unwrap_or(0)
+        .max(0) as usize;
+    g.pad(pad);
+    let (gw, gh) = (g.gw, g.gh);
+    let pw = gw + 1 + 2 * pad;
+    let cl = |v: isize, n: usize| v.clamp(0, n as isize) as usize;
     let mut best = (f32::NEG_INFINITY, *last, -1.0f32);
+    let mut contrast = std::mem::take(&mut g.row_contrast);
+    let mut bw = std::mem::take(&mut g.box_widths);
+    let mut rw = std::mem::take(&mut g.ring_widths);
     for &(sw, sh) in scale_pairs {
         let (w, h) = (last.w * sw, last.h * sh);
         let scale_term = (sw * sh).powf(cfg.area_gamma);
         let scale_pen = cfg.scale_prior * 0.5 * (sw.ln().powi(2) + sh.ln().powi(2));
-        // A box centred on a cell covers the cells whose centre lies inside it: a fixed
-        // offset range per scale (integer arithmetic in the inner loop).
-        let half = |len: f32| {
-            let r = len / (2.0 * g.stride);
-            (r.floor() as isize, r.ceil() as isize)
-        };
-        let (bx, by) = (half(w), half(h));
-        let (rx, ry) = (half(w * cfg.ring_scale), half(h * cfg.ring_scale));
+        let (bx, by, rx, ry) = extents((sw, sh));
         let (ilo, ihi, jlo, jhi) = if inside {
             (
                 rx.0.max(0) as usize,
-                (g.gw as isize - rx.1).max(0) as usize,
+                (gw as isize - rx.1).max(0) as usize,
                 ry.0.max(0) as usize,
-                (g.gh as isize - ry.1).max(0) as usize,
+                (gh as isize - ry.1).max(0) as usize,
             )
         } else {
-            (0, g.gw, 0, g.gh)
+            (0, gw, 0, gh)
         };
-        // each column's box and ring cell range clamped to the grid, once per scale (the
-        // same clamps as `sum_cells`; a row's are the same for every cell of it)
-        let cl = |v: isize, n: usize| v.clamp(0, n as isize) as usize;
-        let mut cols = std::mem::take(&mut g.cols);
-        cols.clear();
-        cols.extend((ilo..ihi).map(|i| {
-            let i = i as isize;
-            [
-                cl(i - bx.0, g.gw),
-                cl(i + bx.1, g.gw),
-                cl(i - rx.0, g.gw),
-                cl(i + rx.1, g.gw),
-            ]
-        }));
-        let w1 = g.gw + 1;
-        let at = &g.integral;
+        let n = ihi.saturating_sub(ilo);
+        // each column's box and ring widths in cells, clamped to the grid (the clamps of
+        // `sum_cells`), once per scale
+        bw.clear();
+        rw.clear();
+        for i in (ilo..ihi).map(|i| i as isize) {
+            bw.push((cl(i + bx.1, gw) - cl(i - bx.0, gw)) as f64);
+            rw.push((cl(i + rx.1, gw) - cl(i - rx.0, gw)) as f64);
+        }
+        contrast.resize(n, 0.0);
+        let p = pad as isize;
+        let col = |i: usize, d: isize| (i as isize + p + d) as usize;
+        let (bl, br, rl, rr) = (
+            col(ilo, -bx.0),
+            col(ilo, bx.1),
+            col(ilo, -rx.0),
+            col(ilo, rx.1),
+        );
         for j in jlo..jhi {
-            let cy = g.y0 + (j as f32 + 0.5) * g.stride;
-            let dy2 = (cy - pred.cy()).powi(2);
             let jj = j as isize;
-            let (bj0, bj1) = (cl(jj - by.0, g.gh), cl(jj + by.1, g.gh));
-            let (rj0, rj1) = (cl(jj - ry.0, g.gh), cl(jj + ry.1, g.gh));
-            let (bh, rh) = (bj1 - bj0, rj1 - rj0);
-            let (bj0, bj1, rj0, rj1) = (bj0 * w1, bj1 * w1, rj0 * w1, rj1 * w1);
-            for (i, &[bi0, bi1, ri0, ri1]) in (ilo..ihi).zip(cols.iter()) {
-                // `contrast_of(sum_cells(box), sum_cells(ring))`, sums in the same order
-                let ni = (bi1 - bi0) * bh;
-                let c = if ni == 0 {
-                    -1.0
+            let bh = (cl(jj + by.1, gh) - cl(jj - by.0, gh)) as f64;
+            let rh = (cl(jj + ry.1, gh) - cl(jj - ry.0, gh)) as f64;
+            let row = |d: isize| &g.padded[(jj + p + d) as usize * pw..][..pw];
+            let (b0, b1, r0, r1) = (row(-by.0), row(by.1), row(-ry.0), row(ry.1));
+            let (b0l, b0r, b1l, b1r) = (
+                &b0[bl..][..n],
+                &b0[br..][..n],
+                &b1[bl..][..n],
+                &b1[br..][..n],
+            );
+            let (r0l, r0r, r1l, r1r) = (
+                &r0[rl..][..n],
+                &r0[rr..][..n],
+                &r1[rl..][..n],
+                &r1[rr..][..n],
+            );
+            let (bwn, rwn, out) = (&bw[..n], &rw[..n], &mut contrast[..n]);
+            for t in 0..n {
+                // `contrast_of(sum_cells(box), sum_cells(ring))`: the same sums, in the
+                // same order, and the same divisions
+                let si = b1r[t] - b0r[t] - b1l[t] + b0l[t];
+                let so = r1r[t] - r0r[t] - r1l[t] + r0l[t];
+                let ni = bwn[t] * bh;
+                let nr = rwn[t] * rh - ni;
+                let mean_in = si / if ni > 0.0 { ni } else { 1.0 };
+                let mean_ring = if nr > 0.0 { (so - si) / nr } else { 0.0 };
+                out[t] = if ni > 0.0 {
+                    (mean_in - mean_ring) as f32
                 } else {
-                    let si = at[bj1 + bi1] - at[bj0 + bi1] - at[bj1 + bi0] + at[bj0 + bi0];
-                    let so = at[rj1 + ri1] - at[rj0 + ri1] - at[rj1 + ri0] + at[rj0 + ri0];
-                    contrast_of((si, ni), (so, (ri1 - ri0) * rh))
+                    -1.0
                 };
-                let cx = g.x0 + (i as f32 + 0.5) * g.stride;
+            }
+            let cy = g.y0 + (j as f32 + 0.5) * stride;
+            let dy2 = (cy - pred.cy()).powi(2);
+            for (t, &c) in contrast.iter().enumerate() {
+                let cx = g.x0 + ((ilo + t) as f32 + 0.5) * stride;
                 let d2 = (cx - pred.cx()).powi(2) + dy2;
                 let score = c * scale_term - inv2s2 * d2 - scale_pen;
                 if score > best.0 {
@@ -893,7 +1000,9 @@ fn search_grid(
                 }
             }
         }
-        g.cols = cols;
     }
+    g.row_contrast = contrast;
+    g.box_widths = bw;
+    g.ring_widths = rw;
     best
 }
