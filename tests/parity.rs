@@ -112,6 +112,46 @@ fn features_and_llnf_match_on_small_and_odd_frames() {
     }
 }
 
+/// The search grid's layouts: a strided local grid clipped by the frame's border, a
+/// whole-frame grid appended (a re-check frame), then loose points — the CPU takes the
+/// first two by separable sums, the rest window by window; the GPU every point alike.
+#[test]
+fn grid_layouts_match() {
+    let Some(mut gpu) = common::gpu("grid_layouts_match") else {
+        return;
+    };
+    let mut cpu = CpuEvaluator::default();
+    let mut rng = Rng::seed_from_u64(9);
+    let frame = random_frame(160, 120, &mut rng);
+    let grid = |x0: u32, x1: u32, y0: u32, y1: u32, s: usize| -> Vec<[u32; 2]> {
+        (y0..y1)
+            .step_by(s)
+            .flat_map(|y| (x0..x1).step_by(s).map(move |x| [x, y]))
+            .collect()
+    };
+    let mut points = grid(100, 160, 70, 120, 3);
+    points.extend(grid(0, 160, 0, 120, 7));
+    points.extend((0..50).map(|_| [rng.random_range(0..160), rng.random_range(0..120)]));
+    let model = random_model(32, &mut rng);
+    cpu.set_model(&model).unwrap();
+    gpu.set_model(&model).unwrap();
+    for hue in [HueMode::Plain, HueMode::Circular] {
+        let p = FeatureParams {
+            radius: 2,
+            hue,
+            colour: ColourMap::IDENTITY,
+        };
+        let (mut fc, mut fg) = (Vec::new(), Vec::new());
+        cpu.features(&frame, &points, &p, &mut fc).unwrap();
+        gpu.features(&frame, &points, &p, &mut fg).unwrap();
+        check_features(&fc, &fg, 1e-5);
+        let (mut yc, mut yg) = (Vec::new(), Vec::new());
+        cpu.evaluate(&frame, &points, &p, &mut yc).unwrap();
+        gpu.evaluate(&frame, &points, &p, &mut yg).unwrap();
+        check_outputs(&yc, &yg, 1e-4);
+    }
+}
+
 /// Seeded random frames, random points (1000, 4097, 20000), random models.
 #[test]
 fn llnf_matches_on_random_frames_and_models() {

@@ -109,3 +109,67 @@ impl Evaluator for CpuEvaluator {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::features::feature_at;
+    use crate::model::llnf::Rule;
+
+    /// Lattices (a strided one clipped by the border, a second one after it) and loose
+    /// points in one call: every output is the scalar feature through the model.
+    #[test]
+    fn lattices_and_loose_points_in_one_call() {
+        let mut s = 12345u32;
+        let mut next = move || {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            s
+        };
+        let (w, h) = (90u32, 70u32);
+        let frame = Frame::from_rgb(w, h, (0..w * h * 3).map(|_| next() as u8).collect()).unwrap();
+        let model = Llnf {
+            rules: (0..12)
+                .map(|k| Rule {
+                    centre: std::array::from_fn(|d| ((k * 7 + d * 3) % 10) as f32 / 10.0),
+                    inv_var: [20.0; 6],
+                    a: [0.0; 6],
+                    a0: (k % 2) as f32,
+                })
+                .collect(),
+        };
+        let mut points: Vec<Point> = Vec::new();
+        for y in (40..70).step_by(3) {
+            for x in (60..90).step_by(3) {
+                points.push([x, y]);
+            }
+        }
+        for y in (0..70).step_by(9) {
+            for x in (0..90).step_by(9) {
+                points.push([x, y]);
+            }
+        }
+        points.extend((0..30).map(|_| [next() % w, next() % h]));
+        let params = FeatureParams::default();
+        let mut ev = CpuEvaluator::default();
+        ev.set_model(&model).unwrap();
+        let mut got = Vec::new();
+        ev.evaluate(&frame, &points, &params, &mut got).unwrap();
+        let mut feats = Vec::new();
+        ev.features(&frame, &points, &params, &mut feats).unwrap();
+        assert_eq!((got.len(), feats.len()), (points.len(), points.len()));
+        for (i, p) in points.iter().enumerate() {
+            let f = feature_at(&frame, *p, &params);
+            for k in 0..6 {
+                assert!(
+                    (feats[i][k] - f[k]).abs() < 2e-6,
+                    "point {p:?}: {:?} vs {f:?}",
+                    feats[i]
+                );
+            }
+            let y = model.eval(&f);
+            assert!((got[i] - y).abs() < 1e-5, "point {p:?}: {} vs {y}", got[i]);
+        }
+    }
+}
