@@ -64,8 +64,8 @@ impl ColourMap {
     }
 
     /// The map as three 256-entry tables (the same values as [`apply`](Self::apply)); `None`
-    /// for the identity. Every user of the map (the CPU features, their summed-area tables,
-    /// the GPU's pixel packing) maps pixels through this one table.
+    /// for the identity. Every user of the map (the CPU features: window by window, summed-area
+    /// tables, the lattice path; the GPU's pixel packing) maps pixels through this one table.
     pub fn lut(&self) -> Option<ColourLut> {
         (!self.is_identity()).then(|| {
             ColourLut(std::array::from_fn(|c| {

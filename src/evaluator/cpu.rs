@@ -1,7 +1,9 @@
 //! The CPU evaluator: the reference implementation of the hot path, and the shipped CPU
-//! backend. Features by [`crate::features::feature_at`] (twin of `shaders/features.wgsl`),
-//! outputs by [`Llnf::eval`] (twin of `shaders/llnf.wgsl`), run through its bit-identical
-//! structure-of-arrays layout [`LlnfSoa`].
+//! backend. Features by [`crate::features::feature_at`] (twin of `shaders/features.wgsl`)
+//! — for the search grid by the separable window sums of [`crate::features::lattice`],
+//! equal to it within f32 rounding — and outputs by [`Llnf::eval`] (twin of
+//! `shaders/llnf.wgsl`), run through its bit-identical structure-of-arrays layout
+//! [`LlnfSoa`].
 
 use super::Evaluator;
 use crate::error::Result;
