@@ -39,7 +39,15 @@ impl CpuEvaluator {
         let lut = params.colour.lut();
         while !points.is_empty() {
             match lattice_prefix(points) {
-                Some((cols, rows)) if cols > 1 && rows > 1 && cols * rows >= MIN_LATTICE => {
+                // (x and y grow along a lattice: its last column and row are inside the
+                // frame, or the window-by-window path takes the points, as it does any)
+                Some((cols, rows))
+                    if cols > 1
+                        && rows > 1
+                        && cols * rows >= MIN_LATTICE
+                        && points[cols - 1][0] < frame.width
+                        && points[(rows - 1) * cols][1] < frame.height =>
+                {
                     let n = cols * rows;
                     self.lattice.features(
                         frame,
@@ -152,6 +160,14 @@ mod tests {
                 points.push([x, y]);
             }
         }
+        // a lattice reaching past the frame's right edge, beyond its windows' reach: not
+        // taken by the lattice path (whose windows would be empty), the same features as
+        // window by window
+        for y in (10..40).step_by(5) {
+            for x in (80..102).step_by(2) {
+                points.push([x, y]);
+            }
+        }
         points.extend((0..30).map(|_| [next() % w, next() % h]));
         let params = FeatureParams::default();
         let mut ev = CpuEvaluator::default();
@@ -161,17 +177,19 @@ mod tests {
         let mut feats = Vec::new();
         ev.features(&frame, &points, &params, &mut feats).unwrap();
         assert_eq!((got.len(), feats.len()), (points.len(), points.len()));
+        // (a window wholly outside the frame is empty: NaN on both paths)
+        let close = |a: f32, b: f32, tol: f32| (a - b).abs() < tol || (a.is_nan() && b.is_nan());
         for (i, p) in points.iter().enumerate() {
             let f = feature_at(&frame, *p, &params);
             for k in 0..6 {
                 assert!(
-                    (feats[i][k] - f[k]).abs() < 2e-6,
+                    close(feats[i][k], f[k], 2e-6),
                     "point {p:?}: {:?} vs {f:?}",
                     feats[i]
                 );
             }
             let y = model.eval(&f);
-            assert!((got[i] - y).abs() < 1e-5, "point {p:?}: {} vs {y}", got[i]);
+            assert!(close(got[i], y, 1e-5), "point {p:?}: {} vs {y}", got[i]);
         }
     }
 }

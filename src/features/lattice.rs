@@ -80,7 +80,7 @@ fn channels(circular: bool) -> &'static [usize] {
 
 impl LatticeSums {
     /// Features at the `cols × rows` lattice that starts `points` (as [`lattice_prefix`]
-    /// found it), in the points' order, each passed to `emit`. Compiled for AVX2 too
+    /// found it; its points inside the frame), in the points' order, each passed to `emit`. Compiled for AVX2 too
     /// (the same operations in the same order: the same bits), used where the CPU has it.
     pub fn features(
         &mut self,
@@ -124,6 +124,11 @@ impl LatticeSums {
         mut emit: impl FnMut(Feature),
     ) {
         debug_assert!(cols * rows <= points.len());
+        debug_assert!(
+            cols * rows == 0
+                || (points[cols - 1][0] < frame.width
+                    && points[(rows - 1) * cols][1] < frame.height)
+        );
         if cols == 0 || rows == 0 {
             return;
         }
