@@ -1,4 +1,4 @@
-// Local colour features, paper eq. 3 — the GPU twin of src/features.rs.
+// Local colour features, paper eq. 3 — the GPU twin of src/features/mod.rs.
 // Mean of r, g, b, h, s, v over the (2d+1)² window, clamped at the frame border
 // (pixels outside the frame are left out). Hue: plain mean, or circular mean of
 // (cos 2πh, sin 2πh) folded back to [0, 1).

@@ -3,6 +3,8 @@
 //   w_r = exp(−(x − c_r)ᵀ Σ_r⁻¹ (x − c_r))     (eq. 8, Σ diagonal)
 //   y   = Σ w_r A_r / Σ w_r                   (eq. 9)
 // evaluated as exp(−(q_r − q_min)) so it never underflows; y = 0 when q_min > Q_FAR.
+// The sums here run rule by rule with WGSL's exp; the CPU twin sums in 8 interleaved lanes
+// with its own exp (within 2 ulp): the two agree within the parity tests' 1e-4.
 
 const Q_FAR: f32 = 60.0; // keep in sync with llnf::Q_FAR
 const Q_SKIP: f32 = 17.0; // keep in sync with llnf::Q_SKIP
