@@ -26,7 +26,8 @@ pub const Q_FAR: f32 = 60.0;
 /// A rule whose distance exceeds the nearest one's by more than this weighs less than
 /// `e^−17 ≈ 4.1·10⁻⁸` of the nearest (weight 1): under half an ulp of the weight sum (≥ 1),
 /// so leaving it out does not change that sum, and changes the output by at most
-/// `R · 4.1·10⁻⁸`. Skipped (its `exp` is the cost). Keep in sync with `shaders/llnf.wgsl`.
+/// `R · 4.1·10⁻⁸`. Left out (the GPU skips its `exp`; the CPU, which computes every rule's
+/// weight at once, gives it an exact 0). Keep in sync with `shaders/llnf.wgsl`.
 pub const Q_SKIP: f32 = 17.0;
 
 /// Most rules a model may have (the clusters' upper bound). Keep in sync with `MAX_RULES`
