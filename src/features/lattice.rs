@@ -6,12 +6,12 @@
 //! most `25` per point for `d = 2`), whatever the frame's size.
 //!
 //! The same means as [`feature_at`](super::feature_at): integer channels (r, g, b and
-//! `max(r, g, b) = 255·v`) are summed exactly; hue and saturation are computed with
-//! divisions (the scalar twin multiplies by tabled reciprocals, within an ulp) and summed
-//! per row then over rows (another order of the same f32 additions), so a feature agrees
-//! with the scalar one to within a few f32 roundings.
+//! `max(r, g, b) = 255·v`) are summed exactly; hue and saturation per pixel are the scalar
+//! twin's (the same [`hue_sat_max`](super::hue_sat_max)), summed per row then over rows
+//! (another order of the same f32 additions), so a feature agrees with the scalar one to
+//! within a few f32 roundings.
 
-use super::{Feature, FeatureParams, HueMode, circular_hue};
+use super::{Feature, FeatureParams, HueMode, circular_hue, hue_sat_max};
 use crate::colour::ColourLut;
 use crate::frame::Frame;
 use crate::geometry::Point;
@@ -328,26 +328,11 @@ fn hsv_row(rgb: &[Vec<u8>; 3], out: &mut [f32], n: usize) {
     let pv = &mut pv[..n];
     for k in 0..n {
         let (r, g, b) = (r[k] as f32, g[k] as f32, b[k] as f32);
-        let mx = if r > g { r } else { g };
-        let mx = if mx > b { mx } else { b };
-        let mn = if r < g { r } else { g };
-        let mn = if mn < b { mn } else { b };
-        let delta = mx - mn;
-        // the branches of `rgb_to_hsv` as selects (exact compares of integer values)
-        let s = delta / if mx > 0.0 { mx } else { 1.0 };
-        let (num, off) = if mx == r {
-            (g - b, 0.0)
-        } else if mx == g {
-            (b - r, 1.0 / 3.0)
-        } else {
-            (r - g, 2.0 / 3.0)
-        };
-        let mut hue = num / (6.0 * if delta > 0.0 { delta } else { 1.0 }) + off;
-        hue = if hue < 0.0 { hue + 1.0 } else { hue };
+        let (hue, s, mx) = hue_sat_max(r, g, b);
         pr[k] = r;
         pg[k] = g;
         pb[k] = b;
-        ph[k] = if delta > 0.0 { hue } else { 0.0 };
+        ph[k] = hue;
         phs[k] = 0.0;
         ps[k] = s;
         pv[k] = mx;

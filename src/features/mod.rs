@@ -60,60 +60,36 @@ impl Default for FeatureParams {
     }
 }
 
-const INV255: f32 = 1.0 / 255.0;
-/// `1/k` for k = 0..=255 (entry 0 unused).
-static RECIP: [f32; 256] = {
-    let mut t = [0.0f32; 256];
-    let mut k = 1;
-    while k < 256 {
-        t[k] = 1.0 / k as f32;
-        k += 1;
-    }
-    t
-};
-/// `1/(6k)` for k = 0..=255 (entry 0 unused).
-static RECIP6: [f32; 256] = {
-    let mut t = [0.0f32; 256];
-    let mut k = 1;
-    while k < 256 {
-        t[k] = 1.0 / (6.0 * k as f32);
-        k += 1;
-    }
-    t
-};
-
 /// HSV of one 8-bit RGB pixel, each in `[0, 1]` (h in `[0, 1)`).
 /// Twin of `rgb_to_hsv` in `shaders/features.wgsl`.
 #[inline]
 pub fn rgb_to_hsv(p: [u8; 3]) -> [f32; 3] {
-    let (r, g, b) = (p[0] as i32, p[1] as i32, p[2] as i32);
-    let mx = r.max(g).max(b);
-    let mn = r.min(g).min(b);
+    let (h, s, mx) = hue_sat_max(p[0] as f32, p[1] as f32, p[2] as f32);
+    [h, s, mx / 255.0]
+}
+
+/// Hue, saturation and `max(r, g, b)` of a pixel whose channels are 8-bit values held in
+/// f32 (exact, so the compares pick the shader's branch): the shader's divisions, in its
+/// order, written without branches so that it vectorises in [`lattice`]'s row loop. The one
+/// definition every CPU path uses.
+#[inline(always)]
+pub(crate) fn hue_sat_max(r: f32, g: f32, b: f32) -> (f32, f32, f32) {
+    let mx = if r > g { r } else { g };
+    let mx = if mx > b { mx } else { b };
+    let mn = if r < g { r } else { g };
+    let mn = if mn < b { mn } else { b };
     let delta = mx - mn;
-    // divisions by 255, mx and 6·delta as products with tabled reciprocals (the hot path
-    // converts every crop pixel): within an ulp of the shader's divisions, which WGSL does
-    // not round exactly either
-    let v = mx as f32 * INV255;
-    let s = if mx > 0 {
-        delta as f32 * RECIP[mx as usize]
+    let s = delta / if mx > 0.0 { mx } else { 1.0 };
+    let (num, off) = if mx == r {
+        (g - b, 0.0)
+    } else if mx == g {
+        (b - r, 1.0 / 3.0)
     } else {
-        0.0
+        (r - g, 2.0 / 3.0)
     };
-    let mut h = 0.0f32;
-    if delta > 0 {
-        let idl = RECIP6[delta as usize];
-        if mx == r {
-            h = (g - b) as f32 * idl;
-            if h < 0.0 {
-                h += 1.0;
-            }
-        } else if mx == g {
-            h = (b - r) as f32 * idl + 1.0 / 3.0;
-        } else {
-            h = (r - g) as f32 * idl + 2.0 / 3.0;
-        }
-    }
-    [h, s, v]
+    let h = num / (6.0 * if delta > 0.0 { delta } else { 1.0 }) + off;
+    let h = if h < 0.0 { h + 1.0 } else { h };
+    (if delta > 0.0 { h } else { 0.0 }, s, mx)
 }
 
 /// Fold a mean unit vector of hue angles back to a hue in `[0, 1)`.
