@@ -163,7 +163,9 @@ impl Grid {
 
     /// `mean inside b − mean in the ring (ring·b minus b)`.
     fn contrast(&self, b: &BBox, ring: f32) -> f32 {
-        contrast_of(self.sum(b), self.sum(&b.scaled(ring)))
+        let (si, ni) = self.sum(b);
+        let (so, no) = self.sum(&b.scaled(ring));
+        contrast_of((si, ni as f64), (so, no as f64))
     }
 
     /// Sum and count over cells `[i0, i1) × [j0, j1)` (clamped to the grid).
@@ -187,16 +189,19 @@ impl Grid {
     }
 }
 
-/// `mean inside − mean in the ring` from the (sum, count) of the box and of the box with
-/// its ring; −1 for an empty box.
-fn contrast_of((si, ni): (f64, usize), (so, no): (f64, usize)) -> f32 {
-    if ni == 0 {
-        return -1.0;
+/// `mean inside − mean in the ring` from the (sum, cell count) of the box and of the box
+/// with its ring; −1 for an empty box, a ring mean of 0 for an empty ring. Branch-free (it
+/// vectorises in the box search's row loop; the counts are exact small integers).
+#[inline(always)]
+fn contrast_of((si, ni): (f64, f64), (so, no): (f64, f64)) -> f32 {
+    let nr = no - ni;
+    let mean_in = si / if ni > 0.0 { ni } else { 1.0 };
+    let mean_ring = if nr > 0.0 { (so - si) / nr } else { 0.0 };
+    if ni > 0.0 {
+        (mean_in - mean_ring) as f32
+    } else {
+        -1.0
     }
-    let mean_in = si / ni as f64;
-    let nr = no.saturating_sub(ni);
-    let mean_ring = if nr == 0 { 0.0 } else { (so - si) / nr as f64 };
-    (mean_in - mean_ring) as f32
 }
 
 /// The tracker. See the module docs for what `init` and `update` do.
@@ -976,18 +981,10 @@ fn search_grid_body(
             let (bwn, rwn, out) = (&bw[..n], &rw[..n], &mut contrast[..n]);
             for t in 0..n {
                 // `contrast_of(sum_cells(box), sum_cells(ring))`: the same sums, in the
-                // same order, and the same divisions
+                // same order
                 let si = b1r[t] - b0r[t] - b1l[t] + b0l[t];
                 let so = r1r[t] - r0r[t] - r1l[t] + r0l[t];
-                let ni = bwn[t] * bh;
-                let nr = rwn[t] * rh - ni;
-                let mean_in = si / if ni > 0.0 { ni } else { 1.0 };
-                let mean_ring = if nr > 0.0 { (so - si) / nr } else { 0.0 };
-                out[t] = if ni > 0.0 {
-                    (mean_in - mean_ring) as f32
-                } else {
-                    -1.0
-                };
+                out[t] = contrast_of((si, bwn[t] * bh), (so, rwn[t] * rh));
             }
             let cy = g.y0 + (j as f32 + 0.5) * stride;
             let dy2 = (cy - pred.cy()).powi(2);
