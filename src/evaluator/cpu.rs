@@ -39,15 +39,7 @@ impl CpuEvaluator {
         let lut = params.colour.lut();
         while !points.is_empty() {
             match lattice_prefix(points) {
-                // (x and y grow along a lattice: its last column and row are inside the
-                // frame, or the window-by-window path takes the points, as it does any)
-                Some((cols, rows))
-                    if cols > 1
-                        && rows > 1
-                        && cols * rows >= MIN_LATTICE
-                        && points[cols - 1][0] < frame.width
-                        && points[(rows - 1) * cols][1] < frame.height =>
-                {
+                Some((cols, rows)) if cols > 1 && rows > 1 && cols * rows >= MIN_LATTICE => {
                     let n = cols * rows;
                     self.lattice.features(
                         frame,
@@ -94,6 +86,7 @@ impl Evaluator for CpuEvaluator {
         out: &mut Vec<Feature>,
     ) -> Result<()> {
         out.clear();
+        super::check_points(frame, points)?;
         self.each_feature(frame, points, params, |f| out.push(f));
         Ok(())
     }
@@ -112,6 +105,7 @@ impl Evaluator for CpuEvaluator {
         out: &mut Vec<f32>,
     ) -> Result<()> {
         out.clear();
+        super::check_points(frame, points)?;
         // the model is moved out for the loop (each_feature borrows the evaluator)
         let soa = std::mem::take(&mut self.soa);
         self.each_feature(frame, points, params, |f| out.push(soa.eval(&f)));
@@ -160,14 +154,6 @@ mod tests {
                 points.push([x, y]);
             }
         }
-        // a lattice reaching past the frame's right edge, beyond its windows' reach: not
-        // taken by the lattice path (whose windows would be empty), the same features as
-        // window by window
-        for y in (10..40).step_by(5) {
-            for x in (80..102).step_by(2) {
-                points.push([x, y]);
-            }
-        }
         points.extend((0..30).map(|_| [next() % w, next() % h]));
         let params = FeatureParams::default();
         let mut ev = CpuEvaluator::default();
@@ -177,8 +163,7 @@ mod tests {
         let mut feats = Vec::new();
         ev.features(&frame, &points, &params, &mut feats).unwrap();
         assert_eq!((got.len(), feats.len()), (points.len(), points.len()));
-        // (a window wholly outside the frame is empty: NaN on both paths)
-        let close = |a: f32, b: f32, tol: f32| (a - b).abs() < tol || (a.is_nan() && b.is_nan());
+        let close = |a: f32, b: f32, tol: f32| (a - b).abs() < tol;
         for (i, p) in points.iter().enumerate() {
             let f = feature_at(&frame, *p, &params);
             for k in 0..6 {
@@ -191,5 +176,34 @@ mod tests {
             let y = model.eval(&f);
             assert!(close(got[i], y, 1e-5), "point {p:?}: {} vs {y}", got[i]);
         }
+    }
+
+    /// A point outside the frame (here in a lattice reaching past the right edge, where the
+    /// lattice path's windows would be empty) is an error naming it, as on the GPU.
+    #[test]
+    fn a_point_outside_the_frame_is_an_error() {
+        let frame = Frame::from_rgb(40, 30, vec![100; 40 * 30 * 3]).unwrap();
+        let points: Vec<Point> = (0..6)
+            .flat_map(|y| (0..8).map(move |x| [30 + 2 * x, 5 * y]))
+            .collect();
+        let mut ev = CpuEvaluator::default();
+        let mut out = Vec::new();
+        let e = ev
+            .evaluate(&frame, &points, &FeatureParams::default(), &mut out)
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid configuration: sample point (40, 0) lies outside the 40x30 frame"
+        );
+        let mut feats = Vec::new();
+        assert!(
+            ev.features(&frame, &points, &FeatureParams::default(), &mut feats)
+                .is_err()
+        );
+        // inside, the same points are fine
+        let inside: Vec<Point> = points.iter().map(|p| [p[0].min(39), p[1]]).collect();
+        ev.evaluate(&frame, &inside, &FeatureParams::default(), &mut out)
+            .unwrap();
+        assert_eq!(out.len(), inside.len());
     }
 }

@@ -414,13 +414,8 @@ impl GpuContext {
             let d = it.params.radius;
             // the crop: bounding box of the points' windows, clamped to the frame
             let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0u32, 0u32);
+            super::check_points(f, it.points)?;
             for p in it.points {
-                if p[0] >= f.width || p[1] >= f.height {
-                    return Err(Error::Config(format!(
-                        "sample point ({}, {}) lies outside the {}x{} frame",
-                        p[0], p[1], f.width, f.height
-                    )));
-                }
                 x0 = x0.min(p[0].saturating_sub(d));
                 y0 = y0.min(p[1].saturating_sub(d));
                 x1 = x1.max((p[0] + d).min(f.width - 1));

@@ -14,6 +14,25 @@ use crate::frame::Frame;
 use crate::geometry::Point;
 use crate::model::llnf::Llnf;
 
+/// Every sample point must lie inside the frame (both evaluators check it the same way: a
+/// window wholly outside would be empty, its mean undefined).
+pub fn check_points(frame: &Frame, points: &[Point]) -> Result<()> {
+    if points
+        .iter()
+        .all(|p| p[0] < frame.width && p[1] < frame.height)
+    {
+        return Ok(());
+    }
+    let p = points
+        .iter()
+        .find(|p| p[0] >= frame.width || p[1] >= frame.height)
+        .expect("one is outside");
+    Err(crate::error::Error::Config(format!(
+        "sample point ({}, {}) lies outside the {}x{} frame",
+        p[0], p[1], frame.width, frame.height
+    )))
+}
+
 /// Which evaluator runs the hot path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
