@@ -799,12 +799,14 @@ impl Tracker {
         };
         let (_, mut b, mut contrast) = search_grid(
             &mut self.grid,
-            &self.scale_pairs,
-            cfg,
-            &self.bbox,
-            pred,
-            inv2s2,
-            false,
+            &Search {
+                scale_pairs: &self.scale_pairs,
+                cfg,
+                last: self.bbox,
+                pred: *pred,
+                inv2s2,
+                inside: false,
+            },
         );
         if self.checking && n_local < ys.len() {
             // re-check frame: the whole-frame grid, without the motion prior; a clearly
@@ -812,12 +814,14 @@ impl Tracker {
             self.global.integrate(&ys[n_local..]);
             let (_, gb, gc) = search_grid(
                 &mut self.global,
-                &self.scale_pairs,
-                cfg,
-                &self.bbox,
-                pred,
-                0.0,
-                true,
+                &Search {
+                    scale_pairs: &self.scale_pairs,
+                    cfg,
+                    last: self.bbox,
+                    pred: *pred,
+                    inv2s2: 0.0,
+                    inside: true,
+                },
             );
             if gc > cfg.recheck_margin * contrast.max(0.0)
                 && gc >= cfg.recheck_accept * self.init_score
@@ -838,40 +842,38 @@ impl Tracker {
     }
 }
 
+/// What [`search_grid`] searches for.
+#[derive(Clone, Copy)]
+struct Search<'a> {
+    /// (width, height) scale pairs of the last box.
+    scale_pairs: &'a [(f32, f32)],
+    cfg: &'a TrackerConfig,
+    last: BBox,
+    pred: BBox,
+    /// Weight of the motion prior (0: none).
+    inv2s2: f32,
+    /// Only boxes whose ring lies wholly on the grid.
+    inside: bool,
+}
+
 /// The best box on a grid: every cell centre × every scale pair of the last box `last`,
 /// scored by contrast × `scale^area_gamma` − the motion prior `inv2s2 · d²` (distance to the
 /// prediction) − the log-scale prior. Returns (score, box, contrast). With `inside`, only
 /// boxes whose ring lies wholly on the grid are scored (at the frame's border a clipped
 /// ring would flatter a box).
-fn search_grid(
-    g: &mut Grid,
-    scale_pairs: &[(f32, f32)],
-    cfg: &TrackerConfig,
-    last: &BBox,
-    pred: &BBox,
-    inv2s2: f32,
-    inside: bool,
-) -> (f32, BBox, f32) {
+fn search_grid(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
     #[cfg(target_arch = "x86_64")]
     if crate::simd::avx2() {
         // SAFETY: the CPU has AVX2 (checked at run time)
-        return unsafe { search_grid_avx2(g, scale_pairs, cfg, last, pred, inv2s2, inside) };
+        return unsafe { search_grid_avx2(g, s) };
     }
-    search_grid_body(g, scale_pairs, cfg, last, pred, inv2s2, inside)
+    search_grid_body(g, s)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn search_grid_avx2(
-    g: &mut Grid,
-    scale_pairs: &[(f32, f32)],
-    cfg: &TrackerConfig,
-    last: &BBox,
-    pred: &BBox,
-    inv2s2: f32,
-    inside: bool,
-) -> (f32, BBox, f32) {
-    search_grid_body(g, scale_pairs, cfg, last, pred, inv2s2, inside)
+fn search_grid_avx2(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
+    search_grid_body(g, s)
 }
 
 /// [`search_grid`]'s code (compiled twice: the same IEEE operations, the same bits).
@@ -882,15 +884,15 @@ fn search_grid_avx2(
 /// counts come from per-column and per-row clamped extents. Then the scores are scanned in
 /// order (the first of equal scores wins, as in a plain loop).
 #[inline(always)]
-fn search_grid_body(
-    g: &mut Grid,
-    scale_pairs: &[(f32, f32)],
-    cfg: &TrackerConfig,
-    last: &BBox,
-    pred: &BBox,
-    inv2s2: f32,
-    inside: bool,
-) -> (f32, BBox, f32) {
+fn search_grid_body(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
+    let Search {
+        scale_pairs,
+        cfg,
+        last,
+        pred,
+        inv2s2,
+        inside,
+    } = *s;
     // A box centred on a cell covers the cells whose centre lies inside it: a fixed
     // offset range per scale.
     let stride = g.stride;
@@ -923,7 +925,7 @@ fn search_grid_body(
     let (gw, gh) = (g.gw, g.gh);
     let pw = gw + 1 + 2 * pad;
     let cl = |v: isize, n: usize| v.clamp(0, n as isize) as usize;
-    let mut best = (f32::NEG_INFINITY, *last, -1.0f32);
+    let mut best = (f32::NEG_INFINITY, last, -1.0f32);
     let mut contrast = std::mem::take(&mut g.row_contrast);
     let mut bw = std::mem::take(&mut g.box_widths);
     let mut rw = std::mem::take(&mut g.ring_widths);
