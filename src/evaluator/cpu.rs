@@ -7,7 +7,7 @@
 
 use super::Evaluator;
 use crate::error::Result;
-use crate::features::lattice::{LatticeSums, lattice_prefix};
+use crate::features::lattice::{Lattice, LatticeSums, lattice_prefix};
 use crate::features::{CropTables, Feature, FeatureParams, feature_at_mapped};
 use crate::frame::Frame;
 use crate::geometry::Point;
@@ -41,14 +41,14 @@ impl CpuEvaluator {
             match lattice_prefix(points) {
                 Some((cols, rows)) if cols > 1 && rows > 1 && cols * rows >= MIN_LATTICE => {
                     let n = cols * rows;
-                    self.lattice.features(
+                    let job = Lattice {
                         frame,
-                        &points[..n],
-                        (cols, rows),
+                        points: &points[..n],
+                        shape: (cols, rows),
                         params,
-                        lut.as_ref(),
-                        &mut emit,
-                    );
+                        lut: lut.as_ref(),
+                    };
+                    self.lattice.features(&job, &mut emit);
                     points = &points[n..];
                 }
                 _ => {

@@ -48,6 +48,18 @@ pub fn lattice_prefix(points: &[Point]) -> Option<(usize, usize)> {
     Some((cols, rows))
 }
 
+/// One call of the lattice path: the `shape = (cols, rows)` lattice that starts `points` (as
+/// [`lattice_prefix`] found it; its points inside the frame), with `params`' colour map
+/// tabled as `lut`.
+#[derive(Clone, Copy)]
+pub struct Lattice<'a> {
+    pub frame: &'a Frame,
+    pub points: &'a [Point],
+    pub shape: (usize, usize),
+    pub params: &'a FeatureParams,
+    pub lut: Option<&'a ColourLut>,
+}
+
 /// Reusable buffers of the lattice path (grown once, then reused: no allocation per frame).
 #[derive(Debug, Default, Clone)]
 pub struct LatticeSums {
@@ -79,50 +91,33 @@ fn channels(circular: bool) -> &'static [usize] {
 }
 
 impl LatticeSums {
-    /// Features at the `cols × rows` lattice that starts `points` (as [`lattice_prefix`]
-    /// found it; its points inside the frame), in the points' order, each passed to `emit`. Compiled for AVX2 too
-    /// (the same operations in the same order: the same bits), used where the CPU has it.
-    pub fn features(
-        &mut self,
-        frame: &Frame,
-        points: &[Point],
-        lattice: (usize, usize),
-        params: &FeatureParams,
-        lut: Option<&ColourLut>,
-        emit: impl FnMut(Feature),
-    ) {
+    /// Features at the points of `job`'s lattice, in their order, each passed to `emit`.
+    /// Compiled for AVX2 too (the same operations in the same order: the same bits), used
+    /// where the CPU has it.
+    pub fn features(&mut self, job: &Lattice, emit: impl FnMut(Feature)) {
         #[cfg(target_arch = "x86_64")]
         if crate::simd::avx2() {
             // SAFETY: the CPU has AVX2 (checked at run time)
-            return unsafe { self.features_avx2(frame, points, lattice, params, lut, emit) };
+            return unsafe { self.features_avx2(job, emit) };
         }
-        self.features_body(frame, points, lattice, params, lut, emit)
+        self.features_body(job, emit)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn features_avx2(
-        &mut self,
-        frame: &Frame,
-        points: &[Point],
-        lattice: (usize, usize),
-        params: &FeatureParams,
-        lut: Option<&ColourLut>,
-        emit: impl FnMut(Feature),
-    ) {
-        self.features_body(frame, points, lattice, params, lut, emit)
+    fn features_avx2(&mut self, job: &Lattice, emit: impl FnMut(Feature)) {
+        self.features_body(job, emit)
     }
 
     #[inline(always)]
-    fn features_body(
-        &mut self,
-        frame: &Frame,
-        points: &[Point],
-        (cols, rows): (usize, usize),
-        params: &FeatureParams,
-        lut: Option<&ColourLut>,
-        mut emit: impl FnMut(Feature),
-    ) {
+    fn features_body(&mut self, job: &Lattice, mut emit: impl FnMut(Feature)) {
+        let Lattice {
+            frame,
+            points,
+            shape: (cols, rows),
+            params,
+            lut,
+        } = *job;
         debug_assert!(cols * rows <= points.len());
         debug_assert!(
             cols * rows == 0
@@ -409,11 +404,18 @@ mod tests {
                 let lat = lattice_prefix(&pts).unwrap();
                 assert_eq!(lat, (xs.len(), ys.len()));
                 let mut got = Vec::new();
-                sums.features(&f, &pts, lat, &params, lut.as_ref(), |v| got.push(v));
+                let job = Lattice {
+                    frame: &f,
+                    points: &pts,
+                    shape: lat,
+                    params: &params,
+                    lut: lut.as_ref(),
+                };
+                sums.features(&job, |v| got.push(v));
                 assert_eq!(got.len(), pts.len());
                 // the baseline build gives the dispatched (AVX2 where there is) one's bits
                 let mut base = Vec::new();
-                sums.features_body(&f, &pts, lat, &params, lut.as_ref(), |v| base.push(v));
+                sums.features_body(&job, |v| base.push(v));
                 let bits = |v: &[Feature]| -> Vec<[u32; 6]> {
                     v.iter().map(|f| f.map(f32::to_bits)).collect()
                 };
