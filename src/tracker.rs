@@ -84,9 +84,10 @@ struct Grid {
     gw: usize,
     gh: usize,
     integral: Vec<f64>,
-    /// The integral padded by `pad` entries on every side, replicating its border (see
-    /// `search_grid_body`), and scratch of the search.
-    padded: Vec<f64>,
+    /// How many entries `integral` is padded by on every side (replicating its border, see
+    /// `search_grid_body`); the integral of cell `(i, j)` is at `(j + pad, i + pad)`.
+    pad: usize,
+    /// Scratch of the search.
     box_widths: Vec<f64>,
     ring_widths: Vec<f64>,
     row_contrast: Vec<f32>,
@@ -114,32 +115,30 @@ impl Grid {
         }
     }
 
-    fn integrate(&mut self, ys: &[f32]) {
-        let w1 = self.gw + 1;
+    /// The integral image of the outputs `ys` (one per cell), padded by `pad` entries on
+    /// every side that repeat its border: the top rows and left columns are its zero first
+    /// row and column, the right columns repeat each row's last entry, the bottom rows its
+    /// last row — so a sum read at unclamped indices is the sum at the clamped ones.
+    fn integrate(&mut self, ys: &[f32], pad: usize) {
+        let (w1, h1) = (self.gw + 1, self.gh + 1);
+        let pw = w1 + 2 * pad;
+        self.pad = pad;
         self.integral.clear();
-        self.integral.resize(w1 * (self.gh + 1), 0.0);
+        self.integral.resize(pw * (h1 + 2 * pad), 0.0);
         for j in 0..self.gh {
+            let (up, at) = ((j + pad) * pw + pad, (j + 1 + pad) * pw + pad);
             let mut row = 0.0f64;
             for i in 0..self.gw {
                 row += ys[j * self.gw + i] as f64;
-                self.integral[(j + 1) * w1 + i + 1] = self.integral[j * w1 + i + 1] + row;
+                self.integral[at + i + 1] = self.integral[up + i + 1] + row;
             }
+            let last = self.integral[at + w1 - 1];
+            self.integral[at + w1..at + w1 + pad].fill(last);
         }
-    }
-
-    /// [`padded`](Self::padded) from the integral: `(gh + 1 + 2·pad)` rows of
-    /// `(gw + 1 + 2·pad)`, entry `(j, i)` the integral's at the clamped `(j − pad, i − pad)`.
-    fn pad(&mut self, pad: usize) {
-        let (w1, h1) = (self.gw + 1, self.gh + 1);
-        let pw = w1 + 2 * pad;
-        self.padded.clear();
-        for j in 0..h1 + 2 * pad {
-            let src = &self.integral[j.saturating_sub(pad).min(h1 - 1) * w1..][..w1];
-            self.padded.extend(std::iter::repeat_n(src[0], pad));
-            self.padded.extend_from_slice(src);
-            self.padded.extend(std::iter::repeat_n(src[w1 - 1], pad));
+        let last_row = (h1 - 1 + pad) * pw;
+        for j in h1 + pad..h1 + 2 * pad {
+            self.integral.copy_within(last_row..last_row + pw, j * pw);
         }
-        debug_assert_eq!(self.padded.len(), pw * (h1 + 2 * pad));
     }
 
     /// Cells whose centre lies inside `b`: `[i0, i1) × [j0, j1)`.
@@ -181,10 +180,9 @@ impl Grid {
         if i1 <= i0 || j1 <= j0 {
             return (0.0, 0);
         }
-        let w1 = self.gw + 1;
-        let s =
-            self.integral[j1 * w1 + i1] - self.integral[j0 * w1 + i1] - self.integral[j1 * w1 + i0]
-                + self.integral[j0 * w1 + i0];
+        let (p, pw) = (self.pad, self.gw + 1 + 2 * self.pad);
+        let at = |j: usize, i: usize| self.integral[(j + p) * pw + i + p];
+        let s = at(j1, i1) - at(j0, i1) - at(j1, i0) + at(j0, i0);
         (s, (i1 - i0) * (j1 - j0))
     }
 }
@@ -452,7 +450,7 @@ impl Tracker {
                 .build(&region, self.cfg.frame_samples, &mut self.points);
             self.eval
                 .evaluate(frame, &self.points, &self.fparams, &mut self.ys)?;
-            self.grid.integrate(&self.ys);
+            self.grid.integrate(&self.ys, 0);
             self.init_score = self.grid.contrast(&b, self.cfg.ring_scale);
         }
         self.info = InitInfo {
@@ -622,7 +620,7 @@ impl Tracker {
         let r = self
             .eval
             .evaluate(frame, &self.points, &self.fparams, &mut ys);
-        self.grid.integrate(&ys);
+        self.grid.integrate(&ys, 0);
         self.ys = ys;
         r?;
         Ok(self.grid.contrast(b, self.cfg.ring_scale))
@@ -788,7 +786,6 @@ impl Tracker {
 
     fn estimate_search(&mut self, ys: &[f32], pred: &BBox) -> (BBox, f32, bool) {
         let n_local = self.n_local.min(ys.len());
-        self.grid.integrate(&ys[..n_local]);
         let cfg = &self.cfg;
         let lost = self.lost_frames > 0;
         let sigma = cfg.motion_sigma * (pred.w * pred.h).sqrt().max(1.0);
@@ -797,32 +794,28 @@ impl Tracker {
         } else {
             cfg.motion_prior / (2.0 * sigma * sigma)
         };
-        let (_, mut b, mut contrast) = search_grid(
-            &mut self.grid,
-            &Search {
-                scale_pairs: &self.scale_pairs,
-                cfg,
-                last: self.bbox,
-                pred: *pred,
-                inv2s2,
-                inside: false,
-            },
-        );
+        let local = Search {
+            scale_pairs: &self.scale_pairs,
+            cfg,
+            last: self.bbox,
+            pred: *pred,
+            inv2s2,
+            inside: false,
+        };
+        self.grid
+            .integrate(&ys[..n_local], local.pad(self.grid.stride));
+        let (_, mut b, mut contrast) = search_grid(&mut self.grid, &local);
         if self.checking && n_local < ys.len() {
             // re-check frame: the whole-frame grid, without the motion prior; a clearly
             // better candidate elsewhere means the track had drifted onto a look-alike
-            self.global.integrate(&ys[n_local..]);
-            let (_, gb, gc) = search_grid(
-                &mut self.global,
-                &Search {
-                    scale_pairs: &self.scale_pairs,
-                    cfg,
-                    last: self.bbox,
-                    pred: *pred,
-                    inv2s2: 0.0,
-                    inside: true,
-                },
-            );
+            let whole = Search {
+                inv2s2: 0.0,
+                inside: true,
+                ..local
+            };
+            self.global
+                .integrate(&ys[n_local..], whole.pad(self.global.stride));
+            let (_, gb, gc) = search_grid(&mut self.global, &whole);
             if gc > cfg.recheck_margin * contrast.max(0.0)
                 && gc >= cfg.recheck_accept * self.init_score
             {
@@ -854,6 +847,48 @@ struct Search<'a> {
     inv2s2: f32,
     /// Only boxes whose ring lies wholly on the grid.
     inside: bool,
+}
+
+impl Search<'_> {
+    /// A box's and its ring's extents in cells of `stride` pixels, per axis, from the centre
+    /// cell (a box centred on a cell covers the cells whose centre lies inside it), for the
+    /// scale pair `(sw, sh)`.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn extents(
+        &self,
+        stride: f32,
+        (sw, sh): (f32, f32),
+    ) -> (
+        (isize, isize),
+        (isize, isize),
+        (isize, isize),
+        (isize, isize),
+    ) {
+        let half = |len: f32| {
+            let r = len / (2.0 * stride);
+            (r.floor() as isize, r.ceil() as isize)
+        };
+        let (w, h) = (self.last.w * sw, self.last.h * sh);
+        let ring = self.cfg.ring_scale;
+        (half(w), half(h), half(w * ring), half(h * ring))
+    }
+
+    /// The integral padding the search reads at most (see `Grid::integrate`).
+    fn pad(&self, stride: f32) -> usize {
+        self.scale_pairs
+            .iter()
+            .map(|&p| {
+                let (bx, by, rx, ry) = self.extents(stride, p);
+                [bx.0, bx.1, by.0, by.1, rx.0, rx.1, ry.0, ry.1]
+                    .into_iter()
+                    .max()
+                    .unwrap_or(0)
+            })
+            .max()
+            .unwrap_or(0)
+            .max(0) as usize
+    }
 }
 
 /// The best box on a grid: every cell centre × every scale pair of the last box `last`,
@@ -893,35 +928,12 @@ fn search_grid_body(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
         inv2s2,
         inside,
     } = *s;
-    // A box centred on a cell covers the cells whose centre lies inside it: a fixed
-    // offset range per scale.
     let stride = g.stride;
-    let half = |len: f32| {
-        let r = len / (2.0 * stride);
-        (r.floor() as isize, r.ceil() as isize)
-    };
-    let extents = |(sw, sh): (f32, f32)| {
-        let (w, h) = (last.w * sw, last.h * sh);
-        (
-            half(w),
-            half(h),
-            half(w * cfg.ring_scale),
-            half(h * cfg.ring_scale),
-        )
-    };
-    let pad = scale_pairs
-        .iter()
-        .map(|&p| {
-            let (bx, by, rx, ry) = extents(p);
-            [bx.0, bx.1, by.0, by.1, rx.0, rx.1, ry.0, ry.1]
-                .into_iter()
-                .max()
-                .unwrap_or(0)
-        })
-        .max()
-        .unwrap_or(0)
-        .max(0) as usize;
-    g.pad(pad);
+    let pad = g.pad;
+    debug_assert!(
+        pad >= s.pad(stride),
+        "the integral is padded for this search"
+    );
     let (gw, gh) = (g.gw, g.gh);
     let pw = gw + 1 + 2 * pad;
     let cl = |v: isize, n: usize| v.clamp(0, n as isize) as usize;
@@ -933,7 +945,7 @@ fn search_grid_body(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
         let (w, h) = (last.w * sw, last.h * sh);
         let scale_term = (sw * sh).powf(cfg.area_gamma);
         let scale_pen = cfg.scale_prior * 0.5 * (sw.ln().powi(2) + sh.ln().powi(2));
-        let (bx, by, rx, ry) = extents((sw, sh));
+        let (bx, by, rx, ry) = s.extents(stride, (sw, sh));
         let (ilo, ihi, jlo, jhi) = if inside {
             (
                 rx.0.max(0) as usize,
@@ -966,7 +978,7 @@ fn search_grid_body(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
             let jj = j as isize;
             let bh = (cl(jj + by.1, gh) - cl(jj - by.0, gh)) as f64;
             let rh = (cl(jj + ry.1, gh) - cl(jj - ry.0, gh)) as f64;
-            let row = |d: isize| &g.padded[(jj + p + d) as usize * pw..][..pw];
+            let row = |d: isize| &g.integral[(jj + p + d) as usize * pw..][..pw];
             let (b0, b1, r0, r1) = (row(-by.0), row(by.1), row(-ry.0), row(ry.1));
             let (b0l, b0r, b1l, b1r) = (
                 &b0[bl..][..n],
