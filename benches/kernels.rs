@@ -4,6 +4,9 @@
 //!
 //! `cargo bench --bench kernels`
 
+mod common;
+
+use common::ping_pong;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use llnf_track::eval::synth;
 use llnf_track::evaluator::Evaluator;
@@ -84,11 +87,11 @@ fn kernels(c: &mut Criterion) {
     for (name, ev) in backends {
         let mut t = Tracker::with_evaluator(TrackerConfig::default(), ev).unwrap();
         t.init(&s.frames[0], s.groundtruth[0].unwrap()).unwrap();
-        let mut i = 1;
+        let mut k = 0;
         g.bench_function(name, |b| {
             b.iter(|| {
-                t.update(&s.frames[i]).unwrap();
-                i = 1 + i % (s.frames.len() - 1);
+                t.update(&s.frames[ping_pong(k, s.frames.len())]).unwrap();
+                k += 1;
             })
         });
     }

@@ -5,6 +5,9 @@
 //!
 //! `cargo bench --bench tracker`
 
+mod common;
+
+use common::ping_pong;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use llnf_track::eval::batch::{BatchJob, run_batch};
 use llnf_track::eval::runner::{FrameSource, RunOptions, ahead_of, run};
@@ -23,15 +26,6 @@ fn upscale(f: &Frame, w: u32, h: u32) -> Frame {
         }
     }
     Frame::from_rgb(w, h, rgb).unwrap()
-}
-
-/// The `k`-th frame of a run forth and back over frames `1..n` (the target moves on and
-/// comes back, as a tracked target does; wrapping round from the last frame to the first
-/// would make it jump, and the tracker lose it and search wider: not the steady state).
-fn ping_pong(k: usize, n: usize) -> usize {
-    let m = n - 2; // steps each way between frames 1 and n−1
-    let p = k % (2 * m);
-    1 + if p < m { p } else { 2 * m - p }
 }
 
 fn scaled_box(b: &BBox, sx: f32, sy: f32) -> BBox {
