@@ -141,9 +141,8 @@ pub fn run_batch<'a>(
             let l = live[i].as_mut().expect("active");
             let n = l.tracker.points().len();
             let t1 = Instant::now();
-            let tr = l.tracker.finish(&ys[off..off + n])?;
-            l.tracker
-                .refresh_if_due(l.frame.as_ref().expect("prepared"))?;
+            let frame = l.frame.as_ref().expect("prepared");
+            let tr = l.tracker.finish(frame, &ys[off..off + n])?;
             off += n;
             l.res.update_secs += share + t1.elapsed().as_secs_f64();
             l.res.tracks.push(tr);
