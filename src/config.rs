@@ -25,6 +25,7 @@ use crate::model::llnf::{Consequents, SigmaMode};
 use crate::model::pso::Pso;
 use crate::model::sampling::SamplingMode;
 use crate::predictor::PredictorConfig;
+use crate::tracker::CfConfig;
 
 /// A named set of defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -167,6 +168,9 @@ pub struct TrackerConfig {
     /// Restart the predictor swarm's motion at a box found again after a loss (else the
     /// jump from the last box is learnt as a velocity).
     pub restart_on_reacquire: bool,
+    /// The correlation filters on shape and texture fused with the LLNF contrast, and the
+    /// scale filter (search estimator only; paper: none).
+    pub cf: CfConfig,
 }
 
 impl Default for TrackerConfig {
@@ -228,6 +232,10 @@ impl TrackerConfig {
             recheck_margin: 1.3,
             recheck_accept: 0.9,
             restart_on_reacquire: false,
+            cf: CfConfig {
+                enabled: false,
+                ..CfConfig::default()
+            },
         };
         match p {
             Preset::Paper => paper,
@@ -272,6 +280,7 @@ impl TrackerConfig {
                 recheck_ratio: 0.8,
                 recheck_interval: 5,
                 restart_on_reacquire: true,
+                cf: CfConfig::default(),
                 predictor: PredictorConfig {
                     mutation: 0.05,
                     velocity_gain: 0.7,
@@ -363,6 +372,19 @@ impl TrackerConfig {
             "predictor_mutation" => self.predictor.mutation = f,
             "predictor_velocity_gain" => self.predictor.velocity_gain = f,
             "predictor_count" => self.predictor.count = u,
+            "cf" => self.cf.enabled = f > 0.0,
+            "cf_padding" => self.cf.padding = f,
+            "cf_cells" => self.cf.cells = f,
+            "cf_lambda" => self.cf.lambda = f,
+            "cf_learning_rate" => self.cf.learning_rate = f,
+            "cf_sigma" => self.cf.sigma = f,
+            "cf_merge" => self.cf.merge = f,
+            "cf_scale_steps" => self.cf.scale_steps = u,
+            "cf_scale_step" => self.cf.scale_step = f,
+            "cf_scale_learning_rate" => self.cf.scale_learning_rate = f,
+            "cf_scale_cells" => self.cf.scale_cells = f,
+            "cf_update_ratio" => self.cf.update_ratio = f,
+            "cf_level_rate" => self.cf.level_rate = f,
             "sampling_factor" | "sampling_inside" => {
                 let (mut fac, mut ins) = match self.sampling {
                     SamplingMode::WholeFrame => (1.0, 0.0),

@@ -26,6 +26,7 @@
 // dimensions), so that the two read side by side.
 #![allow(clippy::needless_range_loop)]
 
+pub mod cf;
 pub mod colour;
 pub mod config;
 pub mod error;

@@ -46,8 +46,11 @@ use crate::model::sampling::initial_samples;
 use crate::model::{ClusterData, Clusterer, ClustererKind, assign};
 use crate::predictor::PredictorSwarm;
 use rand::{Rng as _, SeedableRng};
+use appearance::Appearance;
+pub use appearance::CfConfig;
 use search::Grid;
 
+mod appearance;
 mod centroid;
 mod refresh;
 mod search;
@@ -127,6 +130,8 @@ pub struct Tracker {
     /// The feature parameters of the current frame: the configuration's, with this frame's
     /// colour correction.
     fparams: FeatureParams,
+    /// The correlation filters of the fused estimator (`cfg.cf.enabled`).
+    appearance: Option<Appearance>,
 }
 
 impl Tracker {
@@ -182,6 +187,7 @@ impl Tracker {
             global_points: Vec::new(),
             n_local: 0,
             fparams: cfg_features,
+            appearance: None,
         })
     }
 
@@ -231,6 +237,16 @@ impl Tracker {
     /// The GPU adapter's name, if any.
     pub fn adapter(&self) -> Option<String> {
         self.eval.adapter()
+    }
+
+    /// The level the confidence is compared with: the fused peak's running level with the
+    /// correlation filters (until the first update, the first frame's LLNF contrast is all
+    /// there is), else the first frame's LLNF contrast.
+    fn confidence_level(&self) -> f32 {
+        match &self.appearance {
+            Some(a) if a.level > 0.0 => a.level,
+            _ => self.init_score,
+        }
     }
 
     /// Learn the object model from the first frame and the target's box. A box partly
@@ -330,6 +346,8 @@ impl Tracker {
             self.grid.integrate(&self.ys, 0);
             self.init_score = self.grid.contrast(&b, self.cfg.ring_scale);
         }
+        self.appearance = (self.cfg.cf.enabled && self.cfg.estimator == Estimator::Search)
+            .then(|| Appearance::new(self.cfg.cf, frame, &b));
         self.info = InitInfo {
             rules: self.model.rules.len(),
             inside_share: labels.iter().sum::<f32>() / labels.len() as f32,
@@ -439,12 +457,12 @@ impl Tracker {
     /// `prepare` returned → box, confidence, found/lost; the swarm learns the observation,
     /// and the model is refreshed when due.
     pub fn finish(&mut self, frame: &Frame, ys: &[f32]) -> Result<Track> {
-        let t = self.estimate(ys)?;
+        let t = self.estimate(frame, ys)?;
         self.refresh_if_due(frame)?;
         Ok(t)
     }
 
-    fn estimate(&mut self, ys: &[f32]) -> Result<Track> {
+    fn estimate(&mut self, frame: &Frame, ys: &[f32]) -> Result<Track> {
         let Some(pred) = self.pending.take() else {
             return Err(Error::Config(
                 "finish() without a prepare() before it".into(),
@@ -459,8 +477,16 @@ impl Tracker {
         }
         let (estimate, score, found) = match self.cfg.estimator {
             Estimator::Centroid => self.estimate_centroid(ys),
-            Estimator::Search => self.estimate_search(ys, &pred),
+            Estimator::Search => {
+                let (b, contrast, found) = self.estimate_search(ys, &pred);
+                if self.appearance.is_some() {
+                    self.estimate_fused(frame, &pred, &b)
+                } else {
+                    (b, contrast, found)
+                }
+            }
         };
+        let level = self.confidence_level();
         let swarm = self.swarm.as_mut().expect("prepare checked it");
         // A box taken again after a loss may be a look-alike: the track is on probation
         // until its confidence is no longer weak, and every `recheck_interval` frames of
@@ -470,7 +496,7 @@ impl Tracker {
         if found && self.lost_frames > 0 {
             self.probation = true;
         }
-        if !found || score >= self.cfg.recheck_ratio * self.init_score {
+        if !found || score >= self.cfg.recheck_ratio * level {
             self.probation = false;
         }
         if self.probation {
@@ -494,7 +520,7 @@ impl Tracker {
             self.refresh_due = self.cfg.refresh_interval > 0
                 && self.since_refresh >= self.cfg.refresh_interval
                 && self.cfg.estimator == Estimator::Search
-                && score >= self.cfg.refresh_min_ratio * self.init_score;
+                && score >= self.cfg.refresh_min_ratio * level;
         } else {
             // not found: the best guess is the prediction (the swarm coasts or holds)
             self.lost_frames += 1;

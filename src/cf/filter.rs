@@ -1,0 +1,370 @@
+//! Discriminative correlation filters on the [`hog`](super::hog) features: a translation
+//! filter over a padded window around the target (multi-channel MOSSE/DSST form: numerator
+//! `conj(G)·F_l` and denominator `Σ_l |F_l|²` as running averages, response
+//! `IFFT(Σ_l conj(A_l)·Z_l / (B + λ))`), and a one-dimensional scale filter over a pyramid
+//! of target-sized patches (DSST, Danelljan et al., BMVC 2014).
+
+use super::fft::Fft2;
+use super::hog::{self, CHANNELS, HogScratch, PatchGeom};
+use crate::frame::Frame;
+use rustfft::num_complex::Complex32;
+use rustfft::{Fft, FftPlanner};
+use std::sync::Arc;
+
+/// A Hann window of `n` points (all ones for `n < 3`).
+fn hann(n: usize) -> Vec<f32> {
+    if n < 3 {
+        return vec![1.0; n];
+    }
+    (0..n)
+        .map(|i| 0.5 - 0.5 * (2.0 * std::f32::consts::PI * i as f32 / (n - 1) as f32).cos())
+        .collect()
+}
+
+/// Signed circular offset of index `i` in `0..n`.
+#[inline]
+fn signed(i: usize, n: usize) -> f32 {
+    if i <= n / 2 { i as f32 } else { i as f32 - n as f32 }
+}
+
+/// The vertex of the parabola through `(−1, a)`, `(0, b)`, `(1, c)`, within ±½.
+#[inline]
+pub fn parabola_offset(a: f32, b: f32, c: f32) -> f32 {
+    let d = a - 2.0 * b + c;
+    if d < 0.0 {
+        (0.5 * (a - c) / d).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    }
+}
+
+/// The translation filter over a `cells_w × cells_h` window.
+pub struct Translation {
+    fft: Fft2,
+    pub cells_w: usize,
+    pub cells_h: usize,
+    window: Vec<f32>,
+    label: Vec<Complex32>,
+    num: Vec<Complex32>,
+    den: Vec<f32>,
+    lambda: f32,
+    feats: Vec<f32>,
+    buf: Vec<Complex32>,
+    /// The spectrum of the last [`observe`](Self::observe)d patch.
+    spec: Vec<Complex32>,
+    resp: Vec<Complex32>,
+    tmp: Vec<Complex32>,
+    response: Vec<f32>,
+    scratch: HogScratch,
+    trained: bool,
+}
+
+impl Translation {
+    /// A filter over `cells_w × cells_h` cells whose Gaussian label has `sigma` cells.
+    pub fn new(cells_w: usize, cells_h: usize, sigma: f32, lambda: f32) -> Translation {
+        let (wx, wy) = (hann(cells_w), hann(cells_h));
+        let window = (0..cells_h)
+            .flat_map(|y| {
+                let wyy = wy[y];
+                wx.iter().map(move |&x| x * wyy)
+            })
+            .collect();
+        let mut fft = Fft2::new(cells_w, cells_h);
+        let mut g: Vec<Complex32> = (0..cells_h)
+            .flat_map(|y| {
+                (0..cells_w).map(move |x| {
+                    let (dx, dy) = (signed(x, cells_w), signed(y, cells_h));
+                    Complex32::new((-(dx * dx + dy * dy) / (2.0 * sigma * sigma)).exp(), 0.0)
+                })
+            })
+            .collect();
+        let mut label = Vec::new();
+        fft.forward(&mut g, &mut label);
+        Translation {
+            fft,
+            cells_w,
+            cells_h,
+            window,
+            label,
+            num: Vec::new(),
+            den: Vec::new(),
+            lambda,
+            feats: Vec::new(),
+            buf: Vec::new(),
+            spec: Vec::new(),
+            resp: Vec::new(),
+            tmp: Vec::new(),
+            response: Vec::new(),
+            scratch: HogScratch::default(),
+            trained: false,
+        }
+    }
+
+    /// Extract the windowed features of the patch `g` and take their spectrum (kept for
+    /// [`detect`](Self::detect) and [`train`](Self::train)).
+    pub fn observe(&mut self, frame: &Frame, g: &PatchGeom) {
+        debug_assert!(g.cells_w == self.cells_w && g.cells_h == self.cells_h);
+        hog::features(frame, g, &mut self.scratch, &mut self.feats);
+        let nc = self.cells_w * self.cells_h;
+        self.buf.clear();
+        self.buf.extend(
+            self.feats
+                .chunks_exact(nc)
+                .flat_map(|m| m.iter().zip(&self.window).map(|(&v, &w)| Complex32::new(v * w, 0.0))),
+        );
+        self.fft.forward(&mut self.buf, &mut self.spec);
+    }
+
+    /// Learn the observed patch with the target at its centre shifted by `(dx, dy)` cells,
+    /// at rate `lr` (the first training replaces the model whatever `lr`).
+    pub fn train(&mut self, lr: f32, dx: f32, dy: f32) {
+        let nc = self.cells_w * self.cells_h;
+        let lr = if self.trained { lr } else { 1.0 };
+        self.trained = true;
+        self.num.resize(CHANNELS * nc, Complex32::ZERO);
+        self.den.resize(nc, 0.0);
+        let (cw, ch) = (self.cells_w, self.cells_h);
+        // the label shifted by (dx, dy): a phase ramp; spectrum layout is [u][v]
+        let tau = 2.0 * std::f32::consts::PI;
+        for u in 0..cw {
+            let pu = -tau * signed(u, cw) * dx / cw as f32;
+            for v in 0..ch {
+                let k = u * ch + v;
+                let p = pu - tau * signed(v, ch) * dy / ch as f32;
+                let g = self.label[k] * Complex32::new(p.cos(), p.sin());
+                let gc = g.conj();
+                let mut e = 0.0;
+                for l in 0..CHANNELS {
+                    let f = self.spec[l * nc + k];
+                    e += f.norm_sqr();
+                    let n = &mut self.num[l * nc + k];
+                    *n = *n * (1.0 - lr) + gc * f * lr;
+                }
+                self.den[k] = self.den[k] * (1.0 - lr) + e * lr;
+            }
+        }
+    }
+
+    /// The response of the model to the observed patch, `cells_w × cells_h` row-major, its
+    /// origin (index 0) the window's centre, offsets circular.
+    pub fn detect(&mut self) -> &[f32] {
+        let nc = self.cells_w * self.cells_h;
+        self.resp.clear();
+        self.resp.resize(nc, Complex32::ZERO);
+        for l in 0..CHANNELS {
+            let (a, z) = (&self.num[l * nc..][..nc], &self.spec[l * nc..][..nc]);
+            for ((r, a), z) in self.resp.iter_mut().zip(a).zip(z) {
+                *r += a.conj() * z;
+            }
+        }
+        for (r, &d) in self.resp.iter_mut().zip(&self.den) {
+            *r = *r / (d + self.lambda);
+        }
+        self.fft
+            .inverse_real(&mut self.resp, &mut self.tmp, &mut self.response);
+        &self.response
+    }
+}
+
+/// The scale filter: `n` target-sized patches at scales `step^(k − n/2)`, each resampled to
+/// `cells_w × cells_h` cells, their features a column of a `d × n` sample whose rows are
+/// transformed along the scales.
+pub struct ScaleFilter {
+    pub n: usize,
+    pub step: f32,
+    cells_w: usize,
+    cells_h: usize,
+    window: Vec<f32>,
+    label: Vec<Complex32>,
+    num: Vec<Complex32>,
+    den: Vec<f32>,
+    lambda: f32,
+    fwd: Arc<dyn Fft<f32>>,
+    inv: Arc<dyn Fft<f32>>,
+    scratch_fft: Vec<Complex32>,
+    sample: Vec<Complex32>,
+    feats: Vec<f32>,
+    resp: Vec<Complex32>,
+    scratch: HogScratch,
+    trained: bool,
+}
+
+impl ScaleFilter {
+    pub fn new(n: usize, step: f32, cells_w: usize, cells_h: usize, lambda: f32) -> ScaleFilter {
+        let mut p = FftPlanner::new();
+        let (fwd, inv) = (p.plan_fft_forward(n), p.plan_fft_inverse(n));
+        let sigma = 0.25 * (n as f32).sqrt();
+        let mut label: Vec<Complex32> = (0..n)
+            .map(|k| {
+                let d = signed(k, n);
+                Complex32::new((-d * d / (2.0 * sigma * sigma)).exp(), 0.0)
+            })
+            .collect();
+        let mut scratch_fft =
+            vec![Complex32::ZERO; fwd.get_inplace_scratch_len().max(inv.get_inplace_scratch_len())];
+        fwd.process_with_scratch(&mut label, &mut scratch_fft);
+        ScaleFilter {
+            n,
+            step,
+            cells_w,
+            cells_h,
+            window: hann(n),
+            label,
+            num: Vec::new(),
+            den: Vec::new(),
+            lambda,
+            fwd,
+            inv,
+            scratch_fft,
+            sample: Vec::new(),
+            feats: Vec::new(),
+            resp: Vec::new(),
+            scratch: HogScratch::default(),
+            trained: false,
+        }
+    }
+
+    /// The pyramid around `(cx, cy)` for a target of `w × h` pixels, transformed.
+    pub fn observe(&mut self, frame: &Frame, cx: f32, cy: f32, w: f32, h: f32) {
+        let d = CHANNELS * self.cells_w * self.cells_h;
+        let n = self.n;
+        self.sample.clear();
+        self.sample.resize(d * n, Complex32::ZERO);
+        for k in 0..n {
+            let s = self.step.powf(k as f32 - (n / 2) as f32);
+            let g = PatchGeom {
+                cx,
+                cy,
+                src_w: w * s,
+                src_h: h * s,
+                cells_w: self.cells_w,
+                cells_h: self.cells_h,
+            };
+            hog::features(frame, &g, &mut self.scratch, &mut self.feats);
+            // the pyramid's index 0 is the current scale: rotate so that k = n/2 goes there
+            let at = (k + n - n / 2) % n;
+            let wk = self.window[k];
+            for (i, &v) in self.feats.iter().enumerate() {
+                self.sample[i * n + at] = Complex32::new(v * wk, 0.0);
+            }
+        }
+        self.fwd
+            .process_with_scratch(&mut self.sample, &mut self.scratch_fft);
+    }
+
+    /// Learn the observed pyramid with the target at `shift` scale steps from its centre.
+    pub fn train(&mut self, lr: f32, shift: f32) {
+        let n = self.n;
+        let lr = if self.trained { lr } else { 1.0 };
+        self.trained = true;
+        self.num.resize(self.sample.len(), Complex32::ZERO);
+        self.den.resize(n, 0.0);
+        let tau = 2.0 * std::f32::consts::PI;
+        let gc: Vec<Complex32> = (0..n)
+            .map(|k| {
+                let p = -tau * signed(k, n) * shift / n as f32;
+                (self.label[k] * Complex32::new(p.cos(), p.sin())).conj()
+            })
+            .collect();
+        let mut e = vec![0.0f32; n];
+        for (row, nrow) in self.sample.chunks_exact(n).zip(self.num.chunks_exact_mut(n)) {
+            for k in 0..n {
+                e[k] += row[k].norm_sqr();
+                nrow[k] = nrow[k] * (1.0 - lr) + gc[k] * row[k] * lr;
+            }
+        }
+        for k in 0..n {
+            self.den[k] = self.den[k] * (1.0 - lr) + e[k] * lr;
+        }
+    }
+
+    /// The scale change of the observed pyramid, in steps (fractional, within ±n/2).
+    pub fn detect(&mut self) -> f32 {
+        let n = self.n;
+        self.resp.clear();
+        self.resp.resize(n, Complex32::ZERO);
+        for (row, nrow) in self.sample.chunks_exact(n).zip(self.num.chunks_exact(n)) {
+            for k in 0..n {
+                self.resp[k] += nrow[k].conj() * row[k];
+            }
+        }
+        for k in 0..n {
+            self.resp[k] = self.resp[k] / (self.den[k] + self.lambda);
+        }
+        self.inv
+            .process_with_scratch(&mut self.resp, &mut self.scratch_fft);
+        let (mut best, mut bi) = (f32::NEG_INFINITY, 0);
+        for (k, r) in self.resp.iter().enumerate() {
+            if r.re > best {
+                (best, bi) = (r.re, k);
+            }
+        }
+        let at = |k: isize| self.resp[k.rem_euclid(n as isize) as usize].re;
+        let b = bi as isize;
+        signed(bi, n) + parabola_offset(at(b - 1), at(b), at(b + 1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A textured frame with a bright cross at `(cx, cy)`.
+    fn scene(cx: f32, cy: f32, size: f32) -> Frame {
+        let (w, h) = (160u32, 120u32);
+        let mut rgb = vec![0u8; (w * h * 3) as usize];
+        for y in 0..h {
+            for x in 0..w {
+                let (dx, dy) = ((x as f32 - cx) / size, (y as f32 - cy) / size);
+                // concentric rings inside a radius of 1.5 `size`, a fine texture outside
+                let r = (dx * dx + dy * dy).sqrt();
+                let v = if r < 1.5 {
+                    (128.0 + 100.0 * (r * 2.0 * std::f32::consts::PI).cos()) as u8
+                } else {
+                    (((x * 7 + y * 13) % 17) * 4) as u8
+                };
+                let i = ((y * w + x) * 3) as usize;
+                rgb[i..i + 3].fill(v);
+            }
+        }
+        Frame::from_rgb(w, h, rgb).unwrap()
+    }
+
+    #[test]
+    fn the_translation_filter_finds_a_shifted_target() {
+        let (cw, chh) = (24, 24);
+        let mut t = Translation::new(cw, chh, 1.5, 1e-3);
+        let g = |cx, cy| PatchGeom { cx, cy, src_w: 96.0, src_h: 96.0, cells_w: cw, cells_h: chh };
+        t.observe(&scene(80.0, 60.0, 16.0), &g(80.0, 60.0));
+        t.train(1.0, 0.0, 0.0);
+        // the target moved by (+8, −4) pixels = (+2, −1) cells
+        t.observe(&scene(88.0, 56.0, 16.0), &g(80.0, 60.0));
+        let r = t.detect().to_vec();
+        let (mut bi, mut bv) = (0, f32::NEG_INFINITY);
+        for (i, &v) in r.iter().enumerate() {
+            if v > bv {
+                (bi, bv) = (i, v);
+            }
+        }
+        assert_eq!((signed(bi % cw, cw), signed(bi / cw, chh)), (2.0, -1.0));
+    }
+
+    #[test]
+    fn the_scale_filter_sees_a_grown_target() {
+        let mut s = ScaleFilter::new(15, 1.05, 6, 6, 1e-3);
+        s.observe(&scene(80.0, 60.0, 16.0), 80.0, 60.0, 40.0, 40.0);
+        s.train(1.0, 0.0);
+        s.observe(&scene(80.0, 60.0, 16.0), 80.0, 60.0, 40.0, 40.0);
+        assert!(s.detect().abs() < 0.5);
+        // the target is 1.05^3 larger: frame after frame, the estimate moves there (the
+        // window over the scales makes each step cautious) and stays
+        let big = scene(80.0, 60.0, 16.0 * 1.05f32.powi(3));
+        let mut steps = 0.0;
+        for _ in 0..6 {
+            let w = 40.0 * 1.05f32.powf(steps);
+            s.observe(&big, 80.0, 60.0, w, w);
+            steps += s.detect();
+        }
+        assert!((steps - 3.0).abs() < 0.6, "scale steps {steps}");
+    }
+}

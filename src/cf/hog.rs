@@ -1,0 +1,216 @@
+//! The correlation filters' features: a grey patch resampled from the frame around a centre
+//! (border pixels repeated outside the frame), and per cell of `CELL × CELL` pixels a
+//! histogram of gradient orientations (9 unsigned bins, each gradient's magnitude split
+//! between its two nearest bins, normalised by the gradient energy of the 3 × 3 cells around
+//! it and clipped) plus the cell's mean grey level: [`CHANNELS`] maps of shape and texture,
+//! the cue the LLNF's colour means do not have.
+
+use crate::frame::Frame;
+
+/// Pixels per cell side.
+pub const CELL: usize = 4;
+/// Orientation bins.
+pub const BINS: usize = 9;
+/// Feature maps per cell: the orientation bins and the grey level.
+pub const CHANNELS: usize = BINS + 1;
+
+/// Where a patch comes from: a `src_w × src_h` pixel rectangle of the frame centred at
+/// `(cx, cy)`, resampled to `cells_w·CELL × cells_h·CELL` pixels.
+#[derive(Debug, Clone, Copy)]
+pub struct PatchGeom {
+    pub cx: f32,
+    pub cy: f32,
+    pub src_w: f32,
+    pub src_h: f32,
+    pub cells_w: usize,
+    pub cells_h: usize,
+}
+
+/// Reused buffers of the extraction.
+#[derive(Debug, Default)]
+pub struct HogScratch {
+    grey: Vec<f32>,
+    xs: Vec<(usize, usize, f32)>,
+    hist: Vec<f32>,
+    energy: Vec<f32>,
+}
+
+#[inline(always)]
+fn grey_at(rgb: &[u8], i: usize) -> f32 {
+    let p = &rgb[3 * i..3 * i + 3];
+    (0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32) * (1.0 / 255.0)
+}
+
+/// The grey patch of `g` (bilinear; where one output pixel spans more than two source
+/// pixels, the mean of a 3 × 3 spread of bilinear taps over its footprint, against
+/// aliasing) into `out`, row-major.
+pub fn sample_grey(frame: &Frame, g: &PatchGeom, s: &mut HogScratch) -> (usize, usize) {
+    let (ow, oh) = (g.cells_w * CELL, g.cells_h * CELL);
+    let (fw, fh) = (frame.width as usize, frame.height as usize);
+    let (sx, sy) = (g.src_w / ow as f32, g.src_h / oh as f32);
+    let (x0, y0) = (g.cx - 0.5 * g.src_w, g.cy - 0.5 * g.src_h);
+    let taps = |scale: f32| if scale > 2.0 { 3usize } else { 1 };
+    let (tx, ty) = (taps(sx), taps(sy));
+    let tap_off = |k: usize, t: usize, scale: f32| {
+        if t == 1 {
+            0.0
+        } else {
+            (k as f32 - 1.0) * scale / 3.0
+        }
+    };
+    let lerp_index = |v: f32, n: usize| {
+        let v = v.clamp(0.0, (n - 1) as f32);
+        let i = (v.floor() as usize).min(n.saturating_sub(2));
+        let f = v - i as f32;
+        (i, (i + 1).min(n - 1), f)
+    };
+    // per output column and tap: the two source columns and the weight
+    s.xs.clear();
+    for i in 0..ow {
+        for k in 0..tx {
+            let x = x0 + (i as f32 + 0.5) * sx - 0.5 + tap_off(k, tx, sx);
+            s.xs.push(lerp_index(x, fw));
+        }
+    }
+    s.grey.clear();
+    s.grey.resize(ow * oh, 0.0);
+    let norm = 1.0 / (tx * ty) as f32;
+    for j in 0..oh {
+        let out = &mut s.grey[j * ow..][..ow];
+        for k in 0..ty {
+            let y = y0 + (j as f32 + 0.5) * sy - 0.5 + tap_off(k, ty, sy);
+            let (r0, r1, fy) = lerp_index(y, fh);
+            let (a, b) = (&frame.rgb[r0 * fw * 3..][..fw * 3], &frame.rgb[r1 * fw * 3..][..fw * 3]);
+            for (i, o) in out.iter_mut().enumerate() {
+                for &(c0, c1, fx) in &s.xs[i * tx..][..tx] {
+                    let top = grey_at(a, c0) * (1.0 - fx) + grey_at(a, c1) * fx;
+                    let bot = grey_at(b, c0) * (1.0 - fx) + grey_at(b, c1) * fx;
+                    *o += (top * (1.0 - fy) + bot * fy) * norm;
+                }
+            }
+        }
+    }
+    (ow, oh)
+}
+
+/// `atan2(y, x)` folded to `[0, π)` (unsigned orientation), within about 0.01 rad.
+#[inline(always)]
+fn orientation(gy: f32, gx: f32) -> f32 {
+    let (ax, ay) = (gx.abs(), gy.abs());
+    let (mn, mx) = (ax.min(ay), ax.max(ay));
+    let a = mn / mx.max(1e-20);
+    let s = a * a;
+    // atan on [0, 1]
+    let mut r = ((-0.046_496_474 * s + 0.159_314_22) * s - 0.327_622_77) * s * a + a;
+    if ay > ax {
+        r = std::f32::consts::FRAC_PI_2 - r;
+    }
+    if gx < 0.0 {
+        r = std::f32::consts::PI - r;
+    }
+    if gy < 0.0 {
+        r = std::f32::consts::PI - r;
+    }
+    if r >= std::f32::consts::PI { r - std::f32::consts::PI } else { r }
+}
+
+/// The features of patch `g`: `CHANNELS` maps of `cells_w × cells_h`, channel-major, into
+/// `out`.
+pub fn features(frame: &Frame, g: &PatchGeom, s: &mut HogScratch, out: &mut Vec<f32>) {
+    let (pw, ph) = sample_grey(frame, g, s);
+    let (cw, ch) = (g.cells_w, g.cells_h);
+    let nc = cw * ch;
+    s.hist.clear();
+    s.hist.resize(nc * BINS, 0.0);
+    let grey = &s.grey;
+    let bin_scale = BINS as f32 / std::f32::consts::PI;
+    for y in 0..ph {
+        let (ym, yp) = (y.saturating_sub(1), (y + 1).min(ph - 1));
+        let row = &grey[y * pw..][..pw];
+        let (up, dn) = (&grey[ym * pw..][..pw], &grey[yp * pw..][..pw]);
+        let cy = y / CELL;
+        for x in 0..pw {
+            let gx = row[(x + 1).min(pw - 1)] - row[x.saturating_sub(1)];
+            let gy = dn[x] - up[x];
+            let m = (gx * gx + gy * gy).sqrt();
+            let t = orientation(gy, gx) * bin_scale;
+            let b0 = (t as usize).min(BINS - 1);
+            let f = t - b0 as f32;
+            let b1 = if b0 + 1 == BINS { 0 } else { b0 + 1 };
+            let h = &mut s.hist[(cy * cw + x / CELL) * BINS..][..BINS];
+            h[b0] += m * (1.0 - f);
+            h[b1] += m * f;
+        }
+    }
+    s.energy.clear();
+    s.energy
+        .extend(s.hist.chunks_exact(BINS).map(|h| h.iter().map(|v| v * v).sum::<f32>()));
+    out.clear();
+    out.resize(CHANNELS * nc, 0.0);
+    for cy in 0..ch {
+        for cx in 0..cw {
+            let mut e = 0.0;
+            for yy in cy.saturating_sub(1)..(cy + 2).min(ch) {
+                for xx in cx.saturating_sub(1)..(cx + 2).min(cw) {
+                    e += s.energy[yy * cw + xx];
+                }
+            }
+            let inv = 1.0 / (e / 9.0 + 1e-4).sqrt();
+            let c = cy * cw + cx;
+            for b in 0..BINS {
+                out[b * nc + c] = (s.hist[c * BINS + b] * inv).min(0.4);
+            }
+            let mut mean = 0.0;
+            for yy in 0..CELL {
+                let r = &grey[(cy * CELL + yy) * pw + cx * CELL..][..CELL];
+                mean += r.iter().sum::<f32>();
+            }
+            out[BINS * nc + c] = mean / (CELL * CELL) as f32 - 0.5;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn orientation_is_close_to_atan2_folded() {
+        for k in 0..720 {
+            let a = k as f32 * std::f32::consts::PI / 360.0;
+            let (gx, gy) = (a.cos() * 3.0, a.sin() * 3.0);
+            let want = gy.atan2(gx).rem_euclid(std::f32::consts::PI);
+            let got = orientation(gy, gx);
+            let d = (got - want).abs();
+            let d = d.min(std::f32::consts::PI - d);
+            assert!(d < 0.01, "angle {a}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn a_vertical_edge_fills_the_horizontal_gradient_bin() {
+        // left half black, right half white: gradients along x, orientation 0
+        let (w, h) = (32u32, 32u32);
+        let mut rgb = vec![0u8; (w * h * 3) as usize];
+        for y in 0..h {
+            for x in w / 2..w {
+                let i = ((y * w + x) * 3) as usize;
+                rgb[i..i + 3].fill(255);
+            }
+        }
+        let f = Frame::from_rgb(w, h, rgb).unwrap();
+        let g = PatchGeom { cx: 16.0, cy: 16.0, src_w: 32.0, src_h: 32.0, cells_w: 8, cells_h: 8 };
+        let mut s = HogScratch::default();
+        let mut out = Vec::new();
+        features(&f, &g, &mut s, &mut out);
+        let nc = 64;
+        // the cells on the edge (columns 3 and 4) have all their energy in bin 0
+        let c = 4 * 8 + 4;
+        assert!(out[c] > 0.1, "bin 0 {}", out[c]);
+        for b in 1..BINS - 1 {
+            assert!(out[b * nc + c] < 1e-3, "bin {b}: {}", out[b * nc + c]);
+        }
+        // grey channel: dark on the left, bright on the right
+        assert!(out[BINS * nc + 4 * 8] < -0.4 && out[BINS * nc + 4 * 8 + 7] > 0.4);
+    }
+}
