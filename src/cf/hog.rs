@@ -41,52 +41,65 @@ fn grey_at(rgb: &[u8], i: usize) -> f32 {
     (0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32) * (1.0 / 255.0)
 }
 
-/// The grey patch of `g` (bilinear; where one output pixel spans more than two source
-/// pixels, the mean of a 3 × 3 spread of bilinear taps over its footprint, against
-/// aliasing) into `out`, row-major.
+/// The grey patch of `g` into the scratch, row-major: bilinear where an output pixel spans
+/// at most 1.5 source pixels; beyond, the mean of `t × t` nearest source pixels spread over
+/// its footprint (`t` up to 3), against aliasing at a cost that does not grow with the
+/// frame's resolution.
 pub fn sample_grey(frame: &Frame, g: &PatchGeom, s: &mut HogScratch) -> (usize, usize) {
     let (ow, oh) = (g.cells_w * CELL, g.cells_h * CELL);
     let (fw, fh) = (frame.width as usize, frame.height as usize);
     let (sx, sy) = (g.src_w / ow as f32, g.src_h / oh as f32);
     let (x0, y0) = (g.cx - 0.5 * g.src_w, g.cy - 0.5 * g.src_h);
-    let taps = |scale: f32| if scale > 2.0 { 3usize } else { 1 };
-    let (tx, ty) = (taps(sx), taps(sy));
-    let tap_off = |k: usize, t: usize, scale: f32| {
-        if t == 1 {
-            0.0
-        } else {
-            (k as f32 - 1.0) * scale / 3.0
+    s.grey.clear();
+    s.grey.resize(ow * oh, 0.0);
+    let rgb = &frame.rgb;
+    if sx <= 1.5 && sy <= 1.5 {
+        let lerp_index = |v: f32, n: usize| {
+            let v = v.clamp(0.0, (n - 1) as f32);
+            let i = (v.floor() as usize).min(n.saturating_sub(2));
+            (i, (i + 1).min(n - 1), v - i as f32)
+        };
+        s.xs.clear();
+        for i in 0..ow {
+            s.xs.push(lerp_index(x0 + (i as f32 + 0.5) * sx - 0.5, fw));
         }
+        for j in 0..oh {
+            let (r0, r1, fy) = lerp_index(y0 + (j as f32 + 0.5) * sy - 0.5, fh);
+            let (a, b) = (&rgb[r0 * fw * 3..][..fw * 3], &rgb[r1 * fw * 3..][..fw * 3]);
+            let out = &mut s.grey[j * ow..][..ow];
+            for (o, &(c0, c1, fx)) in out.iter_mut().zip(&s.xs) {
+                let top = grey_at(a, c0) * (1.0 - fx) + grey_at(a, c1) * fx;
+                let bot = grey_at(b, c0) * (1.0 - fx) + grey_at(b, c1) * fx;
+                *o = top * (1.0 - fy) + bot * fy;
+            }
+        }
+        return (ow, oh);
+    }
+    let taps = |scale: f32| (scale.ceil() as usize).clamp(1, 3);
+    let (tx, ty) = (taps(sx), taps(sy));
+    // the source pixel of tap k of output pixel i: spread evenly over its footprint
+    let at = |i: usize, k: usize, t: usize, o: f32, scale: f32, n: usize| {
+        let v = o + (i as f32 + (k as f32 + 0.5) / t as f32) * scale;
+        (v.floor().max(0.0) as usize).min(n - 1)
     };
-    let lerp_index = |v: f32, n: usize| {
-        let v = v.clamp(0.0, (n - 1) as f32);
-        let i = (v.floor() as usize).min(n.saturating_sub(2));
-        let f = v - i as f32;
-        (i, (i + 1).min(n - 1), f)
-    };
-    // per output column and tap: the two source columns and the weight
     s.xs.clear();
     for i in 0..ow {
         for k in 0..tx {
-            let x = x0 + (i as f32 + 0.5) * sx - 0.5 + tap_off(k, tx, sx);
-            s.xs.push(lerp_index(x, fw));
+            s.xs.push((at(i, k, tx, x0, sx, fw), 0, 0.0));
         }
     }
-    s.grey.clear();
-    s.grey.resize(ow * oh, 0.0);
     let norm = 1.0 / (tx * ty) as f32;
     for j in 0..oh {
         let out = &mut s.grey[j * ow..][..ow];
         for k in 0..ty {
-            let y = y0 + (j as f32 + 0.5) * sy - 0.5 + tap_off(k, ty, sy);
-            let (r0, r1, fy) = lerp_index(y, fh);
-            let (a, b) = (&frame.rgb[r0 * fw * 3..][..fw * 3], &frame.rgb[r1 * fw * 3..][..fw * 3]);
-            for (i, o) in out.iter_mut().enumerate() {
-                for &(c0, c1, fx) in &s.xs[i * tx..][..tx] {
-                    let top = grey_at(a, c0) * (1.0 - fx) + grey_at(a, c1) * fx;
-                    let bot = grey_at(b, c0) * (1.0 - fx) + grey_at(b, c1) * fx;
-                    *o += (top * (1.0 - fy) + bot * fy) * norm;
+            let r = at(j, k, ty, y0, sy, fh);
+            let row = &rgb[r * fw * 3..][..fw * 3];
+            for (o, taps) in out.iter_mut().zip(s.xs.chunks_exact(tx)) {
+                let mut v = 0.0;
+                for &(c, _, _) in taps {
+                    v += grey_at(row, c);
                 }
+                *o += v * norm;
             }
         }
     }

@@ -59,7 +59,7 @@ impl Default for CfConfig {
             sigma: 1.0 / 16.0,
             merge: 0.3,
             scale_steps: 15,
-            scale_step: 1.025,
+            scale_step: 1.04,
             scale_learning_rate: 0.025,
             scale_cells: 32.0,
             update_ratio: 0.5,
@@ -88,6 +88,8 @@ struct Peak {
     cx: f32,
     cy: f32,
     score: f32,
+    /// The offset from the window's centre, in cells.
+    cells: (f32, f32),
 }
 
 impl Appearance {
@@ -174,7 +176,12 @@ impl Appearance {
         let oy = parabola_offset(at(bx, (by + ch - 1) % ch), best, at(bx, (by + 1) % ch));
         let sx = if bx <= cw / 2 { bx as f32 } else { bx as f32 - cw as f32 } + ox;
         let sy = if by <= ch / 2 { by as f32 } else { by as f32 - ch as f32 } + oy;
-        Peak { cx: cx + sx * px, cy: cy + sy * py, score: best }
+        Peak {
+            cx: cx + sx * px,
+            cy: cy + sy * py,
+            score: best,
+            cells: (sx, sy),
+        }
     }
 }
 
@@ -194,12 +201,15 @@ impl Tracker {
         };
         let lost = self.lost_frames > 0;
         let mut best = app.peak(frame, pred.cx(), pred.cy(), &colour);
+        // the filter's spectrum is that of the window `best` came from
+        let mut observed = true;
         if lost || self.jumped {
             let other = app.peak(frame, llnf_box.cx(), llnf_box.cy(), &colour);
             if other.score > best.score {
                 best = other;
             } else {
                 self.jumped = false;
+                observed = false;
             }
         }
         let level = if app.level > 0.0 { app.level } else { best.score };
@@ -211,21 +221,34 @@ impl Tracker {
         let found = best.score > 0.0 && best.score >= ratio * level;
         let (cx, cy) = (best.cx.clamp(0.0, self.width as f32), best.cy.clamp(0.0, self.height as f32));
         if found {
-            // the extent: the scale filter at the new centre
-            if app.scale.n > 1 {
-                app.scale.observe(frame, cx, cy, w, h);
-                let d = app.scale.detect().clamp(-1.0, 1.0);
-                let f = app.factor * app.cfg.scale_step.powf(d);
-                let lim = (self.width.min(self.height) as f32 / app.base.0.min(app.base.1)).max(1.0);
-                app.factor = f.clamp(0.2, lim);
-            }
-            if best.score >= app.cfg.update_ratio * level {
-                app.learn(frame, cx, cy);
+            let learn = best.score >= app.cfg.update_ratio * level;
+            if learn {
+                // the window just seen, with the target at the peak's offset (a shifted
+                // label: the filter is shift-equivariant, so no second extraction)
+                if !observed {
+                    let g = app.geom(pred.cx(), pred.cy());
+                    app.trans.observe(frame, &g);
+                }
+                app.trans
+                    .train(app.cfg.learning_rate, best.cells.0, best.cells.1);
                 app.level = if app.level > 0.0 {
                     app.level + app.cfg.level_rate * (best.score - app.level)
                 } else {
                     best.score
                 };
+            }
+            // the extent: the scale filter at the new centre
+            if app.scale.n > 1 {
+                app.scale.observe(frame, cx, cy, w, h);
+                let d = app.scale.detect();
+                if learn {
+                    // the pyramid just seen, with the target `d` steps from its centre
+                    app.scale.train(app.cfg.scale_learning_rate, d);
+                }
+                let f = app.factor * app.cfg.scale_step.powf(d);
+                let lim = (self.width.min(self.height) as f32 / app.base.0.min(app.base.1))
+                    .max(1.0);
+                app.factor = f.clamp(0.2, lim);
             }
         }
         let (nw, nh) = app.size();
