@@ -52,12 +52,12 @@ impl Default for CfConfig {
     fn default() -> Self {
         CfConfig {
             enabled: true,
-            padding: 1.5,
+            padding: 1.0,
             cells: 24.0,
             lambda: 1e-3,
             learning_rate: 0.015,
             sigma: 1.0 / 16.0,
-            merge: 0.3,
+            merge: 0.15,
             scale_steps: 15,
             scale_step: 1.04,
             scale_learning_rate: 0.025,
@@ -203,7 +203,13 @@ impl Tracker {
         let mut best = app.peak(frame, pred.cx(), pred.cy(), &colour);
         // the filter's spectrum is that of the window `best` came from
         let mut observed = true;
-        if lost || self.jumped {
+        // the LLNF's best box is a second window's centre when the track is lost, after a
+        // re-check, or when it lies away from the first window's middle (fast motion the
+        // window cannot reach; the LLNF's region is wider)
+        let g = app.geom(pred.cx(), pred.cy());
+        let far = (llnf_box.cx() - pred.cx()).abs() > 0.25 * g.src_w
+            || (llnf_box.cy() - pred.cy()).abs() > 0.25 * g.src_h;
+        if lost || self.jumped || far {
             let other = app.peak(frame, llnf_box.cx(), llnf_box.cy(), &colour);
             if other.score > best.score {
                 best = other;
