@@ -52,7 +52,12 @@ impl Fft2 {
 
     /// The real part of the inverse transform of one spectrum (`[x][y]`, overwritten) into
     /// `out` (`[y][x]`), scaled by `1 / (w h)`.
-    pub fn inverse_real(&mut self, spec: &mut [Complex32], tmp: &mut Vec<Complex32>, out: &mut Vec<f32>) {
+    pub fn inverse_real(
+        &mut self,
+        spec: &mut [Complex32],
+        tmp: &mut Vec<Complex32>,
+        out: &mut Vec<f32>,
+    ) {
         let (w, h) = (self.w, self.h);
         self.col_i.process_with_scratch(spec, &mut self.scratch);
         tmp.resize(w * h, Complex32::ZERO);

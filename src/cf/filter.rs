@@ -24,7 +24,11 @@ fn hann(n: usize) -> Vec<f32> {
 /// Signed circular offset of index `i` in `0..n`.
 #[inline]
 fn signed(i: usize, n: usize) -> f32 {
-    if i <= n / 2 { i as f32 } else { i as f32 - n as f32 }
+    if i <= n / 2 {
+        i as f32
+    } else {
+        i as f32 - n as f32
+    }
 }
 
 /// The vertex of the parabola through `(−1, a)`, `(0, b)`, `(1, c)`, within ±½.
@@ -107,11 +111,11 @@ impl Translation {
         hog::features(frame, g, &mut self.scratch, &mut self.feats);
         let nc = self.cells_w * self.cells_h;
         self.buf.clear();
-        self.buf.extend(
-            self.feats
-                .chunks_exact(nc)
-                .flat_map(|m| m.iter().zip(&self.window).map(|(&v, &w)| Complex32::new(v * w, 0.0))),
-        );
+        self.buf.extend(self.feats.chunks_exact(nc).flat_map(|m| {
+            m.iter()
+                .zip(&self.window)
+                .map(|(&v, &w)| Complex32::new(v * w, 0.0))
+        }));
         self.fft.forward(&mut self.buf, &mut self.spec);
     }
 
@@ -200,8 +204,11 @@ impl ScaleFilter {
                 Complex32::new((-d * d / (2.0 * sigma * sigma)).exp(), 0.0)
             })
             .collect();
-        let mut scratch_fft =
-            vec![Complex32::ZERO; fwd.get_inplace_scratch_len().max(inv.get_inplace_scratch_len())];
+        let mut scratch_fft = vec![
+            Complex32::ZERO;
+            fwd.get_inplace_scratch_len()
+                .max(inv.get_inplace_scratch_len())
+        ];
         fwd.process_with_scratch(&mut label, &mut scratch_fft);
         ScaleFilter {
             n,
@@ -267,7 +274,11 @@ impl ScaleFilter {
             })
             .collect();
         let mut e = vec![0.0f32; n];
-        for (row, nrow) in self.sample.chunks_exact(n).zip(self.num.chunks_exact_mut(n)) {
+        for (row, nrow) in self
+            .sample
+            .chunks_exact(n)
+            .zip(self.num.chunks_exact_mut(n))
+        {
             for k in 0..n {
                 e[k] += row[k].norm_sqr();
                 nrow[k] = nrow[k] * (1.0 - lr) + gc[k] * row[k] * lr;
@@ -334,7 +345,14 @@ mod tests {
     fn the_translation_filter_finds_a_shifted_target() {
         let (cw, chh) = (24, 24);
         let mut t = Translation::new(cw, chh, 1.5, 1e-3);
-        let g = |cx, cy| PatchGeom { cx, cy, src_w: 96.0, src_h: 96.0, cells_w: cw, cells_h: chh };
+        let g = |cx, cy| PatchGeom {
+            cx,
+            cy,
+            src_w: 96.0,
+            src_h: 96.0,
+            cells_w: cw,
+            cells_h: chh,
+        };
         t.observe(&scene(80.0, 60.0, 16.0), &g(80.0, 60.0));
         t.train(1.0, 0.0, 0.0);
         // the target moved by (+8, −4) pixels = (+2, −1) cells

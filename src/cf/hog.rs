@@ -124,7 +124,11 @@ fn orientation(gy: f32, gx: f32) -> f32 {
     if gy < 0.0 {
         r = std::f32::consts::PI - r;
     }
-    if r >= std::f32::consts::PI { r - std::f32::consts::PI } else { r }
+    if r >= std::f32::consts::PI {
+        r - std::f32::consts::PI
+    } else {
+        r
+    }
 }
 
 /// The features of patch `g`: `CHANNELS` maps of `cells_w × cells_h`, channel-major, into
@@ -156,8 +160,11 @@ pub fn features(frame: &Frame, g: &PatchGeom, s: &mut HogScratch, out: &mut Vec<
         }
     }
     s.energy.clear();
-    s.energy
-        .extend(s.hist.chunks_exact(BINS).map(|h| h.iter().map(|v| v * v).sum::<f32>()));
+    s.energy.extend(
+        s.hist
+            .chunks_exact(BINS)
+            .map(|h| h.iter().map(|v| v * v).sum::<f32>()),
+    );
     out.clear();
     out.resize(CHANNELS * nc, 0.0);
     for cy in 0..ch {
@@ -212,7 +219,14 @@ mod tests {
             }
         }
         let f = Frame::from_rgb(w, h, rgb).unwrap();
-        let g = PatchGeom { cx: 16.0, cy: 16.0, src_w: 32.0, src_h: 32.0, cells_w: 8, cells_h: 8 };
+        let g = PatchGeom {
+            cx: 16.0,
+            cy: 16.0,
+            src_w: 32.0,
+            src_h: 32.0,
+            cells_w: 8,
+            cells_h: 8,
+        };
         let mut s = HogScratch::default();
         let mut out = Vec::new();
         features(&f, &g, &mut s, &mut out);

@@ -441,7 +441,8 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
                         seq_json.push(json!({
                             "name": name, "variant": var.name, "seed": data[*d].0, "frames": res.tracks.len(),
                             "mean_iou": s.mean_iou, "auc": s.auc, "precision_20px": s.precision_20px,
-                            "failures": s.failures, "bobot": s.bobot, "tracker_fps": res.tracker_fps(),
+                            "failures": s.failures, "bobot": s.bobot, "lost_recall": s.lost_recall,
+                            "false_lost": s.false_lost, "tracker_fps": res.tracker_fps(),
                             "e2e_fps": res.e2e_fps(), "init_ms": res.init_ms,
                         }));
                     }
@@ -456,14 +457,16 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             let hi = ious.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
             let ms = mean_scores(&scs);
             println!(
-                "  {:<20} {:>6.1} [{:>5.1}-{:>5.1}]  AUC {:.3}  P@20 {:.3}  fails {:>4}",
+                "  {:<20} {:>6.1} [{:>5.1}-{:>5.1}]  AUC {:.3}  P@20 {:.3}  fails {:>4}  lost-recall {}  false-lost {}",
                 name,
                 100.0 * m,
                 100.0 * lo,
                 100.0 * hi,
                 ms.auc,
                 ms.precision_20px,
-                ms.failures
+                ms.failures,
+                fmt_share(ms.lost_recall),
+                fmt_share(ms.false_lost)
             );
         }
         let m = mean_scores(&all);
@@ -487,6 +490,7 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
         );
         variant_json.push(json!({"variant": var.name, "mean": {
             "mean_iou": m.mean_iou, "auc": m.auc, "precision_20px": m.precision_20px, "failures": m.failures,
+            "lost_recall": m.lost_recall, "false_lost": m.false_lost,
             "bobot": m.bobot, "tracker_fps": mfps, "seed_min_mean_iou": lo, "seed_max_mean_iou": hi}}));
     }
     if let Some(dir) = &a.report {
@@ -562,4 +566,9 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
         eprintln!("llnf-track: error: {e}");
     }
     Ok(if errors.is_empty() { 0 } else { 1 })
+}
+
+/// A share as `0.123`, or `-` where it is undefined.
+pub(crate) fn fmt_share(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{v:.3}"))
 }

@@ -373,5 +373,7 @@ fn mean_scores(v: &[Scores]) -> Scores {
         failures: v.iter().map(|s| s.failures).sum(),
         bobot: v.iter().map(|s| s.bobot).sum::<f64>() / n,
         visible: v.iter().map(|s| s.visible).sum(),
+        lost_recall: llnf_track::eval::metrics::mean_defined(v.iter().map(|s| s.lost_recall)),
+        false_lost: llnf_track::eval::metrics::mean_defined(v.iter().map(|s| s.false_lost)),
     }
 }

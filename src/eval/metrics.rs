@@ -8,6 +8,9 @@
 //! - BoBoT overlap: as mean overlap, but a frame where exactly one of the two boxes is empty
 //!   (target absent but reported, or present but not reported) scores 0 and counts, and a
 //!   frame where both are empty scores 1.
+//! - failure detection: `lost_recall`, the share of the visible frames with IoU = 0 that
+//!   are reported not found, and `false_lost`, the share of the visible frames with
+//!   IoU ≥ 0.5 that are (none where a sequence has no such frames).
 
 use crate::geometry::BBox;
 use serde::Serialize;
@@ -21,6 +24,21 @@ pub struct Scores {
     pub failures: usize,
     pub bobot: f64,
     pub visible: usize,
+    /// Of the visible frames with IoU 0, the share reported not found.
+    pub lost_recall: Option<f64>,
+    /// Of the visible frames with IoU ≥ 0.5, the share reported not found.
+    pub false_lost: Option<f64>,
+}
+
+/// `num / den`, none for an empty denominator.
+fn share(num: usize, den: usize) -> Option<f64> {
+    (den > 0).then(|| num as f64 / den as f64)
+}
+
+/// The mean of the defined values, none if none is.
+pub fn mean_defined(v: impl Iterator<Item = Option<f64>>) -> Option<f64> {
+    let d: Vec<f64> = v.flatten().collect();
+    (!d.is_empty()).then(|| d.iter().sum::<f64>() / d.len() as f64)
 }
 
 /// The 21 OTB success thresholds.
@@ -36,12 +54,22 @@ pub fn score(gt: &[Option<BBox>], pred: &[Option<BBox>], pred_box_when_lost: &[B
     let mut prec = 0usize;
     let mut bobot = 0.0;
     let mut bobot_n = 0usize;
+    // (IoU 0, of them not found), (IoU ≥ 0.5, of them not found)
+    let (mut zero, mut zero_lost, mut good, mut good_lost) = (0usize, 0usize, 0usize, 0usize);
     for i in 0..n {
         let shown = pred_box_when_lost[i];
         match gt[i] {
             Some(g) => {
                 let iou = g.iou(&shown) as f64;
                 ious.push(iou);
+                let lost = pred[i].is_none() as usize;
+                if iou == 0.0 {
+                    zero += 1;
+                    zero_lost += lost;
+                } else if iou >= 0.5 {
+                    good += 1;
+                    good_lost += lost;
+                }
                 if g.center_distance(&shown) <= 20.0 {
                     prec += 1;
                 }
@@ -77,6 +105,8 @@ pub fn score(gt: &[Option<BBox>], pred: &[Option<BBox>], pred_box_when_lost: &[B
         failures: ious.iter().filter(|&&x| x == 0.0).count(),
         bobot: bobot / bobot_n as f64,
         visible: v,
+        lost_recall: share(zero_lost, zero),
+        false_lost: share(good_lost, good),
     }
 }
 
@@ -101,6 +131,16 @@ mod tests {
         assert_eq!(s.precision_20px, 0.5);
         // BoBoT: 0 + 1 + 0 (reported while absent) over 3
         assert!((s.bobot - 1.0 / 3.0).abs() < 1e-12);
+        // the failed frame was reported found, the good one too
+        assert_eq!((s.lost_recall, s.false_lost), (Some(0.0), Some(0.0)));
+        // the failed frame reported lost (its held box still far), a good one lost too
+        let s = score(&gt, &[None, None, None], &[far, a, a]);
+        assert_eq!((s.lost_recall, s.false_lost), (Some(1.0), Some(1.0)));
+        let s = score(&gt, &[None, Some(a), None], &[far, a, a]);
+        assert_eq!((s.lost_recall, s.false_lost), (Some(1.0), Some(0.0)));
+        // no failed frame: the recall is undefined
+        let s = score(&gt, &[Some(a), Some(a), None], &[a, a, a]);
+        assert_eq!(s.lost_recall, None);
     }
 
     /// A known curve: IoUs 0.5 on all frames → success 1 for t < 0.5 (t = 0..0.45: 10

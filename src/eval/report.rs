@@ -164,30 +164,36 @@ pub fn write_report(dir: &Path, runs: &[ReportRun]) -> Result<()> {
     let _ = writeln!(md, "# llnf-track evaluation report\n");
     let _ = writeln!(
         md,
-        "Mean IoU and BoBoT overlap in %, success AUC over 21 IoU thresholds (OTB), precision at 20 px, failures = visible frames with IoU 0. Several seeds: mean over seeds.\n"
+        "Mean IoU and BoBoT overlap in %, success AUC over 21 IoU thresholds (OTB), precision at 20 px, failures = visible frames with IoU 0; lost recall = share of those reported not found, false lost = share of the frames with IoU ≥ 0.5 reported not found (trackers without a found flag never report one). Several seeds: mean over seeds.\n"
     );
     let _ = writeln!(
         md,
-        "## Overall\n\n| tracker | mean IoU | BoBoT overlap | AUC | P@20 | failures | runs |\n|---|---|---|---|---|---|---|"
+        "## Overall\n\n| tracker | mean IoU | BoBoT overlap | AUC | P@20 | failures | lost recall | false lost | runs |\n|---|---|---|---|---|---|---|---|---|"
     );
     for t in &trackers {
         let rs: Vec<&ReportRun> = runs.iter().filter(|r| &r.tracker == t).collect();
         let f = |g: fn(&Scores) -> f64| mean(&rs.iter().map(|r| g(&r.scores)).collect::<Vec<_>>());
         let _ = writeln!(
             md,
-            "| {t} | {:.1} | {:.1} | {:.3} | {:.3} | {} | {} |",
+            "| {t} | {:.1} | {:.1} | {:.3} | {:.3} | {} | {} | {} | {} |",
             100.0 * f(|s| s.mean_iou),
             100.0 * f(|s| s.bobot),
             f(|s| s.auc),
             f(|s| s.precision_20px),
             rs.iter().map(|r| r.scores.failures).sum::<usize>(),
+            share(crate::eval::metrics::mean_defined(
+                rs.iter().map(|r| r.scores.lost_recall)
+            )),
+            share(crate::eval::metrics::mean_defined(
+                rs.iter().map(|r| r.scores.false_lost)
+            )),
             rs.len()
         );
     }
     for (name, v) in PAPER_TABLE1 {
         let _ = writeln!(
             md,
-            "| *{name}, BoBoT (paper's Table 1)* | | {v:.2} | | | | |"
+            "| *{name}, BoBoT (paper's Table 1)* | | {v:.2} | | | | | | |"
         );
     }
     let _ = writeln!(
@@ -372,4 +378,9 @@ mod tests {
         }
         assert_eq!(group_by_tracker(&runs).len(), 2);
     }
+}
+
+/// A share as `0.123`, or `–` where it is undefined.
+fn share(v: Option<f64>) -> String {
+    v.map_or_else(|| "–".into(), |v| format!("{v:.3}"))
 }

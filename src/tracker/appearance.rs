@@ -158,11 +158,23 @@ impl Appearance {
         self.fused.resize(cw * ch, 0.0);
         let (mut best, mut bi) = (f32::NEG_INFINITY, 0usize);
         for j in 0..ch {
-            let dy = if j <= ch / 2 { j as f32 } else { j as f32 - ch as f32 };
+            let dy = if j <= ch / 2 {
+                j as f32
+            } else {
+                j as f32 - ch as f32
+            };
             for i in 0..cw {
-                let dx = if i <= cw / 2 { i as f32 } else { i as f32 - cw as f32 };
+                let dx = if i <= cw / 2 {
+                    i as f32
+                } else {
+                    i as f32 - cw as f32
+                };
                 let k = j * cw + i;
-                let c = if merge > 0.0 { colour(cx + dx * px, cy + dy * py) } else { 0.0 };
+                let c = if merge > 0.0 {
+                    colour(cx + dx * px, cy + dy * py)
+                } else {
+                    0.0
+                };
                 let f = (1.0 - merge) * r[k] + merge * c;
                 self.fused[k] = f;
                 if f > best {
@@ -174,8 +186,16 @@ impl Appearance {
         let at = |i: usize, j: usize| self.fused[j * cw + i];
         let ox = parabola_offset(at((bx + cw - 1) % cw, by), best, at((bx + 1) % cw, by));
         let oy = parabola_offset(at(bx, (by + ch - 1) % ch), best, at(bx, (by + 1) % ch));
-        let sx = if bx <= cw / 2 { bx as f32 } else { bx as f32 - cw as f32 } + ox;
-        let sy = if by <= ch / 2 { by as f32 } else { by as f32 - ch as f32 } + oy;
+        let sx = if bx <= cw / 2 {
+            bx as f32
+        } else {
+            bx as f32 - cw as f32
+        } + ox;
+        let sy = if by <= ch / 2 {
+            by as f32
+        } else {
+            by as f32 - ch as f32
+        } + oy;
         Peak {
             cx: cx + sx * px,
             cy: cy + sy * py,
@@ -188,7 +208,12 @@ impl Appearance {
 impl Tracker {
     /// The fused estimate: (box, confidence, found), given the predicted box and the LLNF
     /// search's own best box (the grid's integral is built).
-    pub(super) fn estimate_fused(&mut self, frame: &Frame, pred: &BBox, llnf_box: &BBox) -> (BBox, f32, bool) {
+    pub(super) fn estimate_fused(
+        &mut self,
+        frame: &Frame,
+        pred: &BBox,
+        llnf_box: &BBox,
+    ) -> (BBox, f32, bool) {
         let Some(mut app) = self.appearance.take() else {
             return (*pred, 0.0, false);
         };
@@ -218,14 +243,21 @@ impl Tracker {
                 observed = false;
             }
         }
-        let level = if app.level > 0.0 { app.level } else { best.score };
+        let level = if app.level > 0.0 {
+            app.level
+        } else {
+            best.score
+        };
         let ratio = if lost {
             self.cfg.reacquire_ratio.max(self.cfg.lost_ratio)
         } else {
             self.cfg.lost_ratio
         };
         let found = best.score > 0.0 && best.score >= ratio * level;
-        let (cx, cy) = (best.cx.clamp(0.0, self.width as f32), best.cy.clamp(0.0, self.height as f32));
+        let (cx, cy) = (
+            best.cx.clamp(0.0, self.width as f32),
+            best.cy.clamp(0.0, self.height as f32),
+        );
         if found {
             let learn = best.score >= app.cfg.update_ratio * level;
             if learn {
@@ -252,8 +284,8 @@ impl Tracker {
                     app.scale.train(app.cfg.scale_learning_rate, d);
                 }
                 let f = app.factor * app.cfg.scale_step.powf(d);
-                let lim = (self.width.min(self.height) as f32 / app.base.0.min(app.base.1))
-                    .max(1.0);
+                let lim =
+                    (self.width.min(self.height) as f32 / app.base.0.min(app.base.1)).max(1.0);
                 app.factor = f.clamp(0.2, lim);
             }
         }

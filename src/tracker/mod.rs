@@ -45,9 +45,9 @@ use crate::model::pso::Pso;
 use crate::model::sampling::initial_samples;
 use crate::model::{ClusterData, Clusterer, ClustererKind, assign};
 use crate::predictor::PredictorSwarm;
-use rand::{Rng as _, SeedableRng};
 use appearance::Appearance;
 pub use appearance::CfConfig;
+use rand::{Rng as _, SeedableRng};
 use search::Grid;
 
 mod appearance;
