@@ -47,36 +47,36 @@ fn assert_floor(name: &str, floor: f64) {
 
 #[test]
 fn smooth_motion() {
-    assert_floor("smooth", 87.0);
+    assert_floor("smooth", 94.0);
 }
 
 #[test]
 fn fast_motion() {
-    assert_floor("fast", 83.0);
+    assert_floor("fast", 94.0);
 }
 
 #[test]
 fn scale_change() {
-    assert_floor("scale", 80.0);
+    assert_floor("scale", 93.0);
 }
 
 #[test]
 fn similar_coloured_distractor() {
-    assert_floor("distractor", 85.0);
+    assert_floor("distractor", 94.0);
 }
 
 /// The light dims to 55 % and warms (an affine change per channel): the colour
-/// correction keeps the features on the first frame's model (without it: 28 %).
+/// correction keeps the features on the first frame's model (without it: 28 % before the correlation filter).
 #[test]
 fn illumination_change() {
-    assert_floor("illumination", 86.0);
+    assert_floor("illumination", 93.0);
 }
 
 /// The camera pans: the scene's colour statistics move, which the colour correction's
 /// dead band must not take for a change of light.
 #[test]
 fn camera_pan() {
-    assert_floor("pan", 79.0);
+    assert_floor("pan", 94.0);
 }
 
 /// Full occlusion: the target is reported lost while hidden and found again afterwards.
@@ -102,12 +102,14 @@ fn full_occlusion_and_reappearance() {
     );
 }
 
-const OCCLUSION_FLOOR: f64 = 72.0;
+const OCCLUSION_FLOOR: f64 = 82.0;
 
 /// After the occlusion of synthetic seed 3 the tracker takes a background look-alike
 /// (a weak box) and, without the re-check, stays on it while the target walks away
 /// (measured 40.3 %); the whole-frame re-check on probation finds the target again
-/// (measured 70.2 %).
+/// (measured 70.2 %). This is a case of the LLNF path alone: with the correlation filter
+/// the look-alike is not taken in the first place (86 % with or without the re-check), so
+/// the test runs with the filter off.
 #[test]
 fn recheck_leaves_a_look_alike_after_occlusion() {
     let s = synth::generate("occlusion", 3).unwrap();
@@ -116,10 +118,11 @@ fn recheck_leaves_a_look_alike_after_occlusion() {
         let r = track(cfg, &s.frames, init);
         100.0 * score(&s.groundtruth, &r.reported(), &r.boxes()).mean_iou
     };
-    let on = TrackerConfig {
+    let mut on = TrackerConfig {
         seed: 3,
         ..TrackerConfig::default()
     };
+    on.cf.enabled = false;
     let off = TrackerConfig {
         recheck_interval: 0,
         ..on.clone()
@@ -197,9 +200,9 @@ fn paper_preset_runs_and_scores_as_measured() {
 fn every_clusterer_tracks() {
     use llnf_track::model::ClustererKind;
     for (c, floor) in [
-        (ClustererKind::Pso, 88.0),
-        (ClustererKind::Ga, 87.0),
-        (ClustererKind::Kmeans, 87.0),
+        (ClustererKind::Pso, 93.0),
+        (ClustererKind::Ga, 93.0),
+        (ClustererKind::Kmeans, 93.0),
     ] {
         let cfg = TrackerConfig {
             clusterer: c,
@@ -276,30 +279,79 @@ fn box_partly_outside_is_clipped_and_tracked() {
     ));
 }
 
-#[test]
-fn real_sequence_crossing() {
-    let Some(dir) = common::crossing("real_sequence_crossing") else {
-        return;
-    };
+/// A real OTB sequence of `../shared/data/otb` tracked with `cfg`: (ground truth, result).
+fn real(name: &str, test: &str, cfg: &TrackerConfig) -> Option<(Vec<Option<BBox>>, RunResult)> {
+    let dir = common::otb(name, test)?;
     let seq = llnf_track::eval::formats::open_otb(&dir).unwrap();
     let frames: Vec<Frame> = seq.frames.iter().map(|p| Frame::load(p).unwrap()).collect();
-    let r = track(
-        &TrackerConfig::default(),
-        &frames,
-        seq.groundtruth[0].unwrap(),
-    );
-    let s = score(&seq.groundtruth, &r.reported(), &r.boxes());
-    eprintln!(
-        "Crossing: mean IoU {:.1} %, AUC {:.3}, P@20 {:.3}",
-        100.0 * s.mean_iou,
-        s.auc,
-        s.precision_20px
-    );
-    assert!(
-        100.0 * s.mean_iou >= CROSSING_FLOOR,
-        "Crossing mean IoU {:.1} %",
-        100.0 * s.mean_iou
-    );
+    let r = track(cfg, &frames, seq.groundtruth[0].unwrap());
+    Some((seq.groundtruth, r))
 }
 
-const CROSSING_FLOOR: f64 = 51.0;
+fn assert_real_floor(name: &str, floor: f64) {
+    let Some((gt, r)) = real(name, name, &TrackerConfig::default()) else {
+        return;
+    };
+    let s = score(&gt, &r.reported(), &r.boxes());
+    eprintln!(
+        "{name}: mean IoU {:.1} %, AUC {:.3}, P@20 {:.3}, false lost {:?}",
+        100.0 * s.mean_iou,
+        s.auc,
+        s.precision_20px,
+        s.false_lost
+    );
+    assert!(
+        100.0 * s.mean_iou >= floor,
+        "{name} mean IoU {:.1} % below the floor {floor} %",
+        100.0 * s.mean_iou
+    );
+    // found while on the target: at most 10 % of the good frames flagged lost
+    assert!(s.false_lost.unwrap() <= 0.1, "false lost {:?}", s.false_lost);
+}
+
+/// The walker shrinks with perspective and casts a shadow; cars pass in front.
+#[test]
+fn real_sequence_crossing() {
+    assert_real_floor("Crossing", 78.0);
+}
+
+/// A hand-held camera, a walker whose size shrinks, passers-by crossing in front.
+#[test]
+fn real_sequence_bobot_ped_a() {
+    assert_real_floor("BoBoT-ped-a", 91.0);
+}
+
+/// Around frame 230 of BoBoT-ped-a a passer-by in the same blue jeans crosses in front of
+/// the target. The LLNF's colours alone follow the passer-by and never return (IoU 0 from
+/// frame ~240, while still flagged found); the correlation filter, which knows where in the
+/// box each part belongs, keeps the target.
+#[test]
+fn look_alike_crossing_keeps_the_target() {
+    let after = |cfg: &TrackerConfig| {
+        let (gt, r) = real("BoBoT-ped-a", "look_alike_crossing_keeps_the_target", cfg)?;
+        let ious: Vec<f32> = (260..300)
+            .map(|i| gt[i].unwrap().iou(&r.tracks[i].bbox))
+            .collect();
+        Some(ious.iter().sum::<f32>() / ious.len() as f32)
+    };
+    let on = TrackerConfig::default();
+    let Some(with) = after(&on) else {
+        return;
+    };
+    let mut off = on.clone();
+    off.cf.enabled = false;
+    let without = after(&off).unwrap();
+    eprintln!("frames 261-300: mean IoU {with:.2} with the filter, {without:.2} without");
+    assert!(with > 0.5, "with the filter: {with:.2}");
+    assert!(without < 0.5, "without the filter {without:.2}: the case does not test it");
+}
+
+/// While the target is fully hidden the track is flagged lost, and while it is followed
+/// it is not: the found flag is useful for offline processing.
+#[test]
+fn failure_detection_on_occlusion() {
+    let (s, _) = synth_score("occlusion", &default_cfg());
+    eprintln!("occlusion: lost recall {:?}, false lost {:?}", s.lost_recall, s.false_lost);
+    assert!(s.lost_recall.unwrap() >= 0.8, "{:?}", s.lost_recall);
+    assert!(s.false_lost.unwrap() <= 0.1, "{:?}", s.false_lost);
+}

@@ -190,6 +190,9 @@ pub struct ScaleFilter {
     feats: Vec<f32>,
     resp: Vec<Complex32>,
     scratch: HogScratch,
+    /// Scratch of `train`: the shifted label's conjugate, the energy per scale.
+    gc: Vec<Complex32>,
+    energy: Vec<f32>,
     trained: bool,
 }
 
@@ -227,6 +230,8 @@ impl ScaleFilter {
             feats: Vec::new(),
             resp: Vec::new(),
             scratch: HogScratch::default(),
+            gc: Vec::new(),
+            energy: Vec::new(),
             trained: false,
         }
     }
@@ -267,25 +272,22 @@ impl ScaleFilter {
         self.num.resize(self.sample.len(), Complex32::ZERO);
         self.den.resize(n, 0.0);
         let tau = 2.0 * std::f32::consts::PI;
-        let gc: Vec<Complex32> = (0..n)
-            .map(|k| {
-                let p = -tau * signed(k, n) * shift / n as f32;
-                (self.label[k] * Complex32::new(p.cos(), p.sin())).conj()
-            })
-            .collect();
-        let mut e = vec![0.0f32; n];
-        for (row, nrow) in self
-            .sample
-            .chunks_exact(n)
-            .zip(self.num.chunks_exact_mut(n))
-        {
+        self.gc.clear();
+        self.gc.extend((0..n).map(|k| {
+            let p = -tau * signed(k, n) * shift / n as f32;
+            (self.label[k] * Complex32::new(p.cos(), p.sin())).conj()
+        }));
+        self.energy.clear();
+        self.energy.resize(n, 0.0);
+        let (gc, e) = (&self.gc, &mut self.energy);
+        for (row, nrow) in self.sample.chunks_exact(n).zip(self.num.chunks_exact_mut(n)) {
             for k in 0..n {
                 e[k] += row[k].norm_sqr();
                 nrow[k] = nrow[k] * (1.0 - lr) + gc[k] * row[k] * lr;
             }
         }
         for k in 0..n {
-            self.den[k] = self.den[k] * (1.0 - lr) + e[k] * lr;
+            self.den[k] = self.den[k] * (1.0 - lr) + self.energy[k] * lr;
         }
     }
 

@@ -23,7 +23,14 @@ pub fn gpu(test: &str) -> Option<GpuEvaluator> {
 
 /// `../shared/data/otb/Crossing`, or `None` after printing SKIP.
 pub fn crossing(test: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/otb/Crossing");
+    otb("Crossing", test)
+}
+
+/// `../shared/data/otb/<name>`, or `None` after printing SKIP.
+pub fn otb(name: &str, test: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/otb")
+        .join(name);
     if p.join("img").is_dir() {
         Some(p)
     } else if required("LLNF_REQUIRE_DATA") {
