@@ -306,7 +306,11 @@ fn assert_real_floor(name: &str, floor: f64) {
         100.0 * s.mean_iou
     );
     // found while on the target: at most 10 % of the good frames flagged lost
-    assert!(s.false_lost.unwrap() <= 0.1, "false lost {:?}", s.false_lost);
+    assert!(
+        s.false_lost.unwrap() <= 0.1,
+        "false lost {:?}",
+        s.false_lost
+    );
 }
 
 /// The walker shrinks with perspective and casts a shadow; cars pass in front.
@@ -343,7 +347,10 @@ fn look_alike_crossing_keeps_the_target() {
     let without = after(&off).unwrap();
     eprintln!("frames 261-300: mean IoU {with:.2} with the filter, {without:.2} without");
     assert!(with > 0.5, "with the filter: {with:.2}");
-    assert!(without < 0.5, "without the filter {without:.2}: the case does not test it");
+    assert!(
+        without < 0.5,
+        "without the filter {without:.2}: the case does not test it"
+    );
 }
 
 /// While the target is fully hidden the track is flagged lost, and while it is followed
@@ -351,7 +358,10 @@ fn look_alike_crossing_keeps_the_target() {
 #[test]
 fn failure_detection_on_occlusion() {
     let (s, _) = synth_score("occlusion", &default_cfg());
-    eprintln!("occlusion: lost recall {:?}, false lost {:?}", s.lost_recall, s.false_lost);
+    eprintln!(
+        "occlusion: lost recall {:?}, false lost {:?}",
+        s.lost_recall, s.false_lost
+    );
     assert!(s.lost_recall.unwrap() >= 0.8, "{:?}", s.lost_recall);
     assert!(s.false_lost.unwrap() <= 0.1, "{:?}", s.false_lost);
 }

@@ -280,7 +280,11 @@ impl ScaleFilter {
         self.energy.clear();
         self.energy.resize(n, 0.0);
         let (gc, e) = (&self.gc, &mut self.energy);
-        for (row, nrow) in self.sample.chunks_exact(n).zip(self.num.chunks_exact_mut(n)) {
+        for (row, nrow) in self
+            .sample
+            .chunks_exact(n)
+            .zip(self.num.chunks_exact_mut(n))
+        {
             for k in 0..n {
                 e[k] += row[k].norm_sqr();
                 nrow[k] = nrow[k] * (1.0 - lr) + gc[k] * row[k] * lr;

@@ -75,7 +75,7 @@ pub fn sample_grey(frame: &Frame, g: &PatchGeom, s: &mut HogScratch) -> (usize, 
         }
         return (ow, oh);
     }
-    let taps = |scale: f32| (scale.ceil() as usize).clamp(1, 3);
+    let taps = |scale: f32| (scale.round() as usize).clamp(1, 3);
     let (tx, ty) = (taps(sx), taps(sy));
     // the source pixel of tap k of output pixel i: spread evenly over its footprint
     let at = |i: usize, k: usize, t: usize, o: f32, scale: f32, n: usize| {
