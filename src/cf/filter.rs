@@ -162,7 +162,7 @@ impl Translation {
             }
         }
         for (r, &d) in self.resp.iter_mut().zip(&self.den) {
-            *r = *r / (d + self.lambda);
+            *r /= d + self.lambda;
         }
         self.fft
             .inverse_real(&mut self.resp, &mut self.tmp, &mut self.response);

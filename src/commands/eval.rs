@@ -465,8 +465,8 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
                 ms.auc,
                 ms.precision_20px,
                 ms.failures,
-                fmt_share(ms.lost_recall),
-                fmt_share(ms.false_lost)
+                llnf_track::eval::metrics::fmt_share(ms.lost_recall),
+                llnf_track::eval::metrics::fmt_share(ms.false_lost)
             );
         }
         let m = mean_scores(&all);
@@ -566,9 +566,4 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
         eprintln!("llnf-track: error: {e}");
     }
     Ok(if errors.is_empty() { 0 } else { 1 })
-}
-
-/// A share as `0.123`, or `-` where it is undefined.
-pub(crate) fn fmt_share(v: Option<f64>) -> String {
-    v.map_or_else(|| "-".into(), |v| format!("{v:.3}"))
 }

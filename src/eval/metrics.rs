@@ -35,6 +35,11 @@ fn share(num: usize, den: usize) -> Option<f64> {
     (den > 0).then(|| num as f64 / den as f64)
 }
 
+/// A share as `0.123`, or `-` where it is undefined.
+pub fn fmt_share(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{v:.3}"))
+}
+
 /// The mean of the defined values, none if none is.
 pub fn mean_defined(v: impl Iterator<Item = Option<f64>>) -> Option<f64> {
     let d: Vec<f64> = v.flatten().collect();

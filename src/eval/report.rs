@@ -4,7 +4,7 @@
 //! result folders (`--compare NAME=DIR`) appear in the same tables and plots.
 
 use crate::error::{Error, Result};
-use crate::eval::metrics::{Scores, thresholds};
+use crate::eval::metrics::{Scores, fmt_share, mean_defined, thresholds};
 use crate::geometry::BBox;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
@@ -181,12 +181,8 @@ pub fn write_report(dir: &Path, runs: &[ReportRun]) -> Result<()> {
             f(|s| s.auc),
             f(|s| s.precision_20px),
             rs.iter().map(|r| r.scores.failures).sum::<usize>(),
-            share(crate::eval::metrics::mean_defined(
-                rs.iter().map(|r| r.scores.lost_recall)
-            )),
-            share(crate::eval::metrics::mean_defined(
-                rs.iter().map(|r| r.scores.false_lost)
-            )),
+            fmt_share(mean_defined(rs.iter().map(|r| r.scores.lost_recall))),
+            fmt_share(mean_defined(rs.iter().map(|r| r.scores.false_lost))),
             rs.len()
         );
     }
@@ -378,9 +374,4 @@ mod tests {
         }
         assert_eq!(group_by_tracker(&runs).len(), 2);
     }
-}
-
-/// A share as `0.123`, or `–` where it is undefined.
-fn share(v: Option<f64>) -> String {
-    v.map_or_else(|| "–".into(), |v| format!("{v:.3}"))
 }
