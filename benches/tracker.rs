@@ -32,6 +32,41 @@ fn scaled_box(b: &BBox, sx: f32, sy: f32) -> BBox {
     BBox::new(b.x * sx, b.y * sy, b.w * sx, b.h * sy)
 }
 
+/// `update` on the real BoBoT-ped-a frames (the first 40, forth and back), the default
+/// against the LLNF path alone: the frames `scripts/peer_speed.py` times OpenCV's KCF and
+/// CSRT on. Skipped without `../shared/data`.
+fn update_real(c: &mut Criterion) {
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/otb/BoBoT-ped-a");
+    let Ok(seq) = llnf_track::eval::formats::open_otb(&dir) else {
+        eprintln!("no update_real group: {} not found", dir.display());
+        return;
+    };
+    let frames: Vec<Frame> = seq.frames[..40]
+        .iter()
+        .map(|p| Frame::load(p).unwrap())
+        .collect();
+    let init = seq.groundtruth[0].unwrap();
+    let mut g = c.benchmark_group("update_bobot");
+    let mut llnf_only = TrackerConfig::default();
+    llnf_only.cf.enabled = false;
+    for (name, cfg) in [
+        ("default", TrackerConfig::default()),
+        ("llnf_only", llnf_only),
+    ] {
+        let mut t = Tracker::new(cfg).unwrap();
+        t.init(&frames[0], init).unwrap();
+        let mut k = 0;
+        g.bench_function(name, |bch| {
+            bch.iter(|| {
+                t.update(&frames[ping_pong(k, frames.len())]).unwrap();
+                k += 1;
+            })
+        });
+    }
+    g.finish();
+}
+
 fn update_vs_resolution_and_m(c: &mut Criterion) {
     let s = synth::generate("smooth", 1).unwrap();
     let mut g = c.benchmark_group("update_resolution");
@@ -222,6 +257,6 @@ fn folder_throughput(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(10).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_secs(2));
-    targets = update_vs_resolution_and_m, initialisation, end_to_end_vs_decode, folder_throughput
+    targets = update_real, update_vs_resolution_and_m, initialisation, end_to_end_vs_decode, folder_throughput
 }
 criterion_main!(benches);
