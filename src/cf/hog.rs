@@ -33,6 +33,10 @@ pub struct HogScratch {
     xs: Vec<(usize, usize, f32)>,
     hist: Vec<f32>,
     energy: Vec<f32>,
+    /// One row's gradients: the two bins' shares and the lower bin.
+    lo: Vec<f32>,
+    hi: Vec<f32>,
+    bin: Vec<u32>,
 }
 
 #[inline(always)]
@@ -45,6 +49,7 @@ fn grey_at(rgb: &[u8], i: usize) -> f32 {
 /// at most 1.5 source pixels; beyond, the mean of `t × t` nearest source pixels spread over
 /// its footprint (`t` up to 3), against aliasing at a cost that does not grow with the
 /// frame's resolution.
+#[inline(always)]
 pub fn sample_grey(frame: &Frame, g: &PatchGeom, s: &mut HogScratch) -> (usize, usize) {
     let (ow, oh) = (g.cells_w * CELL, g.cells_h * CELL);
     let (fw, fh) = (frame.width as usize, frame.height as usize);
@@ -56,7 +61,8 @@ pub fn sample_grey(frame: &Frame, g: &PatchGeom, s: &mut HogScratch) -> (usize, 
     if sx <= 1.5 && sy <= 1.5 {
         let lerp_index = |v: f32, n: usize| {
             let v = v.clamp(0.0, (n - 1) as f32);
-            let i = (v.floor() as usize).min(n.saturating_sub(2));
+            // v ≥ 0: the cast is the floor (no libm call per pixel)
+            let i = (v as usize).min(n.saturating_sub(2));
             (i, (i + 1).min(n - 1), v - i as f32)
         };
         s.xs.clear();
@@ -80,7 +86,7 @@ pub fn sample_grey(frame: &Frame, g: &PatchGeom, s: &mut HogScratch) -> (usize, 
     // the source pixel of tap k of output pixel i: spread evenly over its footprint
     let at = |i: usize, k: usize, t: usize, o: f32, scale: f32, n: usize| {
         let v = o + (i as f32 + (k as f32 + 0.5) / t as f32) * scale;
-        (v.floor().max(0.0) as usize).min(n - 1)
+        (v.max(0.0) as usize).min(n - 1)
     };
     s.xs.clear();
     for i in 0..ow {
@@ -134,6 +140,23 @@ fn orientation(gy: f32, gx: f32) -> f32 {
 /// The features of patch `g`: `CHANNELS` maps of `cells_w × cells_h`, channel-major, into
 /// `out`.
 pub fn features(frame: &Frame, g: &PatchGeom, s: &mut HogScratch, out: &mut Vec<f32>) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::avx2() {
+        // SAFETY: the CPU has AVX2 (checked at run time)
+        return unsafe { features_avx2(frame, g, s, out) };
+    }
+    features_body(frame, g, s, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn features_avx2(frame: &Frame, g: &PatchGeom, s: &mut HogScratch, out: &mut Vec<f32>) {
+    features_body(frame, g, s, out)
+}
+
+/// [`features`]' code, compiled twice (no FMA: the same operations either way).
+#[inline(always)]
+fn features_body(frame: &Frame, g: &PatchGeom, s: &mut HogScratch, out: &mut Vec<f32>) {
     let (pw, ph) = sample_grey(frame, g, s);
     let (cw, ch) = (g.cells_w, g.cells_h);
     let nc = cw * ch;
@@ -141,22 +164,33 @@ pub fn features(frame: &Frame, g: &PatchGeom, s: &mut HogScratch, out: &mut Vec<
     s.hist.resize(nc * BINS, 0.0);
     let grey = &s.grey;
     let bin_scale = BINS as f32 / std::f32::consts::PI;
+    s.lo.resize(pw, 0.0);
+    s.hi.resize(pw, 0.0);
+    s.bin.resize(pw, 0);
     for y in 0..ph {
         let (ym, yp) = (y.saturating_sub(1), (y + 1).min(ph - 1));
         let row = &grey[y * pw..][..pw];
         let (up, dn) = (&grey[ym * pw..][..pw], &grey[yp * pw..][..pw]);
-        let cy = y / CELL;
+        // the row's gradients in a loop without stores to the histogram (it vectorises);
+        // then the scatter into the cells
+        let (lo, hi, bin) = (&mut s.lo[..pw], &mut s.hi[..pw], &mut s.bin[..pw]);
         for x in 0..pw {
             let gx = row[(x + 1).min(pw - 1)] - row[x.saturating_sub(1)];
             let gy = dn[x] - up[x];
             let m = (gx * gx + gy * gy).sqrt();
             let t = orientation(gy, gx) * bin_scale;
-            let b0 = (t as usize).min(BINS - 1);
-            let f = t - b0 as f32;
-            let b1 = if b0 + 1 == BINS { 0 } else { b0 + 1 };
-            let h = &mut s.hist[(cy * cw + x / CELL) * BINS..][..BINS];
-            h[b0] += m * (1.0 - f);
-            h[b1] += m * f;
+            let b0 = ((t as u32) as f32).min((BINS - 1) as f32);
+            let f = t - b0;
+            lo[x] = m * (1.0 - f);
+            hi[x] = m * f;
+            bin[x] = b0 as u32;
+        }
+        let cells = &mut s.hist[(y / CELL) * cw * BINS..][..cw * BINS];
+        for x in 0..pw {
+            let h = &mut cells[(x / CELL) * BINS..][..BINS];
+            let b0 = bin[x] as usize;
+            h[b0] += lo[x];
+            h[if b0 + 1 == BINS { 0 } else { b0 + 1 }] += hi[x];
         }
     }
     s.energy.clear();
