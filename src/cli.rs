@@ -29,6 +29,24 @@ pub enum Command {
     Synth(SynthArgs),
     /// Score the tracker on OTB sequences (or the built-in synthetic set), with ablations.
     Eval(EvalArgs),
+    /// List every configuration field of a preset: its `--set` name, value, range, unit,
+    /// and whether the value is the paper's, a resolution of what the paper leaves open, or
+    /// an addition.
+    Config(ConfigArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct ConfigArgs {
+    /// The preset to list.
+    #[arg(long, value_enum, default_value_t = Preset::Default)]
+    pub preset: Preset,
+    /// Overrides, as for the other commands (checked the same way).
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub set: Vec<String>,
+    /// Print JSON (`{"preset", "fields": [{"name", "stage", "value", "range", "unit",
+    /// "origin", "help"}]}`) instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Options shared by every command that runs the tracker.
@@ -46,7 +64,8 @@ pub struct TrackerArgs {
     /// Parameter set: the paper as written, or the product's tuned default.
     #[arg(long, value_enum, default_value_t = Preset::Default)]
     pub preset: Preset,
-    /// Override one numeric field of the configuration, e.g. `--set threshold=0.7` (repeatable).
+    /// Override one field of the configuration, e.g. `--set threshold=0.7` (repeatable);
+    /// `llnf-track config` lists every field with its range and unit.
     #[arg(long = "set", value_name = "FIELD=VALUE")]
     pub set: Vec<String>,
     /// Quiet: no progress, no backend notes.
@@ -203,7 +222,10 @@ impl TrackerArgs {
 pub fn apply_sets(cfg: &mut TrackerConfig, sets: &[String]) -> anyhow::Result<()> {
     for s in sets {
         let Some((k, v)) = s.split_once('=') else {
-            anyhow::bail!("--set {s:?}: expected FIELD=VALUE");
+            return Err(llnf_track::Error::Config(format!(
+                "--set {s:?}: expected FIELD=VALUE (`llnf-track config` lists the fields)"
+            ))
+            .into());
         };
         cfg.set(k.trim(), v)?;
     }

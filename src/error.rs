@@ -6,9 +6,25 @@ use std::path::PathBuf;
 /// it is a [`crate::Track`] with `found == false`.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A configuration field is out of range; the message names the field.
+    /// A configuration field is out of range; the message names the field (for the command
+    /// line, a usage error: exit code 2).
     #[error("invalid configuration: {0}")]
     Config(String),
+    /// A frame the tracker cannot take: a buffer of the wrong length, a frame of another
+    /// size than the one the tracker was initialised on, sample points outside it.
+    #[error("{0}")]
+    Input(String),
+    /// A sequence with no frames at all.
+    #[error("the sequence has no frames")]
+    EmptySequence,
+    /// The library's API used out of order (`finish` without `prepare`, a wrong number of
+    /// outputs).
+    #[error("API misuse: {0}")]
+    Api(String),
+    /// A fault of this program, not of its input (an embedded resource unreadable, an
+    /// impossible state): please report it.
+    #[error("internal error: {0}")]
+    Internal(String),
     /// The initial box cannot be tracked (zero/negative/NaN size, or wholly outside the frame).
     #[error("invalid initial box {bbox}: {reason}")]
     InitBox { bbox: String, reason: String },

@@ -16,7 +16,7 @@ impl Frame {
     /// A frame from packed RGB bytes; `rgb.len()` must be `3 · width · height`.
     pub fn from_rgb(width: u32, height: u32, rgb: Vec<u8>) -> Result<Frame> {
         if width == 0 || height == 0 || rgb.len() != 3 * width as usize * height as usize {
-            return Err(Error::Config(format!(
+            return Err(Error::Input(format!(
                 "frame buffer of {} bytes does not match {width}x{height} RGB",
                 rgb.len()
             )));

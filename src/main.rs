@@ -1,5 +1,5 @@
 //! `llnf-track`: parse, run, print the error chain, set the exit code
-//! (0 ok, 1 error, 2 usage — clap's).
+//! (0 ok, 1 error, 2 usage: clap's, and a configuration the flags made invalid).
 
 mod cli;
 mod commands;
@@ -13,7 +13,13 @@ fn main() {
         Err(e) => {
             let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
             eprintln!("llnf-track: error: {}", chain.join(": "));
-            std::process::exit(1);
+            let usage = e.chain().any(|c| {
+                matches!(
+                    c.downcast_ref::<llnf_track::Error>(),
+                    Some(llnf_track::Error::Config(_))
+                )
+            });
+            std::process::exit(if usage { 2 } else { 1 });
         }
     }
 }

@@ -12,11 +12,12 @@
 //!
 //! `P_i(t+1) = P_i(t) + δ · (|w_i − w_best| / Σ_i w_i) · (P_best − P_i(t))`, `δ ~ U(0, 1)`
 //!
-//! Eq. 11 only contracts the swarm, so no new predictor is ever explored (DESIGN.md §1b);
+//! Eq. 11 only contracts the swarm, so no new predictor is ever explored (docs/method.md §7);
 //! `mutation` (off in the paper preset) perturbs the worst predictor each frame so the swarm
 //! keeps exploring. Predictors start near constant velocity (`B1 = 2I`, `B2 = −I`, `B0 = 0`)
-//! plus seeded noise. The prediction is clamped: centre inside the frame, size change per
-//! frame within `[1/max_scale_step, max_scale_step]`.
+//! plus seeded noise. The prediction is clamped: centre inside the frame, and (a guard the
+//! paper does not have, off in its preset) size change per frame within
+//! `[1/max_scale_step, max_scale_step]`.
 
 use crate::Rng;
 use crate::geometry::BBox;
@@ -39,7 +40,8 @@ pub struct PredictorConfig {
     pub mutation: f32,
     /// Damping of the constant-velocity start: `B1 = (1+α)I`, `B2 = −αI` (1 = constant velocity).
     pub velocity_gain: f32,
-    /// Largest size change of one prediction step (factor ≥ 1).
+    /// Largest size change of one prediction step (factor ≥ 1; 0 = no clamp, eq. 10 as
+    /// written).
     pub max_scale_step: f32,
     /// While the target is not observed, the position coasts on the last velocity times
     /// this factor per frame (0 = hold the last state, 0..1).
@@ -181,9 +183,16 @@ impl PredictorSwarm {
     }
 
     fn to_box(&self, x: &State) -> BBox {
-        let s = self.cfg.max_scale_step.max(1.0);
-        let w = (x[2] / self.xt[2]).clamp(1.0 / s, s) * self.xt[2];
-        let h = (x[3] / self.xt[3]).clamp(1.0 / s, s) * self.xt[3];
+        // the size change per step within [1/s, s] (s = 0: as predicted, but positive)
+        let s = self.cfg.max_scale_step;
+        let lim = |v: f32, last: f32| {
+            if s >= 1.0 {
+                (v / last).clamp(1.0 / s, s) * last
+            } else {
+                v.max(1e-4)
+            }
+        };
+        let (w, h) = (lim(x[2], self.xt[2]), lim(x[3], self.xt[3]));
         let (cx, cy) = (x[0].clamp(0.0, 1.0), x[1].clamp(0.0, 1.0));
         let (cx, cy) = if cx.is_finite() && cy.is_finite() {
             (cx, cy)

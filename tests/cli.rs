@@ -204,8 +204,8 @@ fn annotation_and_init_box_errors() {
             "--set",
             "threshold=7",
         ]),
-        1,
-        "threshold",
+        2,
+        "--set threshold=7: must be a number in 0..=1",
     );
 }
 
@@ -611,4 +611,58 @@ fn shards_cover_the_corpus_and_merge_back() {
         1,
         "--shard",
     );
+}
+
+/// A `--set` out of range is a usage error (exit 2) naming the flag and its range, before
+/// anything is tracked; `config` lists every field of the one description with its origin.
+#[test]
+fn set_errors_are_usage_errors_and_config_lists_every_field() {
+    for (v, needle) in [
+        ("radius=-1", "--set radius=-1: must be an integer in 0..=15"),
+        (
+            "clusters=3.9",
+            "--set clusters=3.9: must be an integer in 2..=64",
+        ),
+        (
+            "refresh_share=7",
+            "--set refresh_share=7: must be a number in 0..=1",
+        ),
+        (
+            "raduis=2",
+            "--set raduis: unknown field; the fields are: seed, radius",
+        ),
+    ] {
+        assert_error(&run(&["eval", "--synth", "--set", v]), 2, needle);
+    }
+    let o = run(&["config", "--preset", "paper", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let fields = v["fields"].as_array().unwrap();
+    assert_eq!(fields.len(), llnf_track::config::fields::FIELDS.len());
+    let get = |name: &str| {
+        fields
+            .iter()
+            .find(|f| f["name"] == name)
+            .unwrap_or_else(|| panic!("{name} not listed"))
+    };
+    // the paper preset as written: the guards off, the predicted size used, the paper's N, R
+    assert_eq!(get("pso_v_max")["value"], "0");
+    assert_eq!(get("predictor_max_scale_step")["value"], "0");
+    assert_eq!(get("centroid_size_clamp")["value"], "0");
+    assert_eq!(get("predict_size")["value"], "1");
+    assert_eq!(get("cf")["value"], "0");
+    assert_eq!(
+        (
+            get("init_samples")["value"].clone(),
+            get("clusters")["value"].clone()
+        ),
+        ("5000".into(), "10".into())
+    );
+    for f in fields {
+        let o = f["origin"].as_str().unwrap();
+        assert!(
+            o == "paper" || o == "added" || o.starts_with("resolved (see docs/method.md §"),
+            "{f}"
+        );
+    }
 }

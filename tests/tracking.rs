@@ -174,7 +174,7 @@ fn colour_statistics_hint_changes_nothing() {
 }
 
 /// The paper preset, as written: it runs; the whole-frame sample share inside the box is
-/// tiny (DESIGN.md §1b), which is why it scores low.
+/// tiny (docs/method.md §7), which is why it scores low.
 #[test]
 fn paper_preset_runs_and_scores_as_measured() {
     let cfg = TrackerConfig {

@@ -47,10 +47,7 @@ pub fn run_batch<'a>(
         let started = (|| -> Result<Live<'a>> {
             let mut tracker =
                 Tracker::with_evaluator(job.cfg.clone(), Box::new(CpuEvaluator::default()))?;
-            let first = job
-                .source
-                .next_frame()
-                .ok_or_else(|| Error::Config("the sequence has no frames".into()))?;
+            let first = job.source.next_frame().ok_or(Error::EmptySequence)?;
             let f0 = first.frame?;
             let t = Instant::now();
             tracker.init(&f0, job.init)?;
@@ -161,7 +158,7 @@ pub fn run_batch<'a>(
                 l.res.wall_secs = wall;
                 Ok(l.res)
             }
-            (None, None) => Err(Error::Config(
+            (None, None) => Err(Error::Internal(
                 "internal: job neither started nor failed".into(),
             )),
         })

@@ -1,4 +1,4 @@
-//! Tracking metrics as the field uses them (DESIGN.md §3, OTB):
+//! Tracking metrics as the field uses them (OTB; the README says how they are computed):
 //!
 //! - mean overlap: mean IoU over the frames where the target is visible;
 //! - success AUC: mean over the 21 thresholds `t = 0, 0.05, …, 1` of the share of visible

@@ -1,4 +1,4 @@
-//! Evaluation: metrics (DESIGN.md §3), dataset formats, the synthetic sequence generator.
+//! Evaluation: metrics, dataset formats, the synthetic sequence generator.
 
 pub mod batch;
 pub mod formats;

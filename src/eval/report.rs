@@ -52,7 +52,7 @@ impl ReportRun {
 
 fn register_font() -> Result<()> {
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-        .map_err(|_| Error::Config("the embedded plot font is unreadable".into()))
+        .map_err(|_| Error::Internal("the embedded plot font is unreadable".into()))
 }
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {

@@ -265,9 +265,7 @@ pub fn run(
         adapter: tracker.adapter(),
         ..Default::default()
     };
-    let first = source
-        .next_frame()
-        .ok_or_else(|| Error::Config("the sequence has no frames".into()))?;
+    let first = source.next_frame().ok_or(Error::EmptySequence)?;
     res.decode_secs += first.decode_secs;
     let f0 = first.frame?;
     let t = Instant::now();

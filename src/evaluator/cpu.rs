@@ -193,7 +193,7 @@ mod tests {
             .unwrap_err();
         assert_eq!(
             e.to_string(),
-            "invalid configuration: sample point (40, 0) lies outside the 40x30 frame"
+            "sample point (40, 0) lies outside the 40x30 frame"
         );
         let mut feats = Vec::new();
         assert!(

@@ -27,7 +27,7 @@ pub fn check_points(frame: &Frame, points: &[Point]) -> Result<()> {
         .iter()
         .find(|p| p[0] >= frame.width || p[1] >= frame.height)
         .expect("one is outside");
-    Err(crate::error::Error::Config(format!(
+    Err(crate::error::Error::Input(format!(
         "sample point ({}, {}) lies outside the {}x{} frame",
         p[0], p[1], frame.width, frame.height
     )))

@@ -7,7 +7,7 @@
 //! The weights bring the terms to one order of magnitude: `w1 = 1/N`,
 //! `w2 = 1/(R(R−1)/2)`, `w3 = 1/R` by default (each a mean). Counting the separation term
 //! over non-empty clusters only (`separation_nonempty`) stops it from pushing centres into
-//! empty corners of colour space (DESIGN.md §1b).
+//! empty corners of colour space (docs/method.md §7).
 
 use crate::features::{FEAT_DIM, Feature};
 

@@ -12,7 +12,6 @@ pub mod sampling;
 use crate::Rng;
 use crate::features::Feature;
 use fitness::FitnessWeights;
-use rand::Rng as _;
 
 /// The data a clusterer works on.
 pub struct ClusterData<'a> {
@@ -56,10 +55,12 @@ impl std::fmt::Display for ClustererKind {
     }
 }
 
-/// `r` distinct random samples' features: the usual starting point of every clusterer.
+/// The features of `r` distinct random samples (drawn without replacement; all of them if
+/// there are fewer): the starting point of the evolutionary clusterers.
 pub(crate) fn random_centres(feats: &[Feature], r: usize, rng: &mut Rng) -> Vec<Feature> {
-    (0..r)
-        .map(|_| feats[rng.random_range(0..feats.len())])
+    rand::seq::index::sample(rng, feats.len(), r.min(feats.len()))
+        .into_iter()
+        .map(|i| feats[i])
         .collect()
 }
 

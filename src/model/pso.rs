@@ -28,7 +28,7 @@ pub struct Pso {
     pub c2: f32,
     /// Inertia `ω`; `None` is eq. 5 as written.
     pub inertia: Option<f32>,
-    /// Largest velocity per dimension.
+    /// Largest velocity per dimension (0 = no clamp, eq. 5 as written).
     pub v_max: f32,
 }
 
@@ -69,34 +69,56 @@ impl Clusterer for Pso {
         let mut pbest = x.clone();
         let mut pbest_f: Vec<f32> = x.iter().map(|c| fit(c, &mut s)).collect();
         let (mut g, mut g_f) = best_of(&pbest, &pbest_f);
-        let omega = self.inertia.unwrap_or(0.0);
         for _ in 0..self.iterations {
             for i in 0..n {
                 for j in 0..data.r {
                     for d in 0..FEAT_DIM {
-                        let r1: f32 = rng.random();
-                        let r2: f32 = rng.random();
-                        let vel = omega * v[i][j][d]
-                            + self.c1 * r1 * (g[j][d] - x[i][j][d])
-                            + self.c2 * r2 * (pbest[i][j][d] - x[i][j][d]);
-                        v[i][j][d] = vel.clamp(-self.v_max, self.v_max);
-                        x[i][j][d] += v[i][j][d];
+                        let (r1, r2): (f32, f32) = (rng.random(), rng.random());
+                        let (x1, v1) = step(
+                            x[i][j][d],
+                            v[i][j][d],
+                            g[j][d],
+                            pbest[i][j][d],
+                            (r1, r2),
+                            self,
+                        );
+                        (x[i][j][d], v[i][j][d]) = (x1, v1);
                     }
                 }
                 let f = fit(&x[i], &mut s);
                 if f < pbest_f[i] {
                     pbest_f[i] = f;
                     pbest[i].clone_from(&x[i]);
-                    if f < g_f {
-                        g_f = f;
-                        g.clone_from(&x[i]);
-                    }
                 }
             }
+            // the global best of this iteration, among all particles' bests (eq. 5 takes
+            // g_best per iteration: every particle of an iteration pulls towards the same one)
+            let (bi, &bf) = pbest_f
+                .iter()
+                .enumerate()
+                .min_by(|a, b| a.1.total_cmp(b.1))
+                .expect("at least one particle");
+            if bf < g_f {
+                g_f = bf;
+                g.clone_from(&pbest[bi]);
+            }
         }
-        let _ = &mut g_f;
         g
     }
+}
+
+/// One coordinate's PSO step, eq. 5 (with the optional inertia ω and velocity clamp
+/// `v_max`, both off in the paper preset): `v = ω·v + c1·r1·(g − x) + c2·r2·(p − x)`, then
+/// `x + v`. Returns the new `(x, v)`.
+pub fn step(x: f32, v: f32, g: f32, p: f32, (r1, r2): (f32, f32), pso: &Pso) -> (f32, f32) {
+    let omega = pso.inertia.unwrap_or(0.0);
+    let vel = omega * v + pso.c1 * r1 * (g - x) + pso.c2 * r2 * (p - x);
+    let vel = if pso.v_max > 0.0 {
+        vel.clamp(-pso.v_max, pso.v_max)
+    } else {
+        vel
+    };
+    (x + vel, vel)
 }
 
 fn best_of(p: &[Vec<Feature>], f: &[f32]) -> (Vec<Feature>, f32) {

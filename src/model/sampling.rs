@@ -3,7 +3,7 @@
 //! `N` random positions on the first frame, each labelled
 //! `f(x_i, y_i) = 1` if the pixel lies inside the user's box `O_0`, else `0` (eq. 4).
 //! The paper samples the whole screen ([`SamplingMode::WholeFrame`]). Only 1–4 % of such
-//! samples fall inside a typical box (DESIGN.md §1b), so the product also offers a context
+//! samples fall inside a typical box (docs/method.md §7), so the product also offers a context
 //! region around the box and a balanced draw with a fixed share inside the box.
 
 use crate::Rng;

@@ -25,12 +25,17 @@ impl Tracker {
         let (mx, my) = (sx / nf, sy / nf);
         let sdx = (sxx / nf - mx * mx).max(0.0).sqrt() as f32;
         let sdy = (syy / nf - my * my).max(0.0).sqrt() as f32;
-        let w = (12f32.sqrt() * sdx)
-            .clamp(0.5 * self.bbox.w, 2.0 * self.bbox.w)
-            .max(1.0);
-        let h = (12f32.sqrt() * sdy)
-            .clamp(0.5 * self.bbox.h, 2.0 * self.bbox.h)
-            .max(1.0);
+        // the size within 1/c..c of the last (a guard the paper does not have: c = 0 is off)
+        let c = self.cfg.centroid_size_clamp;
+        let lim = |v: f32, last: f32| {
+            if c >= 1.0 {
+                v.clamp(last / c, last * c)
+            } else {
+                v
+            }
+        };
+        let w = lim(12f32.sqrt() * sdx, self.bbox.w).max(1.0);
+        let h = lim(12f32.sqrt() * sdy, self.bbox.h).max(1.0);
         (BBox::from_center(mx as f32, my as f32, w, h), score, true)
     }
 }

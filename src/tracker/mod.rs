@@ -14,7 +14,7 @@
 //!   with `y > threshold`; the centre is their mean position and the size `√12 · std` per
 //!   axis (the width of a uniform spread), kept within ½…2× the last size. Fewer than
 //!   `min_object_samples` object points ⇒ not found. Simple, but it drifts onto
-//!   similar-coloured background and its size feeds back on itself (DESIGN.md §1b).
+//!   similar-coloured background and its size feeds back on itself (docs/method.md §7).
 //! - [`Estimator::Search`] (default): a dense grid of about `M` points over the region
 //!   (stride `s` pixels), its outputs summed in an integral image. Every grid position ×
 //!   every scale `s_k` of the last size is a candidate box `B`, scored
@@ -401,7 +401,7 @@ impl Tracker {
             return Err(Error::NotInitialised);
         };
         if frame.width != self.width || frame.height != self.height {
-            return Err(Error::Config(format!(
+            return Err(Error::Input(format!(
                 "frame is {}x{}, but the tracker was initialised on {}x{}",
                 frame.width, frame.height, self.width, self.height
             )));
@@ -416,8 +416,13 @@ impl Tracker {
             );
         }
         let predicted = swarm.predict();
-        // position from the swarm, size from the last estimate
-        let pred = BBox::from_center(predicted.cx(), predicted.cy(), self.bbox.w, self.bbox.h);
+        // position from the swarm; the size too as eq. 10 has it (paper preset), or the last
+        // estimate's (default: a velocity on the size amplifies noise)
+        let pred = if self.cfg.predict_size {
+            predicted
+        } else {
+            BBox::from_center(predicted.cx(), predicted.cy(), self.bbox.w, self.bbox.h)
+        };
         self.checking = self.weak_frames > 0
             && self.cfg.recheck_interval > 0
             && self.weak_frames % self.cfg.recheck_interval == 0
@@ -464,12 +469,10 @@ impl Tracker {
 
     fn estimate(&mut self, frame: &Frame, ys: &[f32]) -> Result<Track> {
         let Some(pred) = self.pending.take() else {
-            return Err(Error::Config(
-                "finish() without a prepare() before it".into(),
-            ));
+            return Err(Error::Api("finish() without a prepare() before it".into()));
         };
         if ys.len() != self.points.len() {
-            return Err(Error::Config(format!(
+            return Err(Error::Api(format!(
                 "finish(): {} outputs for {} points",
                 ys.len(),
                 self.points.len()

@@ -13,6 +13,9 @@ pub(super) struct Grid {
     x0: f32,
     y0: f32,
     stride: f32,
+    /// A cell's sample pixel is `⌊stride/2⌋` into it; its centre, `off = ⌊stride/2⌋ + ½`
+    /// (for an even stride half a pixel past the cell's middle): where the scores put it.
+    off: f32,
     gw: usize,
     gh: usize,
     integral: Vec<f64>,
@@ -38,6 +41,7 @@ impl Grid {
         self.gh = (((y1 - self.y0) / stride).ceil() as usize).max(1);
         points.clear();
         let half = (stride * 0.5).floor();
+        self.off = half + 0.5;
         for j in 0..self.gh {
             let y = (self.y0 + j as f32 * stride + half).min(y1 - 1.0).max(0.0) as u32;
             for i in 0..self.gw {
@@ -76,7 +80,7 @@ impl Grid {
     /// Cells whose centre lies inside `b`: `[i0, i1) × [j0, j1)`.
     fn cells(&self, b: &BBox) -> (usize, usize, usize, usize) {
         let f = |v: f32, o: f32, n: usize| {
-            (((v - o) / self.stride - 0.5).ceil().max(0.0) as usize).min(n)
+            (((v - o - self.off) / self.stride).ceil().max(0.0) as usize).min(n)
         };
         (
             f(b.x, self.x0, self.gw),
@@ -351,10 +355,10 @@ fn search_grid_body(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
                 let so = r1r[t] - r0r[t] - r1l[t] + r0l[t];
                 out[t] = contrast_of((si, bwn[t] * bh), (so, rwn[t] * rh));
             }
-            let cy = g.y0 + (j as f32 + 0.5) * stride;
+            let cy = g.y0 + j as f32 * stride + g.off;
             let dy2 = (cy - pred.cy()).powi(2);
             for (t, &c) in contrast.iter().enumerate() {
-                let cx = g.x0 + ((ilo + t) as f32 + 0.5) * stride;
+                let cx = g.x0 + (ilo + t) as f32 * stride + g.off;
                 let d2 = (cx - pred.cx()).powi(2) + dy2;
                 let score = c * scale_term - inv2s2 * d2 - scale_pen;
                 if score > best.0 {

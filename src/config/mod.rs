@@ -7,7 +7,7 @@
 //!   predicted box, the box from the centroid and spread of the object samples, and the
 //!   predictor swarm of eq. 10–11 as written.
 //! - [`Preset::Default`] is built from the same parts with the changes that measured to
-//!   pay (DESIGN.md §1b and the README's ablation): balanced context sampling, k-means,
+//!   pay (docs/method.md §7 and the README's ablation): balanced context sampling, k-means,
 //!   32 rules, Σ from the 90 % quantile, the plain hue mean, a dense LLNF map over the search
 //!   region, the box chosen by a search over positions and scales scored by inside-vs-ring
 //!   contrast, loss detection with re-detection, a whole-frame re-check while a re-acquired
@@ -26,6 +26,8 @@ use crate::model::pso::Pso;
 use crate::model::sampling::SamplingMode;
 use crate::predictor::PredictorConfig;
 use crate::tracker::CfConfig;
+
+pub mod fields;
 
 /// A named set of defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -100,6 +102,12 @@ pub struct TrackerConfig {
     /// Sample points per frame `M` (16..=1 000 000; paper: 1000). For the search estimator,
     /// the size of the dense grid.
     pub frame_samples: usize,
+    /// The search region takes the swarm's predicted size (eq. 10 as written), or the last
+    /// estimate's (a velocity on the size amplifies noise).
+    pub predict_size: bool,
+    /// Centroid estimator: the size is kept within `1/c ..= c` of the last one (0 = no clamp,
+    /// the paper; else ≥ 1).
+    pub centroid_size_clamp: f32,
     /// Search region: the predicted box scaled by this factor (≥ 1; paper: unspecified, 2).
     pub search_scale: f32,
     /// Extra margin of the search region, pixels (≥ 0), for fast motion.
@@ -194,7 +202,10 @@ impl TrackerConfig {
             sampling: SamplingMode::WholeFrame,
             clusters: 10,
             clusterer: ClustererKind::Pso,
-            pso: Pso::default(),
+            pso: Pso {
+                v_max: 0.0,
+                ..Pso::default()
+            },
             ga: Ga::default(),
             kmeans: KMeans::default(),
             fitness: FitnessWeights::default(),
@@ -207,6 +218,8 @@ impl TrackerConfig {
             search_scale: 2.0,
             search_margin: 0.0,
             lost_growth: 1.5,
+            predict_size: true,
+            centroid_size_clamp: 0.0,
             estimator: Estimator::Centroid,
             scale_steps: 1,
             scale_min: 1.0,
@@ -223,7 +236,10 @@ impl TrackerConfig {
             refresh_share: 0.2,
             refresh_min_ratio: 0.8,
             min_object_samples: 5,
-            predictor: PredictorConfig::default(),
+            predictor: PredictorConfig {
+                max_scale_step: 0.0,
+                ..PredictorConfig::default()
+            },
             colour_norm: ColourNorm::Off,
             colour_band_mean: 0.0,
             colour_band_gain: 0.0,
@@ -286,6 +302,9 @@ impl TrackerConfig {
                     velocity_gain: 0.7,
                     ..PredictorConfig::default()
                 },
+                pso: Pso::default(),
+                predict_size: false,
+                centroid_size_clamp: 2.0,
                 ..paper
             },
         }
@@ -303,275 +322,17 @@ impl TrackerConfig {
             .collect()
     }
 
-    /// Set one numeric field by name (`--set name=value` on the command line), for
-    /// ablations without a rebuild. The error names the field.
+    /// Set one field by its `--set` name (see [`fields::FIELDS`]), for ablations without a
+    /// rebuild. Integers are parsed as integers and every value is checked against the
+    /// field's range; the error reads like `--set radius=-1: must be an integer in 0..=15`.
     pub fn set(&mut self, name: &str, value: &str) -> Result<()> {
-        if name == "colour_norm" {
-            self.colour_norm = match value.trim() {
-                "off" | "0" => ColourNorm::Off,
-                "gain" | "1" => ColourNorm::Gain,
-                "affine" | "2" => ColourNorm::Affine,
-                _ => {
-                    return Err(Error::Config(format!(
-                        "--set colour_norm={value}: expected off, gain or affine"
-                    )));
-                }
-            };
-            return Ok(());
-        }
-        let v: f64 = value
-            .trim()
-            .parse()
-            .map_err(|_| Error::Config(format!("--set {name}={value}: not a number")))?;
-        let f = v as f32;
-        let u = v as usize;
-        match name {
-            "seed" => self.seed = v as u64,
-            "radius" => self.features.radius = v as u32,
-            "init_samples" => self.init_samples = u,
-            "clusters" => self.clusters = u,
-            "sigma_floor" => self.sigma_floor = f,
-            "sigma_quantile" => {
-                self.sigma = if f >= 1.0 {
-                    SigmaMode::Max
-                } else {
-                    SigmaMode::Quantile(f)
-                }
-            }
-            "threshold" => self.threshold = f,
-            "frame_samples" => self.frame_samples = u,
-            "search_scale" => self.search_scale = f,
-            "search_margin" => self.search_margin = f,
-            "lost_growth" => self.lost_growth = f,
-            "scale_steps" => self.scale_steps = u,
-            "scale_min" => self.scale_min = f,
-            "scale_max" => self.scale_max = f,
-            "scale_prior" => self.scale_prior = f,
-            "anisotropic" => self.anisotropic = f > 0.0,
-            "area_gamma" => self.area_gamma = f,
-            "ring_scale" => self.ring_scale = f,
-            "motion_prior" => self.motion_prior = f,
-            "motion_sigma" => self.motion_sigma = f,
-            "lost_ratio" => self.lost_ratio = f,
-            "reacquire_ratio" => self.reacquire_ratio = f,
-            "refresh_interval" => self.refresh_interval = u,
-            "colour_band_mean" => self.colour_band_mean = f,
-            "colour_band_gain" => self.colour_band_gain = f,
-            "recheck_ratio" => self.recheck_ratio = f,
-            "recheck_interval" => self.recheck_interval = u,
-            "recheck_margin" => self.recheck_margin = f,
-            "recheck_accept" => self.recheck_accept = f,
-            "restart_on_reacquire" => self.restart_on_reacquire = f > 0.0,
-            "refresh_share" => self.refresh_share = f,
-            "refresh_min_ratio" => self.refresh_min_ratio = f,
-            "predictor_coast" => self.predictor.coast = f,
-            "min_object_samples" => self.min_object_samples = u,
-            "pso_inertia" => self.pso.inertia = if f > 0.0 { Some(f) } else { None },
-            "pso_particles" => self.pso.particles = u,
-            "pso_iterations" => self.pso.iterations = u,
-            "predictor_mutation" => self.predictor.mutation = f,
-            "predictor_velocity_gain" => self.predictor.velocity_gain = f,
-            "predictor_count" => self.predictor.count = u,
-            "cf" => self.cf.enabled = f > 0.0,
-            "cf_padding" => self.cf.padding = f,
-            "cf_cells" => self.cf.cells = f,
-            "cf_lambda" => self.cf.lambda = f,
-            "cf_learning_rate" => self.cf.learning_rate = f,
-            "cf_sigma" => self.cf.sigma = f,
-            "cf_merge" => self.cf.merge = f,
-            "cf_scale_steps" => self.cf.scale_steps = u,
-            "cf_scale_step" => self.cf.scale_step = f,
-            "cf_scale_learning_rate" => self.cf.scale_learning_rate = f,
-            "cf_scale_cells" => self.cf.scale_cells = f,
-            "cf_update_ratio" => self.cf.update_ratio = f,
-            "cf_level_rate" => self.cf.level_rate = f,
-            "sampling_factor" | "sampling_inside" => {
-                let (mut fac, mut ins) = match self.sampling {
-                    SamplingMode::WholeFrame => (1.0, 0.0),
-                    SamplingMode::Context { factor } => (factor, 0.0),
-                    SamplingMode::Balanced { factor, inside } => (factor, inside),
-                };
-                if name == "sampling_factor" {
-                    fac = f
-                } else {
-                    ins = f
-                }
-                self.sampling = if ins > 0.0 {
-                    SamplingMode::Balanced {
-                        factor: fac,
-                        inside: ins,
-                    }
-                } else if fac > 1.0 {
-                    SamplingMode::Context { factor: fac }
-                } else {
-                    SamplingMode::WholeFrame
-                };
-            }
-            "weight_rgb" => self.feature_weights[..3].iter_mut().for_each(|w| *w = f),
-            "weight_h" => self.feature_weights[3] = f,
-            "weight_s" => self.feature_weights[4] = f,
-            "weight_v" => self.feature_weights[5] = f,
-            "linear_consequents" => {
-                self.consequents = if f > 0.0 {
-                    Consequents::Linear
-                } else {
-                    Consequents::Constant
-                }
-            }
-            _ => {
-                return Err(Error::Config(format!(
-                    "--set {name}: unknown field (see TrackerConfig in the docs)"
-                )));
-            }
-        }
-        Ok(())
+        fields::set(self, name, value).map_err(Error::Config)
     }
 
-    /// Check every field; the error names the field and its allowed range.
+    /// Check every field against its description, and the checks that tie fields
+    /// together; the error names the field as `--set` does.
     pub fn validate(&self) -> Result<()> {
-        fn check(ok: bool, msg: &str) -> Result<()> {
-            if ok {
-                Ok(())
-            } else {
-                Err(Error::Config(msg.to_string()))
-            }
-        }
-        let finite_in = |v: f32, lo: f32, hi: f32| v.is_finite() && v >= lo && v <= hi;
-        check(self.features.radius <= 15, "features.radius must be 0..=15")?;
-        check(
-            (16..=200_000).contains(&self.init_samples),
-            "init_samples must be 16..=200000",
-        )?;
-        check((2..=64).contains(&self.clusters), "clusters must be 2..=64")?;
-        check(
-            self.clusters <= self.init_samples,
-            "clusters must not exceed init_samples",
-        )?;
-        check(
-            (16..=1_000_000).contains(&self.frame_samples),
-            "frame_samples must be 16..=1000000",
-        )?;
-        check(
-            finite_in(self.threshold, 0.0, 1.0),
-            "threshold must be in 0..1",
-        )?;
-        check(
-            finite_in(self.sigma_floor, 1e-6, 1.0),
-            "sigma_floor must be in 1e-6..1",
-        )?;
-        if let SigmaMode::Quantile(q) = self.sigma {
-            check(finite_in(q, 0.0, 1.0), "sigma quantile must be in 0..1")?;
-        }
-        match self.sampling {
-            SamplingMode::WholeFrame => {}
-            SamplingMode::Context { factor } => check(
-                finite_in(factor, 1.0, 100.0),
-                "sampling factor must be in 1..100",
-            )?,
-            SamplingMode::Balanced { factor, inside } => {
-                check(
-                    finite_in(factor, 1.2, 100.0),
-                    "sampling factor must be in 1.2..100 for balanced sampling",
-                )?;
-                check(
-                    finite_in(inside, 0.01, 0.99),
-                    "sampling inside share must be in 0.01..0.99",
-                )?;
-            }
-        }
-        check(
-            self.pso.particles >= 1 && self.pso.iterations <= 10_000,
-            "pso.particles ≥ 1, pso.iterations ≤ 10000",
-        )?;
-        check(
-            self.ga.population >= 2 && self.ga.generations <= 10_000,
-            "ga.population ≥ 2, ga.generations ≤ 10000",
-        )?;
-        check(
-            finite_in(self.search_scale, 1.0, 100.0),
-            "search_scale must be in 1..100",
-        )?;
-        check(
-            finite_in(self.search_margin, 0.0, 10_000.0),
-            "search_margin must be ≥ 0",
-        )?;
-        check(
-            finite_in(self.lost_growth, 1.0, 10.0),
-            "lost_growth must be in 1..10",
-        )?;
-        check(
-            self.scale_steps % 2 == 1 && self.scale_steps <= 31,
-            "scale_steps must be odd, 1..=31",
-        )?;
-        check(
-            finite_in(self.scale_min, 0.1, 1.0) && finite_in(self.scale_max, 1.0, 10.0),
-            "scale_min in 0.1..1, scale_max in 1..10",
-        )?;
-        check(
-            finite_in(self.scale_prior, 0.0, 1e6) && finite_in(self.motion_prior, 0.0, 1e6),
-            "priors must be ≥ 0",
-        )?;
-        check(
-            finite_in(self.area_gamma, 0.0, 2.0),
-            "area_gamma must be in 0..2",
-        )?;
-        check(
-            finite_in(self.ring_scale, 1.05, 10.0),
-            "ring_scale must be in 1.05..10",
-        )?;
-        check(
-            finite_in(self.motion_sigma, 1e-3, 100.0),
-            "motion_sigma must be > 0",
-        )?;
-        check(
-            finite_in(self.lost_ratio, 0.0, 1.0),
-            "lost_ratio must be in 0..1",
-        )?;
-        check(
-            finite_in(self.reacquire_ratio, 0.0, 1.0),
-            "reacquire_ratio must be in 0..1",
-        )?;
-        check(
-            finite_in(self.predictor.coast, 0.0, 1.0),
-            "predictor.coast must be in 0..1",
-        )?;
-        check(
-            self.min_object_samples >= 1,
-            "min_object_samples must be ≥ 1",
-        )?;
-        check(
-            (1..=256).contains(&self.predictor.count),
-            "predictor.count must be 1..=256",
-        )?;
-        check(
-            finite_in(self.predictor.error_memory, 0.0, 1.0),
-            "predictor.error_memory must be in 0..1",
-        )?;
-        check(
-            finite_in(self.predictor.max_scale_step, 1.0, 10.0),
-            "predictor.max_scale_step must be in 1..10",
-        )?;
-        check(
-            finite_in(self.colour_band_mean, 0.0, 255.0),
-            "colour_band_mean must be in 0..=255",
-        )?;
-        check(
-            finite_in(self.colour_band_gain, 0.0, 1.0),
-            "colour_band_gain must be in 0..=1",
-        )?;
-        check(
-            finite_in(self.recheck_ratio, 0.0, 1.0),
-            "recheck_ratio must be in 0..=1",
-        )?;
-        check(
-            finite_in(self.recheck_margin, 1.0, 100.0),
-            "recheck_margin must be in 1..=100",
-        )?;
-        check(
-            finite_in(self.recheck_accept, 0.0, 2.0),
-            "recheck_accept must be in 0..=2",
-        )?;
-        Ok(())
+        fields::validate(self).map_err(Error::Config)
     }
 }
 
