@@ -6,9 +6,9 @@
 // The sums here run rule by rule with WGSL's exp; the CPU twin sums in 8 interleaved lanes
 // with its own exp (within 2 ulp): the two agree within the parity tests' 1e-4.
 
-const Q_FAR: f32 = 60.0; // keep in sync with llnf::Q_FAR
-const Q_SKIP: f32 = 17.0; // keep in sync with llnf::Q_SKIP
-const MAX_RULES: u32 = 64u; // keep in sync with llnf::MAX_RULES
+const Q_FAR: f32 = 60.0; // = llnf::Q_FAR (tests/shaders.rs compares)
+const Q_SKIP: f32 = 17.0; // = llnf::Q_SKIP (tests/shaders.rs compares)
+const MAX_RULES: u32 = 64u; // = llnf::MAX_RULES (tests/shaders.rs compares)
 
 fn mahalanobis(x: array<f32, 6>, r: Rule) -> f32 {
     let c = array<f32, 6>(r.c_lo.x, r.c_lo.y, r.c_lo.z, r.c_lo.w, r.c_hi.x, r.c_hi.y);

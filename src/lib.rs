@@ -22,10 +22,6 @@
 //! # Ok(()) }
 //! ```
 
-// The CPU twins keep the loop shape of their WGSL kernels (index loops over the feature
-// dimensions), so that the two read side by side.
-#![allow(clippy::needless_range_loop)]
-
 pub mod cf;
 pub mod colour;
 pub mod config;
@@ -37,6 +33,7 @@ pub mod frame;
 pub mod geometry;
 pub mod model;
 pub mod predictor;
+pub mod rng;
 pub mod simd;
 pub mod tracker;
 
@@ -45,7 +42,5 @@ pub use error::{Error, Result};
 pub use evaluator::Backend;
 pub use frame::Frame;
 pub use geometry::BBox;
+pub use rng::Rng;
 pub use tracker::{Track, Tracker};
-
-/// The one random generator type; every draw comes from one seeded from the config.
-pub type Rng = rand_chacha::ChaCha8Rng;

@@ -21,7 +21,7 @@
 
 use crate::Rng;
 use crate::geometry::BBox;
-use crate::model::ga::rand_distr_lite::normal;
+use crate::rng::normal;
 use rand::Rng as _;
 
 /// A normalised state `(cx/W, cy/H, w/W, h/H)`.
@@ -259,21 +259,8 @@ impl PredictorSwarm {
         for k in 0..self.preds.len() {
             self.weights[k] = (-self.err[k] / mean).exp();
         }
-        let wsum: f32 = self.weights.iter().sum();
-        let best = argmax(&self.weights);
-        let w_best = self.weights[best];
+        let best = pull_towards_best(&mut self.preds, &self.weights, || rng.random());
         let p_best = self.preds[best];
-        // eq. 11
-        for k in 0..self.preds.len() {
-            if k == best {
-                continue;
-            }
-            let delta: f32 = rng.random();
-            let pull = delta * (self.weights[k] - w_best).abs() / wsum;
-            for (pk, pb) in self.preds[k].as_slice_mut().zip(p_best.as_slice()) {
-                *pk += pull * (pb - *pk);
-            }
-        }
         if self.cfg.mutation > 0.0 && self.preds.len() > 1 {
             let worst = argmin(&self.weights);
             if worst != best {
@@ -291,6 +278,29 @@ impl PredictorSwarm {
         self.xt1 = self.xt;
         self.xt = x;
     }
+}
+
+/// Eq. 11 for every predictor but the best (the one of highest weight, whose index is
+/// returned): `P_i += δ_i · (|w_i − w_best| / Σ w) · (P_best − P_i)`, with `δ_i` drawn by
+/// `delta` in the predictors' order.
+pub fn pull_towards_best(
+    preds: &mut [Linear],
+    weights: &[f32],
+    mut delta: impl FnMut() -> f32,
+) -> usize {
+    let wsum: f32 = weights.iter().sum();
+    let best = argmax(weights);
+    let (w_best, p_best) = (weights[best], preds[best]);
+    for k in 0..preds.len() {
+        if k == best {
+            continue;
+        }
+        let pull = delta() * (weights[k] - w_best).abs() / wsum;
+        for (pk, pb) in preds[k].as_slice_mut().zip(p_best.as_slice()) {
+            *pk += pull * (pb - *pk);
+        }
+    }
+    best
 }
 
 fn argmax(v: &[f32]) -> usize {

@@ -39,3 +39,30 @@ fn wgsl_struct_sizes_match_the_host() {
         assert_eq!(layouter[h].size, want, "{:?}", ty.name);
     }
 }
+
+/// The constants the shaders share with their Rust twins, read from the WGSL source: a change
+/// on one side only fails here, not as a silent parity drift.
+#[test]
+fn wgsl_constants_match_the_rust_twins() {
+    use llnf_track::model::llnf::{MAX_RULES, Q_FAR, Q_SKIP};
+    let module = naga::front::wgsl::parse_str(SHADER_SOURCE).unwrap();
+    let value = |name: &str| -> f64 {
+        let (_, c) = module
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no constant {name} in the WGSL"));
+        match module.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::F32(v)) => v as f64,
+            naga::Expression::Literal(naga::Literal::U32(v)) => v as f64,
+            ref e => panic!("{name} = {e:?}: not a literal"),
+        }
+    };
+    assert_eq!(value("Q_FAR"), Q_FAR as f64);
+    assert_eq!(value("Q_SKIP"), Q_SKIP as f64);
+    assert_eq!(value("MAX_RULES"), MAX_RULES as f64);
+    assert_eq!(
+        value("WORKGROUP"),
+        llnf_track::evaluator::gpu::WORKGROUP as f64
+    );
+}

@@ -199,13 +199,8 @@ impl RunResult {
 }
 
 impl Decoded {
-    /// The frame, checked against the sequence's size: a frame of another size is an error
-    /// naming its file, as a corrupt one is.
-    pub fn into_frame(self, size: (u32, u32)) -> Result<Frame> {
-        self.into_parts(size).map(|(f, _)| f)
-    }
-
-    /// [`into_frame`](Self::into_frame), with the statistics the decoder computed.
+    /// The frame, checked against the sequence's size (a frame of another size is an error
+    /// naming its file, as a corrupt one is), with the statistics the decoder computed.
     pub fn into_parts(self, size: (u32, u32)) -> Result<(Frame, Option<ColourStats>)> {
         let Decoded {
             path, frame, stats, ..

@@ -20,7 +20,7 @@ use crate::error::Result;
 use crate::eval::formats::format_box;
 use crate::frame::Frame;
 use crate::geometry::BBox;
-use crate::model::ga::rand_distr_lite::normal;
+use crate::rng::normal;
 use rand::{Rng as _, SeedableRng};
 use std::path::Path;
 

@@ -32,7 +32,9 @@ pub const SHADER_SOURCE: &str = concat!(
     include_str!("../../shaders/llnf.wgsl")
 );
 
-const WORKGROUP: u32 = 64;
+/// Invocations per workgroup: `WORKGROUP` of `shaders/common.wgsl` (tests/shaders.rs reads it
+/// from the source and compares).
+pub const WORKGROUP: u32 = 64;
 
 // States of the staging buffer's map request.
 const MAP_IDLE: u8 = 0;

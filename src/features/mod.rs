@@ -167,22 +167,6 @@ pub fn feature_at_mapped(
     ]
 }
 
-/// Features at every point, into `out` (cleared first; its capacity is reused).
-pub fn features_at(
-    frame: &Frame,
-    points: &[Point],
-    params: &FeatureParams,
-    out: &mut Vec<Feature>,
-) {
-    out.clear();
-    let lut = params.colour.lut();
-    out.extend(
-        points
-            .iter()
-            .map(|&p| feature_at_mapped(frame, p, params, lut.as_ref())),
-    );
-}
-
 /// eq. 3 at many points whose windows overlap (a dense grid), through summed-area tables
 /// of the crop the windows touch: each pixel of the crop is converted to HSV once instead
 /// of once per window that covers it. The same means as [`feature_at`] (integer channels

@@ -9,8 +9,8 @@ use super::fitness::{self, Scratch};
 use super::{ClusterData, Clusterer, random_centres};
 use crate::Rng;
 use crate::features::{FEAT_DIM, Feature};
+use crate::rng::normal;
 use rand::Rng as _;
-use rand_distr_lite::normal;
 
 /// GA parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -102,17 +102,6 @@ impl Ga {
 }
 
 /// A standard normal draw (Box–Muller), so no extra crate is needed for one distribution.
-pub(crate) mod rand_distr_lite {
-    use crate::Rng;
-    use rand::Rng as _;
-
-    pub fn normal(rng: &mut Rng) -> f32 {
-        let u1: f32 = rng.random::<f32>().max(1e-12);
-        let u2: f32 = rng.random();
-        (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -20,7 +20,7 @@
 use crate::features::{FEAT_DIM, Feature};
 
 /// Beyond this Mahalanobis distance of the nearest rule, `Σ w_r → 0`: the output is 0.
-/// Keep in sync with `Q_FAR` in `shaders/llnf.wgsl`.
+/// The same constant in `shaders/llnf.wgsl` (tests/shaders.rs compares the two).
 pub const Q_FAR: f32 = 60.0;
 
 /// A rule whose distance exceeds the nearest one's by more than this weighs less than
@@ -30,7 +30,7 @@ pub const Q_FAR: f32 = 60.0;
 /// weight at once, gives it an exact 0). Keep in sync with `shaders/llnf.wgsl`.
 pub const Q_SKIP: f32 = 17.0;
 
-/// Most rules a model may have (the clusters' upper bound). Keep in sync with `MAX_RULES`
+/// Most rules a model may have (the clusters' upper bound). The same as `MAX_RULES`
 /// in `shaders/llnf.wgsl`.
 pub const MAX_RULES: usize = 64;
 
