@@ -173,8 +173,11 @@ fn colour_statistics_hint_changes_nothing() {
     assert_eq!(a.feature_params().colour, b.feature_params().colour);
 }
 
-/// The paper preset, as written: it runs; the whole-frame sample share inside the box is
-/// tiny (docs/method.md §7), which is why it scores low.
+/// The paper preset, as written: it runs every frame, but the whole-frame sample share
+/// inside the box is tiny (docs/method.md §7), no rule says "object", and the target is
+/// lost at once (measured 2.2 % on smooth, seed 1; 33.7 % before the preset followed eq. 5's
+/// per-iteration g_best and drew distinct initial centres: both numbers are a method that
+/// does not track, which this test pins down).
 #[test]
 fn paper_preset_runs_and_scores_as_measured() {
     let cfg = TrackerConfig {
@@ -183,8 +186,11 @@ fn paper_preset_runs_and_scores_as_measured() {
     };
     let (s, r) = synth_score("smooth", &cfg);
     eprintln!("paper preset, smooth: mean IoU {:.1} %", 100.0 * s.mean_iou);
-    assert!(100.0 * s.mean_iou >= 30.0, "{}", s.mean_iou);
+    assert!(100.0 * s.mean_iou < 10.0, "{}", s.mean_iou);
     assert_eq!(r.tracks.len(), 80);
+    // the rest of the frames are reported lost, not silently wrong
+    let lost = r.tracks.iter().filter(|t| !t.found).count();
+    assert!(lost >= 70, "only {lost} of 80 frames reported lost");
     let seq = synth::generate("smooth", 1).unwrap();
     let mut t = Tracker::new(cfg).unwrap();
     t.init(&seq.frames[0], seq.groundtruth[0].unwrap()).unwrap();
