@@ -8,6 +8,27 @@ use llnf_track::features::HueMode;
 use llnf_track::model::ClustererKind;
 use std::path::PathBuf;
 
+/// A flag's value that cannot be used: exit code 2 (as clap's own parse errors), where a
+/// problem with the input data exits 1.
+#[derive(Debug)]
+pub struct Usage(pub String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Usage {}
+
+/// Return a [`Usage`] error from the enclosing function.
+#[macro_export]
+macro_rules! usage {
+    ($($t:tt)*) => {
+        return Err($crate::cli::Usage(format!($($t)*)).into())
+    };
+}
+
 #[derive(Parser, Debug)]
 #[command(
     name = "llnf-track",
@@ -236,7 +257,7 @@ pub fn apply_sets(cfg: &mut TrackerConfig, sets: &[String]) -> anyhow::Result<()
 pub fn parse_init(s: &str) -> anyhow::Result<llnf_track::BBox> {
     match llnf_track::eval::formats::parse_box_line(s) {
         Ok(Some(b)) => Ok(b),
-        Ok(None) => anyhow::bail!("--init {s:?}: the box is empty (NaN or zero size)"),
-        Err(e) => anyhow::bail!("--init {s:?}: {e}"),
+        Ok(None) => crate::usage!("--init {s:?}: the box is empty (NaN or zero size)"),
+        Err(e) => crate::usage!("--init {s:?}: {e}"),
     }
 }

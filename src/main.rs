@@ -14,10 +14,11 @@ fn main() {
             let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
             eprintln!("llnf-track: error: {}", chain.join(": "));
             let usage = e.chain().any(|c| {
-                matches!(
-                    c.downcast_ref::<llnf_track::Error>(),
-                    Some(llnf_track::Error::Config(_))
-                )
+                c.is::<cli::Usage>()
+                    || matches!(
+                        c.downcast_ref::<llnf_track::Error>(),
+                        Some(llnf_track::Error::Config(_))
+                    )
             });
             std::process::exit(if usage { 2 } else { 1 });
         }

@@ -164,16 +164,18 @@ fn annotation_and_init_box_errors() {
     );
     std::fs::remove_file(seq.join("groundtruth_rect.txt")).unwrap();
     assert_error(&run(&["track", s, "--backend", "cpu"]), 1, "--init");
-    for (init, needle) in [
-        ("1,2,0,5", "--init"),
-        ("1,2,-3,5", "--init"),
-        ("NaN,2,3,5", "--init"),
-        ("1,2,3", "--init"),
-        ("900,900,20,20", "outside"),
+    // a malformed --init is a usage error (2); a well-formed box outside this frame is a
+    // problem of the box against the data (1)
+    for (init, code, needle) in [
+        ("1,2,0,5", 2, "--init"),
+        ("1,2,-3,5", 2, "negative width or height"),
+        ("NaN,2,3,5", 2, "--init"),
+        ("1,2,3", 2, "--init"),
+        ("900,900,20,20", 1, "outside"),
     ] {
         assert_error(
             &run(&["track", s, "--backend", "cpu", "--init", init]),
-            1,
+            code,
             needle,
         );
     }
@@ -608,7 +610,7 @@ fn shards_cover_the_corpus_and_merge_back() {
     );
     assert_error(
         &run(&["eval", "--synth", "--backend", "cpu", "--shard", "4/3"]),
-        1,
+        2,
         "--shard",
     );
 }
@@ -664,5 +666,43 @@ fn set_errors_are_usage_errors_and_config_lists_every_field() {
             o == "paper" || o == "added" || o.starts_with("resolved (see docs/method.md §"),
             "{f}"
         );
+    }
+}
+
+/// `eval` checks every flag before it tracks anything: a malformed `--compare` fails at once
+/// with or without `--report` (it was parsed only after the tracking, and ignored without
+/// `--report`), and every usage error exits 2.
+#[test]
+fn eval_flags_are_checked_before_tracking() {
+    let d = tempfile::tempdir().unwrap();
+    let rep = d.path().join("rep");
+    let r = rep.to_str().unwrap();
+    for (args, needle) in [
+        (
+            vec!["--compare", "csrt"],
+            "--compare \"csrt\": expected NAME=DIR",
+        ),
+        (
+            vec!["--compare", "csrt", "--report", r],
+            "--compare \"csrt\": expected NAME=DIR",
+        ),
+        (
+            vec!["--compare", "csrt=/no/such/dir", "--report", r],
+            "/no/such/dir is not a folder",
+        ),
+        (vec!["--compare", "csrt=."], "give --report DIR too"),
+        (vec!["--shard", "0/3"], "--shard \"0/3\": expected K/N"),
+    ] {
+        let mut all = vec!["eval", "--synth", "--seed", "1"];
+        all.extend(args);
+        let t = std::time::Instant::now();
+        let o = run(&all);
+        assert_error(&o, 2, needle);
+        // nothing was tracked: a synthetic eval takes seconds, the refusal milliseconds
+        assert!(
+            t.elapsed().as_secs_f64() < 2.0,
+            "{all:?} tracked before failing"
+        );
+        assert!(!rep.exists(), "{all:?} wrote a report");
     }
 }

@@ -2,7 +2,8 @@
 //! in lockstep GPU batches, scored, and written as a table, JSON, result folders, a report
 //! and renders; `--shard` / `--merge` for corpora spread over many machines.
 
-use super::{create, mean_scores, progress_bar, render_run, write_tracks};
+use super::track::render_run;
+use super::{create, mean_scores, progress_bar, write_tracks};
 use crate::cli::{EvalArgs, apply_sets};
 use anyhow::{Context, Result, bail};
 use llnf_track::config::TrackerConfig;
@@ -23,7 +24,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// `K/N` of `--shard` (1 ≤ K ≤ N).
 fn parse_shard(s: &str) -> Result<(u64, u64)> {
-    let bad = || anyhow::anyhow!("--shard {s:?}: expected K/N with 1 <= K <= N, e.g. 2/8");
+    let bad = || {
+        anyhow::Error::new(crate::cli::Usage(format!(
+            "--shard {s:?}: expected K/N with 1 <= K <= N, e.g. 2/8"
+        )))
+    };
     let (k, n) = s.split_once('/').ok_or_else(bad)?;
     let (k, n): (u64, u64) = (
         k.trim().parse().map_err(|_| bad())?,
@@ -54,33 +59,10 @@ fn read_results(dirs: &[PathBuf], name: &str) -> std::result::Result<RunResult, 
         if !p.is_file() {
             continue;
         }
-        let boxes = llnf_track::eval::formats::read_otb_boxes(&p).map_err(|e| e.to_string())?;
-        let mut found = vec![true; boxes.len()];
-        let mut scores = vec![0.0f32; boxes.len()];
         let sp = d.join(format!("{name}.scores.csv"));
-        if let Ok(text) = std::fs::read_to_string(&sp) {
-            for (i, line) in text.lines().skip(1).enumerate() {
-                let f: Vec<&str> = line.split(',').collect();
-                if f.len() != 3 || i >= found.len() {
-                    return Err(format!(
-                        "{}:{}: expected frame,found,score",
-                        sp.display(),
-                        i + 2
-                    ));
-                }
-                found[i] = f[1].trim() == "1";
-                scores[i] = f[2].trim().parse().unwrap_or(0.0);
-            }
-        }
-        let tracks = boxes
-            .iter()
-            .zip(found.iter().zip(&scores))
-            .map(|(b, (&f, &s))| llnf_track::Track {
-                bbox: b.unwrap_or(BBox::new(0.0, 0.0, 0.0, 0.0)),
-                found: f,
-                score: s,
-            })
-            .collect();
+        let tracks =
+            llnf_track::eval::formats::read_tracks(&p, sp.is_file().then_some(sp.as_path()))
+                .map_err(|e| e.to_string())?;
         return Ok(RunResult {
             tracks,
             backend: "merged".into(),
@@ -151,13 +133,20 @@ struct Variant {
     cfg: TrackerConfig,
 }
 
-pub fn eval(a: EvalArgs) -> Result<i32> {
+/// The flags of `eval`, every one checked before a sequence is read or tracked.
+struct Plan {
+    variants: Vec<Variant>,
+    shard: Option<(u64, u64)>,
+    /// `--compare NAME=DIR`, for the report.
+    compare: Vec<(String, PathBuf)>,
+}
+
+fn plan(a: &EvalArgs) -> Result<Plan> {
     if a.inputs.is_empty() && !a.synth {
-        bail!(
+        crate::usage!(
             "give OTB sequence folders (or folders of them), or --synth for the built-in synthetic set"
         );
     }
-    let t_start = std::time::Instant::now();
     let mut variants = Vec::new();
     for &p in &a.preset {
         let base = TrackerConfig::preset(p);
@@ -185,6 +174,39 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             }
         }
     }
+    let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+    let mut compare = Vec::new();
+    for c in &a.compare {
+        let Some((name, dir)) = c
+            .split_once('=')
+            .filter(|(n, d)| !n.is_empty() && !d.is_empty())
+        else {
+            crate::usage!(
+                "--compare {c:?}: expected NAME=DIR (a folder of <sequence>.txt results)"
+            );
+        };
+        if !Path::new(dir).is_dir() {
+            crate::usage!("--compare {c:?}: {dir} is not a folder");
+        }
+        compare.push((name.to_string(), PathBuf::from(dir)));
+    }
+    if !compare.is_empty() && a.report.is_none() {
+        crate::usage!("--compare puts other trackers into the report: give --report DIR too");
+    }
+    Ok(Plan {
+        variants,
+        shard,
+        compare,
+    })
+}
+
+pub fn eval(a: EvalArgs) -> Result<i32> {
+    let Plan {
+        variants,
+        shard,
+        compare,
+    } = plan(&a)?;
+    let t_start = std::time::Instant::now();
     // data: per seed (the synthetic set depends on the seed; disk sequences do not)
     let mut errors = Vec::new();
     let mut disk = Vec::new();
@@ -222,8 +244,7 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             .with_context(|| format!("{}: cannot create --results folder", d.display()))?;
     }
     let mut json_file = a.json.as_deref().map(create).transpose()?;
-    if let Some(sh) = &a.shard {
-        let (k, n) = parse_shard(sh)?;
+    if let Some((k, n)) = shard {
         data.retain(|(_, d)| shard_of(d.name(), n) == k - 1);
         if !a.quiet {
             eprintln!(
@@ -512,16 +533,13 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
                 });
             }
         }
-        for c in &a.compare {
-            let Some((cname, cdir)) = c.split_once('=') else {
-                bail!("--compare {c:?}: expected NAME=DIR");
-            };
+        for (cname, cdir) in &compare {
             let mut seen = std::collections::BTreeSet::new();
             for (_, seq) in &data {
                 if !seen.insert(seq.name().to_string()) {
                     continue;
                 }
-                let f = Path::new(cdir).join(format!("{}.txt", seq.name()));
+                let f = cdir.join(format!("{}.txt", seq.name()));
                 match llnf_track::eval::formats::read_otb_boxes(&f) {
                     Ok(b) => {
                         let boxes: Vec<BBox> = b

@@ -1,0 +1,226 @@
+//! `llnf-track track`: one sequence (a folder, a Y4M file or stream), boxes, scores, stats
+//! and renders.
+
+use super::{create, progress_printer, scores_path, write_tracks};
+use crate::cli::{TrackArgs, parse_init};
+use anyhow::{Context, Result, bail};
+use llnf_track::config::TrackerConfig;
+use llnf_track::eval::formats::{Sequence, open_sequence};
+use llnf_track::eval::metrics::score;
+use llnf_track::eval::runner::{self, FrameSource, RunOptions, RunResult, run as run_seq};
+use llnf_track::frame::Frame;
+use llnf_track::geometry::BBox;
+use serde_json::json;
+use std::io::Write;
+use std::path::Path;
+
+pub(super) fn track(a: TrackArgs) -> Result<i32> {
+    // every flag checked before any input is read
+    let cfg = a.tracker.config(a.seed)?;
+    let is_y4m = a.seq_dir.as_os_str() == "-"
+        || a.seq_dir
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("y4m"));
+    let (seq, y4m_source) = if is_y4m {
+        let name = if a.seq_dir.as_os_str() == "-" {
+            "stdin".to_string()
+        } else {
+            a.seq_dir.display().to_string()
+        };
+        let reader: Box<dyn std::io::BufRead + Send> = if a.seq_dir.as_os_str() == "-" {
+            Box::new(std::io::BufReader::new(std::io::stdin()))
+        } else {
+            Box::new(std::io::BufReader::new(
+                std::fs::File::open(&a.seq_dir)
+                    .with_context(|| format!("{}: cannot open", a.seq_dir.display()))?,
+            ))
+        };
+        let r = llnf_track::frame::Y4mReader::new(reader, &name)?;
+        let stem = a
+            .seq_dir
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "stdin".into());
+        let seq = Sequence {
+            name: stem,
+            dir: a.seq_dir.clone(),
+            frames: Vec::new(),
+            groundtruth: Vec::new(),
+        };
+        let depth = runner::ahead(r.width, r.height);
+        (seq, Some(FrameSource::y4m(r, name, depth)))
+    } else {
+        (open_sequence(&a.seq_dir, a.format)?, None)
+    };
+    let init = match &a.init {
+        Some(s) => parse_init(s)?,
+        None => match seq.groundtruth.first() {
+            Some(Some(b)) => *b,
+            Some(None) => bail!(
+                "{}: the first ground-truth line marks the target absent; give --init x,y,w,h",
+                seq.dir.join("groundtruth_rect.txt").display()
+            ),
+            None => bail!(
+                "{}: no groundtruth_rect.txt; give the initial box with --init x,y,w,h",
+                seq.dir.display()
+            ),
+        },
+    };
+    // open every output before the run, so an unwritable path fails at once
+    let mut out_file = a.output.as_deref().map(create).transpose()?;
+    let scores_p = a
+        .scores
+        .clone()
+        .or_else(|| a.output.as_deref().map(scores_path));
+    let mut scores_file = scores_p.as_deref().map(create).transpose()?;
+    let mut stats_file = a.stats.as_deref().map(create).transpose()?;
+    let n = seq.frames.len();
+    let opts = RunOptions {
+        backend: a.tracker.backend,
+        strict: a.strict,
+        quiet: a.tracker.quiet,
+    };
+    let source = match y4m_source {
+        Some(s) => s,
+        None => FrameSource::disk(
+            seq.frames.clone(),
+            runner::ahead_of(seq.frames.first().map(|p| p.as_path())),
+        ),
+    };
+    let res = run_seq(
+        &cfg,
+        init,
+        source,
+        opts,
+        progress_printer(seq.name.clone(), n, a.tracker.quiet),
+    )?;
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    let boxes: &mut dyn Write = match out_file.as_mut() {
+        Some(f) => f,
+        None => &mut lock,
+    };
+    write_tracks(
+        boxes,
+        scores_file.as_mut().map(|f| f as &mut dyn Write),
+        &res,
+    )
+    .context("writing the results")?;
+    if let Some(dir) = &a.render {
+        if seq.frames.is_empty() {
+            eprintln!(
+                "llnf-track: warning: --render needs an image folder (a Y4M stream is not read twice); skipped"
+            );
+        } else {
+            render_run(
+                dir,
+                "contact_sheet.png",
+                &mut |i| seq.frames.get(i).and_then(|p| Frame::load(p).ok()),
+                &res,
+                &seq.groundtruth,
+                true,
+            )?;
+        }
+    }
+    let gt_scores = (!seq.groundtruth.is_empty())
+        .then(|| score(&seq.groundtruth, &res.reported(), &res.boxes()));
+    if let Some(f) = stats_file.as_mut() {
+        let mut v = stats_json(&res, &cfg);
+        if let Some(s) = gt_scores {
+            v["mean_iou"] = json!(s.mean_iou);
+            v["auc"] = json!(s.auc);
+            v["precision_20px"] = json!(s.precision_20px);
+        }
+        serde_json::to_writer_pretty(&mut *f, &v).context("writing --stats")?;
+        writeln!(f)?;
+    }
+    if !a.tracker.quiet {
+        let lost = res.tracks.iter().filter(|t| !t.found).count();
+        let mut line = format!(
+            "{}: {} frames, {} not found, init {:.1} ms, tracker {:.0} fps, e2e {:.0} fps ({})",
+            seq.name,
+            res.tracks.len(),
+            lost,
+            res.init_ms,
+            res.tracker_fps(),
+            res.e2e_fps(),
+            res.backend
+        );
+        if let Some(s) = gt_scores {
+            line += &format!(
+                ", mean IoU {:.1} %, AUC {:.3}, P@20 {:.3}",
+                100.0 * s.mean_iou,
+                s.auc,
+                s.precision_20px
+            );
+        }
+        eprintln!("{line}");
+    }
+    if !res.bad_frames.is_empty() {
+        eprintln!(
+            "llnf-track: {} frame(s) could not be used (see the warnings above); their boxes were held",
+            res.bad_frames.len()
+        );
+        return Ok(1);
+    }
+    Ok(0)
+}
+
+/// Peak resident memory of this process (Linux: VmHWM), in MiB; `None` elsewhere.
+fn peak_rss_mb() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+/// Write annotated frames (when `every_frame`) and a contact sheet of 12 frames.
+pub(super) fn render_run(
+    dir: &Path,
+    sheet_name: &str,
+    frames: &mut dyn FnMut(usize) -> Option<Frame>,
+    res: &RunResult,
+    gt: &[Option<BBox>],
+    every_frame: bool,
+) -> Result<()> {
+    use llnf_track::eval::render::{ContactSheet, annotate};
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("{}: cannot create --render folder", dir.display()))?;
+    let n = res.tracks.len();
+    let pick: Vec<usize> = (0..12).map(|k| k * (n.max(1) - 1) / 11).collect();
+    let mut sheet = ContactSheet::new();
+    for (i, t) in res.tracks.iter().enumerate() {
+        if !every_frame && !pick.contains(&i) {
+            continue;
+        }
+        let Some(f) = frames(i) else { continue };
+        let a = annotate(&f, &t.bbox, t.found, gt.get(i).copied().flatten().as_ref());
+        if every_frame {
+            a.save(&dir.join(format!("{:04}.png", i + 1)))?;
+        }
+        if pick.contains(&i) {
+            sheet.push(&a, if f.width > 640 { 4 } else { 2 });
+        }
+    }
+    sheet.save(&dir.join(sheet_name))?;
+    Ok(())
+}
+
+fn stats_json(res: &RunResult, cfg: &TrackerConfig) -> serde_json::Value {
+    json!({
+        "frames": res.tracks.len(),
+        "backend": res.backend,
+        "adapter": res.adapter,
+        "init_ms": res.init_ms,
+        "tracker_fps": res.tracker_fps(),
+        "decode_fps": res.decode_fps(),
+        "e2e_fps": res.e2e_fps(),
+        "preset": cfg.preset,
+        "clusterer": cfg.clusterer,
+        "seed": cfg.seed,
+        "rules": res.rules,
+        "not_found": res.tracks.iter().filter(|t| !t.found).count(),
+        "peak_rss_mb": peak_rss_mb(),
+        "bad_frames": res.bad_frames,
+    })
+}
