@@ -1,0 +1,283 @@
+//! Per call: grow the buffers when a call needs more, pack the frame crops, points,
+//! targets and rules, dispatch, and read the outputs back (one submit, one readback).
+
+use super::layout::{Buffers, Caps, GpuGlobals, GpuRule, GpuTarget};
+use super::{BatchItem, GpuContext, WORKGROUP, gpu_err};
+use crate::colour::map_pixel;
+use crate::error::{Error, Result};
+use crate::features::{FEAT_DIM, HueMode};
+use std::sync::atomic::Ordering;
+
+// States of the staging buffer's map request.
+pub(super) const MAP_IDLE: u8 = 0;
+pub(super) const MAP_PENDING: u8 = 1;
+pub(super) const MAP_DONE: u8 = 2;
+pub(super) const MAP_FAILED: u8 = 3;
+
+impl GpuContext {
+    /// Every buffer of the context, each created through `buffer`, which counts it.
+    pub(super) fn make_buffers(device: &wgpu::Device, c: Caps, count: &mut usize) -> Buffers {
+        let mut buffer = |label: &str, bytes: u64, usage: wgpu::BufferUsages| {
+            *count += 1;
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes.max(16),
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+        let out_bytes = c.points * FEAT_DIM as u64 * 4;
+        Buffers {
+            globals: buffer(
+                "globals",
+                std::mem::size_of::<GpuGlobals>() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ),
+            pixels: buffer("pixels", c.pixels * 4, storage),
+            points: buffer("points", c.points * 16, storage),
+            targets: buffer(
+                "targets",
+                c.targets * std::mem::size_of::<GpuTarget>() as u64,
+                storage,
+            ),
+            rules: buffer(
+                "rules",
+                c.rules * std::mem::size_of::<GpuRule>() as u64,
+                storage,
+            ),
+            feats: buffer("feats", out_bytes, storage | wgpu::BufferUsages::COPY_SRC),
+            ys: buffer("ys", c.points * 4, storage | wgpu::BufferUsages::COPY_SRC),
+            staging: buffer(
+                "staging",
+                out_bytes,
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            ),
+        }
+    }
+
+    /// The bind group over `b` (counted).
+    pub(super) fn make_bind_group(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        b: &Buffers,
+        count: &mut usize,
+    ) -> wgpu::BindGroup {
+        *count += 1;
+        fn e(binding: u32, buf: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry {
+                binding,
+                resource: buf.as_entire_binding(),
+            }
+        }
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("llnf bind group"),
+            layout,
+            entries: &[
+                e(0, &b.globals),
+                e(1, &b.pixels),
+                e(2, &b.points),
+                e(3, &b.targets),
+                e(4, &b.rules),
+                e(5, &b.feats),
+                e(6, &b.ys),
+            ],
+        })
+    }
+
+    /// Grow the buffers (doubling) when `need` exceeds the capacity; rebinds once.
+    pub(super) fn ensure(&mut self, need: Caps) -> Result<()> {
+        let grow = |have: u64, want: u64| {
+            if want <= have {
+                have
+            } else {
+                want.next_power_of_two().max(have * 2)
+            }
+        };
+        let caps = Caps {
+            pixels: grow(self.caps.pixels, need.pixels),
+            points: grow(self.caps.points, need.points),
+            targets: grow(self.caps.targets, need.targets),
+            rules: grow(self.caps.rules, need.rules),
+        };
+        if caps == self.caps {
+            return Ok(());
+        }
+        let biggest = (caps.pixels * 4).max(caps.points * FEAT_DIM as u64 * 4);
+        if biggest > self.max_storage {
+            return Err(Error::Gpu(format!(
+                "a batch needs a {biggest}-byte storage buffer, above this adapter's limit of {} bytes: use fewer points or targets per call",
+                self.max_storage
+            )));
+        }
+        self.bufs = Self::make_buffers(&self.device, caps, &mut self.creations);
+        self.bind_group =
+            Self::make_bind_group(&self.device, &self.layout, &self.bufs, &mut self.creations);
+        self.caps = caps;
+        Ok(())
+    }
+
+    /// Pack the items: crops, points with their target index, targets, rules.
+    pub(super) fn pack(&mut self, items: &[BatchItem]) -> Result<()> {
+        self.pixel_data.clear();
+        self.point_data.clear();
+        self.target_data.clear();
+        self.rule_data.clear();
+        for (ti, it) in items.iter().enumerate() {
+            let f = it.frame;
+            let d = it.params.radius;
+            // the crop: bounding box of the points' windows, clamped to the frame
+            let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0u32, 0u32);
+            crate::evaluator::check_points(f, it.points)?;
+            for p in it.points {
+                x0 = x0.min(p[0].saturating_sub(d));
+                y0 = y0.min(p[1].saturating_sub(d));
+                x1 = x1.max((p[0] + d).min(f.width - 1));
+                y1 = y1.max((p[1] + d).min(f.height - 1));
+            }
+            if it.points.is_empty() {
+                (x0, y0, x1, y1) = (0, 0, 0, 0);
+            }
+            let (cw, ch) = (x1 - x0 + 1, y1 - y0 + 1);
+            let base = self.pixel_data.len() as u32;
+            // the colour correction is applied here, on the host, to the same bytes the
+            // CPU evaluator maps (crate::colour)
+            let lut = it.params.colour.lut();
+            for y in y0..=y1 {
+                let row = &f.rgb[3 * (y as usize * f.width as usize + x0 as usize)
+                    ..3 * (y as usize * f.width as usize + x1 as usize + 1)];
+                self.pixel_data.extend(row.chunks_exact(3).map(|c| {
+                    let [r, g, b] = map_pixel(lut.as_ref(), [c[0], c[1], c[2]]);
+                    r as u32 | (g as u32) << 8 | (b as u32) << 16
+                }));
+            }
+            let rule_base = self.rule_data.len() as u32;
+            self.rule_data
+                .extend(it.model.rules.iter().map(GpuRule::from_rule));
+            self.target_data.push(GpuTarget {
+                pixel_base: base,
+                crop_x0: x0,
+                crop_y0: y0,
+                crop_w: cw,
+                crop_h: ch,
+                frame_w: f.width,
+                frame_h: f.height,
+                rule_base,
+                n_rules: it.model.rules.len() as u32,
+                radius: d,
+                hue_mode: match it.params.hue {
+                    HueMode::Plain => 0,
+                    HueMode::Circular => 1,
+                },
+                _pad: 0,
+            });
+            self.point_data
+                .extend(it.points.iter().map(|p| [p[0], p[1], ti as u32, 0]));
+        }
+        Ok(())
+    }
+
+    /// Upload, dispatch `pipeline`, read back `floats_per_point` floats per point.
+    pub(super) fn run(
+        &mut self,
+        items: &[BatchItem],
+        features: bool,
+        out: &mut Vec<f32>,
+    ) -> Result<()> {
+        out.clear();
+        if self.lost.load(Ordering::SeqCst) {
+            return Err(Error::Gpu(
+                "the GPU device was lost; rerun, or use --backend cpu".into(),
+            ));
+        }
+        self.pack(items)?;
+        let n = self.point_data.len() as u64;
+        if n == 0 {
+            return Ok(());
+        }
+        self.ensure(Caps {
+            pixels: self.pixel_data.len() as u64,
+            points: n,
+            targets: self.target_data.len() as u64,
+            rules: self.rule_data.len().max(1) as u64,
+        })?;
+        let q = &self.queue;
+        q.write_buffer(
+            &self.bufs.globals,
+            0,
+            bytemuck::bytes_of(&GpuGlobals {
+                n_points: n as u32,
+                _pad: [0; 3],
+            }),
+        );
+        q.write_buffer(&self.bufs.pixels, 0, bytemuck::cast_slice(&self.pixel_data));
+        q.write_buffer(&self.bufs.points, 0, bytemuck::cast_slice(&self.point_data));
+        q.write_buffer(
+            &self.bufs.targets,
+            0,
+            bytemuck::cast_slice(&self.target_data),
+        );
+        if !self.rule_data.is_empty() {
+            q.write_buffer(&self.bufs.rules, 0, bytemuck::cast_slice(&self.rule_data));
+        }
+        let groups = (n as u32).div_ceil(WORKGROUP);
+        let (gx, gy) = if groups <= 65535 {
+            (groups, 1)
+        } else {
+            (65535, groups.div_ceil(65535))
+        };
+        let (pipeline, src, per) = if features {
+            (&self.features_pipeline, &self.bufs.feats, FEAT_DIM as u64)
+        } else {
+            (&self.llnf_pipeline, &self.bufs.ys, 1)
+        };
+        let bytes = n * per * 4;
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("llnf frame"),
+            });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("llnf"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.dispatch_workgroups(gx, gy, 1);
+        }
+        enc.copy_buffer_to_buffer(src, 0, &self.bufs.staging, 0, bytes);
+        q.submit(Some(enc.finish()));
+        let slice = self.bufs.staging.slice(..bytes);
+        self.map_state.store(MAP_PENDING, Ordering::SeqCst);
+        let state = self.map_state.clone();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            state.store(
+                if r.is_ok() { MAP_DONE } else { MAP_FAILED },
+                Ordering::SeqCst,
+            );
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: Some(std::time::Duration::from_secs(30)),
+            })
+            .map_err(|e| gpu_err("waiting for the GPU (device lost or hung)", e))?;
+        match self.map_state.load(Ordering::SeqCst) {
+            MAP_DONE => {}
+            MAP_FAILED => return Err(Error::Gpu("reading results back: mapping the staging buffer failed; rerun, or use --backend cpu".into())),
+            _ => return Err(Error::Gpu(
+                "the GPU did not finish the readback (device lost?); rerun, or use --backend cpu"
+                    .into(),
+            )),
+        }
+        {
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| gpu_err("reading results back", e))?;
+            out.extend_from_slice(bytemuck::cast_slice(&view));
+        }
+        self.bufs.staging.unmap();
+        Ok(())
+    }
+}

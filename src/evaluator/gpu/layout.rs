@@ -1,0 +1,68 @@
+//! The host side of the shaders' storage buffers: the `#[repr(C)]` structs the WGSL
+//! structs mirror (tests/shaders.rs checks their sizes against the shader source), the
+//! buffers and their capacities.
+
+use bytemuck::{Pod, Zeroable};
+
+/// `struct Globals` of `shaders/common.wgsl` (tests/shaders.rs checks the size).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub(super) struct GpuGlobals {
+    pub(super) n_points: u32,
+    pub(super) _pad: [u32; 3],
+}
+
+/// `struct Target` of `shaders/common.wgsl` (tests/shaders.rs checks the size).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub(super) struct GpuTarget {
+    pub(super) pixel_base: u32,
+    pub(super) crop_x0: u32,
+    pub(super) crop_y0: u32,
+    pub(super) crop_w: u32,
+    pub(super) crop_h: u32,
+    pub(super) frame_w: u32,
+    pub(super) frame_h: u32,
+    pub(super) rule_base: u32,
+    pub(super) n_rules: u32,
+    pub(super) radius: u32,
+    pub(super) hue_mode: u32,
+    pub(super) _pad: u32,
+}
+
+/// `struct Rule` of `shaders/common.wgsl` (tests/shaders.rs checks the size): c[6], pad[2], Σ⁻¹[6], pad[2],
+/// a[6], a0, pad.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub(super) struct GpuRule(pub(super) [f32; 24]);
+
+impl GpuRule {
+    pub(super) fn from_rule(r: &crate::model::llnf::Rule) -> GpuRule {
+        let mut v = [0f32; 24];
+        v[..6].copy_from_slice(&r.centre);
+        v[8..14].copy_from_slice(&r.inv_var);
+        v[16..22].copy_from_slice(&r.a);
+        v[22] = r.a0;
+        GpuRule(v)
+    }
+}
+
+pub(super) struct Buffers {
+    pub(super) globals: wgpu::Buffer,
+    pub(super) pixels: wgpu::Buffer,
+    pub(super) points: wgpu::Buffer,
+    pub(super) targets: wgpu::Buffer,
+    pub(super) rules: wgpu::Buffer,
+    pub(super) feats: wgpu::Buffer,
+    pub(super) ys: wgpu::Buffer,
+    pub(super) staging: wgpu::Buffer,
+}
+
+/// Capacities in elements.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Caps {
+    pub(super) pixels: u64,
+    pub(super) points: u64,
+    pub(super) targets: u64,
+    pub(super) rules: u64,
+}
