@@ -8,12 +8,12 @@
 
 use crate::TrackerConfig;
 use crate::error::{Error, Result};
-use crate::eval::runner::{FrameSource, RunResult};
+use crate::eval::runner::{FrameSource, RunResult, start};
 use crate::evaluator::cpu::CpuEvaluator;
 use crate::evaluator::gpu::{BatchItem, GpuContext};
 use crate::frame::Frame;
 use crate::geometry::BBox;
-use crate::tracker::{Track, Tracker};
+use crate::tracker::Tracker;
 use std::time::Instant;
 
 /// One sequence of a batch.
@@ -47,28 +47,17 @@ pub fn run_batch<'a>(
         let started = (|| -> Result<Live<'a>> {
             let mut tracker =
                 Tracker::with_evaluator(job.cfg.clone(), Box::new(CpuEvaluator::default()))?;
-            let first = job.source.next_frame().ok_or(Error::EmptySequence)?;
-            let f0 = first.frame?;
-            let t = Instant::now();
-            tracker.init(&f0, job.init)?;
             let mut res = RunResult {
                 backend: "gpu".into(),
                 adapter: Some(adapter.clone()),
                 ..Default::default()
             };
-            res.init_ms = t.elapsed().as_secs_f64() * 1e3;
-            res.decode_secs = first.decode_secs;
-            res.rules = tracker.model().rules.len();
-            res.tracks.push(Track {
-                bbox: job.init.clip_to(f0.width, f0.height),
-                found: true,
-                score: tracker.init_info().init_score,
-            });
+            let size = start(&mut tracker, &mut job.source, job.init, &mut res)?;
             Ok(Live {
                 tracker,
                 source: job.source,
                 res,
-                size: (f0.width, f0.height),
+                size,
                 frame: None,
                 done: false,
             })

@@ -260,24 +260,12 @@ pub fn run(
         adapter: tracker.adapter(),
         ..Default::default()
     };
-    let first = source.next_frame().ok_or(Error::EmptySequence)?;
-    res.decode_secs += first.decode_secs;
-    let f0 = first.frame?;
-    let t = Instant::now();
-    tracker.init(&f0, init)?;
-    res.init_ms = t.elapsed().as_secs_f64() * 1e3;
-    res.rules = tracker.model().rules.len();
-    let b0 = init.clip_to(f0.width, f0.height);
-    res.tracks.push(Track {
-        bbox: b0,
-        found: true,
-        score: tracker.init_info().init_score,
-    });
+    let size = start(&mut tracker, &mut source, init, &mut res)?;
     progress(1);
     while let Some(d) = source.next_frame() {
         res.decode_secs += d.decode_secs;
         let index = d.index;
-        match d.into_parts((f0.width, f0.height)) {
+        match d.into_parts(size) {
             Ok((f, stats)) => {
                 let t = Instant::now();
                 if let Some(s) = stats {
@@ -294,6 +282,31 @@ pub fn run(
     }
     res.wall_secs = wall.elapsed().as_secs_f64();
     Ok(res)
+}
+
+/// The first frame of a run: decode it, `init` the tracker on `init`, and record the first
+/// track (the clipped box, found, the first frame's confidence), the decoding and init
+/// times and the rule count in `res`. Returns the frame size every later frame must have.
+/// The one start of the sequential runner and the GPU batch.
+pub fn start(
+    tracker: &mut Tracker,
+    source: &mut FrameSource,
+    init: BBox,
+    res: &mut RunResult,
+) -> Result<(u32, u32)> {
+    let first = source.next_frame().ok_or(Error::EmptySequence)?;
+    res.decode_secs += first.decode_secs;
+    let f0 = first.frame?;
+    let t = Instant::now();
+    tracker.init(&f0, init)?;
+    res.init_ms = t.elapsed().as_secs_f64() * 1e3;
+    res.rules = tracker.model().rules.len();
+    res.tracks.push(Track {
+        bbox: init.clip_to(f0.width, f0.height),
+        found: true,
+        score: tracker.init_info().init_score,
+    });
+    Ok((f0.width, f0.height))
 }
 
 #[cfg(test)]

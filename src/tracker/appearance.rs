@@ -234,12 +234,12 @@ impl Tracker {
         let g = app.geom(pred.cx(), pred.cy());
         let far = (llnf_box.cx() - pred.cx()).abs() > 0.25 * g.src_w
             || (llnf_box.cy() - pred.cy()).abs() > 0.25 * g.src_h;
-        if lost || self.jumped || far {
+        if lost || self.recheck.jumped || far {
             let other = app.peak(frame, llnf_box.cx(), llnf_box.cy(), &colour);
             if other.score > best.score {
                 best = other;
             } else {
-                self.jumped = false;
+                self.recheck.jumped = false;
                 observed = false;
             }
         }

@@ -48,10 +48,13 @@ use crate::predictor::PredictorSwarm;
 use appearance::Appearance;
 pub use appearance::CfConfig;
 use rand::{Rng as _, SeedableRng};
+use recheck::Recheck;
+use refresh::RefreshState;
 use search::Grid;
 
 mod appearance;
 mod centroid;
+mod recheck;
 mod refresh;
 mod search;
 
@@ -102,31 +105,14 @@ pub struct Tracker {
     info: InitInfo,
     /// The predicted box between `prepare` and `finish`.
     pending: Option<BBox>,
-    /// The samples the model is learnt from (refresh replaces a share of them).
-    pool_feats: Vec<Feature>,
-    pool_labels: Vec<f32>,
-    centres: Vec<Feature>,
-    since_refresh: usize,
-    refresh_due: bool,
-    anchor_len: usize,
-    ring_pos: usize,
+    /// The model refresh's sample pool and schedule.
+    refresh: RefreshState,
     /// The first frame's colour statistics (colour correction).
     colour_ref: ColourStats,
     /// The next frame's statistics, when the caller already has them.
     stats_hint: Option<ColourStats>,
-    /// Frames on probation so far (re-check).
-    weak_frames: usize,
-    /// Re-acquired after a loss, and not yet confidently found.
-    probation: bool,
-    /// This frame's box came from the whole-frame re-check, away from the track.
-    jumped: bool,
-    /// This frame is a whole-frame re-check: `points` holds the local grid's points, then
-    /// those of the whole-frame grid `global`.
-    checking: bool,
-    global: Grid,
-    global_points: Vec<Point>,
-    /// How many of `points` belong to the local grid.
-    n_local: usize,
+    /// The re-check's probation and its whole-frame grid.
+    recheck: Recheck,
     /// The feature parameters of the current frame: the configuration's, with this frame's
     /// colour correction.
     fparams: FeatureParams,
@@ -170,22 +156,10 @@ impl Tracker {
             grid: Grid::default(),
             info: InitInfo::default(),
             pending: None,
-            pool_feats: Vec::new(),
-            pool_labels: Vec::new(),
-            centres: Vec::new(),
-            since_refresh: 0,
-            refresh_due: false,
-            anchor_len: 0,
-            ring_pos: 0,
+            refresh: RefreshState::default(),
             colour_ref: ColourStats::default(),
             stats_hint: None,
-            weak_frames: 0,
-            probation: false,
-            jumped: false,
-            checking: false,
-            global: Grid::default(),
-            global_points: Vec::new(),
-            n_local: 0,
+            recheck: Recheck::default(),
             fparams: cfg_features,
             appearance: None,
         })
@@ -315,15 +289,15 @@ impl Tracker {
         );
         self.model.weight_dimensions(&self.cfg.feature_weights);
         self.eval.set_model(&self.model)?;
-        self.centres = centres;
+        self.refresh.centres = centres;
         if self.cfg.refresh_interval > 0 {
-            self.anchor_len = feats.len();
-            self.ring_pos = 0;
-            self.pool_feats = feats;
-            self.pool_labels = labels.clone();
+            self.refresh.anchor_len = feats.len();
+            self.refresh.ring_pos = 0;
+            self.refresh.pool_feats = feats;
+            self.refresh.pool_labels = labels.clone();
         }
-        self.since_refresh = 0;
-        self.refresh_due = false;
+        self.refresh.since = 0;
+        self.refresh.due = false;
         self.swarm = Some(PredictorSwarm::new(
             cfg.predictor,
             &b,
@@ -333,9 +307,9 @@ impl Tracker {
         ));
         self.bbox = b;
         self.lost_frames = 0;
-        self.weak_frames = 0;
-        self.probation = false;
-        self.checking = false;
+        self.recheck.weak_frames = 0;
+        self.recheck.probation = false;
+        self.recheck.checking = false;
         self.init_score = 0.0;
         if self.cfg.estimator == Estimator::Search {
             let region = self.search_region(&b);
@@ -423,9 +397,9 @@ impl Tracker {
         } else {
             BBox::from_center(predicted.cx(), predicted.cy(), self.bbox.w, self.bbox.h)
         };
-        self.checking = self.weak_frames > 0
+        self.recheck.checking = self.recheck.weak_frames > 0
             && self.cfg.recheck_interval > 0
-            && self.weak_frames % self.cfg.recheck_interval == 0
+            && self.recheck.weak_frames % self.cfg.recheck_interval == 0
             && self.cfg.estimator == Estimator::Search;
         let region = self.search_region(&pred);
         match self.cfg.estimator {
@@ -443,16 +417,19 @@ impl Tracker {
             Estimator::Search => {
                 self.grid
                     .build(&region, self.cfg.frame_samples, &mut self.points);
-                if self.checking {
+                if self.recheck.checking {
                     let whole = BBox::new(0.0, 0.0, self.width as f32, self.height as f32);
-                    self.global
-                        .build(&whole, self.cfg.frame_samples, &mut self.global_points);
+                    self.recheck.global.build(
+                        &whole,
+                        self.cfg.frame_samples,
+                        &mut self.recheck.global_points,
+                    );
                 }
             }
         }
-        self.n_local = self.points.len();
-        if self.checking {
-            self.points.extend_from_slice(&self.global_points);
+        self.recheck.n_local = self.points.len();
+        if self.recheck.checking {
+            self.points.extend_from_slice(&self.recheck.global_points);
         }
         self.pending = Some(pred);
         Ok(&self.points)
@@ -497,19 +474,19 @@ impl Tracker {
         // followed since the first frame is trusted (re-checking it measured harmful on
         // Crossing, whose look-alikes elsewhere outscore the true target).
         if found && self.lost_frames > 0 {
-            self.probation = true;
+            self.recheck.probation = true;
         }
         if !found || score >= self.cfg.recheck_ratio * level {
-            self.probation = false;
+            self.recheck.probation = false;
         }
-        if self.probation {
-            self.weak_frames += 1;
+        if self.recheck.probation {
+            self.recheck.weak_frames += 1;
         } else {
-            self.weak_frames = 0;
+            self.recheck.weak_frames = 0;
         }
         let restart =
-            self.jumped || (found && self.lost_frames > 0 && self.cfg.restart_on_reacquire);
-        self.jumped = false;
+            self.recheck.jumped || (found && self.lost_frames > 0 && self.cfg.restart_on_reacquire);
+        self.recheck.jumped = false;
         if found {
             self.bbox = estimate;
             self.lost_frames = 0;
@@ -519,9 +496,9 @@ impl Tracker {
             } else {
                 swarm.observe(Some(&estimate), &mut self.rng);
             }
-            self.since_refresh += 1;
-            self.refresh_due = self.cfg.refresh_interval > 0
-                && self.since_refresh >= self.cfg.refresh_interval
+            self.refresh.since += 1;
+            self.refresh.due = self.cfg.refresh_interval > 0
+                && self.refresh.since >= self.cfg.refresh_interval
                 && self.cfg.estimator == Estimator::Search
                 && score >= self.cfg.refresh_min_ratio * level;
         } else {

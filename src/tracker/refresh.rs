@@ -3,11 +3,30 @@
 use super::Tracker;
 use crate::Rng;
 use crate::error::Result;
+use crate::features::Feature;
 use crate::frame::Frame;
 use crate::geometry::{BBox, Point};
 use crate::model::assign;
 use crate::model::llnf::Llnf;
 use rand::Rng as _;
+
+/// The refresh's state: the sample pool (the first frame's samples, an anchor never
+/// replaced, then a ring of the last two refreshes), the clusters it refines, and when the
+/// next refresh is due.
+#[derive(Debug, Default)]
+pub(super) struct RefreshState {
+    pub(super) pool_feats: Vec<Feature>,
+    pub(super) pool_labels: Vec<f32>,
+    pub(super) centres: Vec<Feature>,
+    /// Found frames since the last refresh.
+    pub(super) since: usize,
+    /// Refresh after this frame's estimate.
+    pub(super) due: bool,
+    /// How many of the pool's samples are the first frame's.
+    pub(super) anchor_len: usize,
+    /// The next slot of the ring.
+    pub(super) ring_pos: usize,
+}
 
 impl Tracker {
     /// The cautious model refresh (after `finish`, on the same frame): when the last frame
@@ -22,21 +41,21 @@ impl Tracker {
     /// only if it separates the box from its ring on this frame at least as well as the old
     /// one (else everything is restored).
     pub(super) fn refresh_if_due(&mut self, frame: &Frame) -> Result<bool> {
-        if !self.refresh_due || self.pool_feats.is_empty() {
+        if !self.refresh.due || self.refresh.pool_feats.is_empty() {
             return Ok(false);
         }
-        self.refresh_due = false;
-        self.since_refresh = 0;
-        let n_new = ((self.anchor_len as f32) * self.cfg.refresh_share).round() as usize;
+        self.refresh.due = false;
+        self.refresh.since = 0;
+        let n_new = ((self.refresh.anchor_len as f32) * self.cfg.refresh_share).round() as usize;
         if n_new < 2 {
             return Ok(false);
         }
         let saved = (
             self.model.clone(),
-            self.centres.clone(),
-            self.pool_feats.clone(),
-            self.pool_labels.clone(),
-            self.ring_pos,
+            self.refresh.centres.clone(),
+            self.refresh.pool_feats.clone(),
+            self.refresh.pool_labels.clone(),
+            self.refresh.ring_pos,
         );
         let b = self.bbox;
         let inner = b.scaled(0.8).clip_to(self.width, self.height);
@@ -70,25 +89,26 @@ impl Tracker {
         let mut feats = Vec::with_capacity(pts.len());
         self.eval.features(frame, &pts, &self.fparams, &mut feats)?;
         // the first frame's samples are the anchor and stay; the recent part is a ring
-        let cap = self.anchor_len + n_new * 2;
+        let cap = self.refresh.anchor_len + n_new * 2;
         for (f, l) in feats.into_iter().zip(labels) {
-            if self.pool_feats.len() < cap {
-                self.pool_feats.push(f);
-                self.pool_labels.push(l);
+            if self.refresh.pool_feats.len() < cap {
+                self.refresh.pool_feats.push(f);
+                self.refresh.pool_labels.push(l);
             } else {
-                let k = self.anchor_len + self.ring_pos % (cap - self.anchor_len);
-                self.pool_feats[k] = f;
-                self.pool_labels[k] = l;
-                self.ring_pos += 1;
+                let k = self.refresh.anchor_len
+                    + self.refresh.ring_pos % (cap - self.refresh.anchor_len);
+                self.refresh.pool_feats[k] = f;
+                self.refresh.pool_labels[k] = l;
+                self.refresh.ring_pos += 1;
             }
         }
-        crate::model::kmeans::lloyd(&self.pool_feats, &mut self.centres, 5);
-        let asg = assign(&self.pool_feats, &self.centres);
+        crate::model::kmeans::lloyd(&self.refresh.pool_feats, &mut self.refresh.centres, 5);
+        let asg = assign(&self.refresh.pool_feats, &self.refresh.centres);
         let cfg = &self.cfg;
         self.model = Llnf::from_clusters(
-            &self.pool_feats,
-            &self.pool_labels,
-            &self.centres,
+            &self.refresh.pool_feats,
+            &self.refresh.pool_labels,
+            &self.refresh.centres,
             &asg,
             cfg.sigma,
             cfg.sigma_floor,
@@ -107,10 +127,10 @@ impl Tracker {
         } else {
             (
                 self.model,
-                self.centres,
-                self.pool_feats,
-                self.pool_labels,
-                self.ring_pos,
+                self.refresh.centres,
+                self.refresh.pool_feats,
+                self.refresh.pool_labels,
+                self.refresh.ring_pos,
             ) = saved;
             self.eval.set_model(&self.model)?;
             Ok(false)

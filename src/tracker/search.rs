@@ -140,7 +140,7 @@ fn contrast_of((si, ni): (f64, f64), (so, no): (f64, f64)) -> f32 {
 
 impl Tracker {
     pub(super) fn estimate_search(&mut self, ys: &[f32], pred: &BBox) -> (BBox, f32, bool) {
-        let n_local = self.n_local.min(ys.len());
+        let n_local = self.recheck.n_local.min(ys.len());
         let cfg = &self.cfg;
         let lost = self.lost_frames > 0;
         let sigma = cfg.motion_sigma * (pred.w * pred.h).sqrt().max(1.0);
@@ -160,7 +160,7 @@ impl Tracker {
         self.grid
             .integrate(&ys[..n_local], local.pad(self.grid.stride));
         let (_, mut b, mut contrast) = search_grid(&mut self.grid, &local);
-        if self.checking && n_local < ys.len() {
+        if self.recheck.checking && n_local < ys.len() {
             // re-check frame: the whole-frame grid, without the motion prior; a clearly
             // better candidate elsewhere means the track had drifted onto a look-alike
             let whole = Search {
@@ -168,14 +168,15 @@ impl Tracker {
                 inside: true,
                 ..local
             };
-            self.global
-                .integrate(&ys[n_local..], whole.pad(self.global.stride));
-            let (_, gb, gc) = search_grid(&mut self.global, &whole);
+            self.recheck
+                .global
+                .integrate(&ys[n_local..], whole.pad(self.recheck.global.stride));
+            let (_, gb, gc) = search_grid(&mut self.recheck.global, &whole);
             if gc > cfg.recheck_margin * contrast.max(0.0)
                 && gc >= cfg.recheck_accept * self.init_score
             {
                 (b, contrast) = (gb, gc);
-                self.jumped = true;
+                self.recheck.jumped = true;
             }
         }
         // hysteresis: once lost, a higher contrast is needed to take a box again
