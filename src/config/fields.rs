@@ -9,7 +9,7 @@ use super::{Estimator, TrackerConfig};
 use crate::colour::ColourNorm;
 use crate::features::HueMode;
 use crate::model::ClustererKind;
-use crate::model::llnf::{Consequents, MAX_RULES, SigmaMode};
+use crate::model::llnf::{MAX_RULES, SigmaMode};
 use crate::model::sampling::SamplingMode;
 
 /// A field's type and range.
@@ -267,9 +267,6 @@ pub static FIELDS: &[Field] = &[
     field!("sigma_floor", "llnf", Kind::Float(1e-6, 1.0), "feature units", Origin::Resolved("§4"),
         "smallest standard deviation of a rule along any dimension",
         |c| c.sigma_floor, |c, v| c.sigma_floor = v as f32),
-    field!("linear_consequents", "llnf", Kind::Bool, "", Origin::Added,
-        "fit the a_r of eq. 7 by weighted least squares (paper: a_r = 0)",
-        |c| (c.consequents == Consequents::Linear) as u8, |c, v| c.consequents = if v != 0.0 { Consequents::Linear } else { Consequents::Constant }),
     field!("threshold", "llnf", Kind::Float(0.0, 1.0), "", Origin::Paper,
         "y above this is \"object\" (centroid estimator)",
         |c| c.threshold, |c, v| c.threshold = v as f32),
@@ -301,9 +298,6 @@ pub static FIELDS: &[Field] = &[
     field!("scale_max", "search", Kind::Float(1.0, 10.0), "×", Origin::Added,
         "largest scale change per frame of the LLNF search",
         |c| c.scale_max, |c, v| c.scale_max = v as f32),
-    field!("anisotropic", "search", Kind::Bool, "", Origin::Added,
-        "scale width and height separately in the LLNF search",
-        |c| c.anisotropic as u8, |c, v| c.anisotropic = v != 0.0),
     field!("scale_prior", "search", Kind::Float(0.0, 1e6), "", Origin::Added,
         "weight λ_s of the log-scale prior",
         |c| c.scale_prior, |c, v| c.scale_prior = v as f32),

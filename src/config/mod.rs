@@ -21,7 +21,7 @@ use crate::model::ClustererKind;
 use crate::model::fitness::FitnessWeights;
 use crate::model::ga::Ga;
 use crate::model::kmeans::KMeans;
-use crate::model::llnf::{Consequents, SigmaMode};
+use crate::model::llnf::SigmaMode;
 use crate::model::pso::Pso;
 use crate::model::sampling::SamplingMode;
 use crate::predictor::PredictorConfig;
@@ -92,8 +92,6 @@ pub struct TrackerConfig {
     pub sigma: SigmaMode,
     /// Smallest standard deviation of a rule along any dimension (feature units, > 0).
     pub sigma_floor: f32,
-    /// eq. 7 consequents (paper: constant `a_0r`).
-    pub consequents: Consequents,
     /// Weight of each feature dimension (r, g, b, h, s, v) in the rules' distance: Σ⁻¹ is
     /// multiplied by it (0 ignores a dimension; paper: all 1).
     pub feature_weights: [f32; 6],
@@ -123,9 +121,6 @@ pub struct TrackerConfig {
     pub scale_min: f32,
     /// Largest scale change per frame (≥ 1).
     pub scale_max: f32,
-    /// Search estimator: scale width and height separately (every pair of the scales), so
-    /// the aspect ratio can follow the target.
-    pub anisotropic: bool,
     /// Search estimator: weight of the log-scale prior `λ_s · (ln s)²` (≥ 0).
     pub scale_prior: f32,
     /// Search estimator: score multiplier `s^area_gamma` against shrinking onto the most
@@ -211,7 +206,6 @@ impl TrackerConfig {
             fitness: FitnessWeights::default(),
             sigma: SigmaMode::Max,
             sigma_floor: 0.01,
-            consequents: Consequents::Constant,
             feature_weights: [1.0; 6],
             threshold: 0.5,
             frame_samples: 1000,
@@ -225,7 +219,6 @@ impl TrackerConfig {
             scale_min: 1.0,
             scale_max: 1.0,
             scale_prior: 0.0,
-            anisotropic: false,
             area_gamma: 0.0,
             ring_scale: 1.5,
             motion_prior: 0.0,

@@ -10,8 +10,9 @@
 //! Built from a clustering (§6): `c_r` is the cluster centre; `Σ_r[i]` the square of the
 //! largest distance along dimension `i` from the centre within the cluster (or of a
 //! quantile of those distances, see [`SigmaMode`]), floored so that no entry is zero;
-//! `a_r = 0` and `a_0r` the mean label of the cluster. Optionally `a_r, a_0r` are fitted by
-//! weighted least squares on the normalised validities (Nelles' local estimation).
+//! `a_r = 0` and `a_0r` the mean label of the cluster. Non-zero `a_r` (the paper's "it is
+//! always possible to turn those coefficients on") are evaluated by both twins, but no
+//! clusterer sets them: a least-squares fit was measured no better and removed.
 //!
 //! Guards: the sum is evaluated as `exp(−(q_r − q_min))` so that it never underflows, which
 //! is eq. 9 exactly; and when even the nearest rule is far (`q_min >` [`Q_FAR`], i.e. every
@@ -41,16 +42,6 @@ pub enum SigmaMode {
     Max,
     /// Square of the given quantile (0..1) of the absolute deviations.
     Quantile(f32),
-}
-
-/// How the consequents of eq. 7 are set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Consequents {
-    /// The paper: `a_r = 0`, `a_0r` = mean label of the cluster.
-    Constant,
-    /// `a_r`, `a_0r` by weighted least squares (ridge-regularised).
-    Linear,
 }
 
 /// One rule. Keep in sync with `struct Rule` in `shaders/llnf.wgsl` (see `evaluator::gpu`).
@@ -116,7 +107,6 @@ impl Llnf {
         assign: &[usize],
         sigma: SigmaMode,
         sigma_floor: f32,
-        consequents: Consequents,
     ) -> Llnf {
         let r_count = centres.len();
         let mut members: Vec<Vec<usize>> = vec![Vec::new(); r_count];
@@ -149,11 +139,7 @@ impl Llnf {
                 a0,
             });
         }
-        let mut model = Llnf { rules };
-        if consequents == Consequents::Linear {
-            model.fit_linear_consequents(feats, labels, 1e-3);
-        }
-        model
+        Llnf { rules }
     }
 
     /// Scale every rule's Σ⁻¹ per dimension (a weight of 0 ignores that feature).
@@ -164,54 +150,6 @@ impl Llnf {
         for r in &mut self.rules {
             for d in 0..FEAT_DIM {
                 r.inv_var[d] *= w[d];
-            }
-        }
-    }
-
-    /// Local weighted least squares for every rule (Nelles): minimise
-    /// `Σ_i Φ_r(x_i) (y_i − a_r·x_i − a_0r)² + λ |a_r|²` with `Φ_r` the normalised validity.
-    pub fn fit_linear_consequents(&mut self, feats: &[Feature], labels: &[f32], lambda: f32) {
-        const P: usize = FEAT_DIM + 1;
-        let n_rules = self.rules.len();
-        let mut ata = vec![[[0.0f64; P]; P]; n_rules];
-        let mut aty = vec![[0.0f64; P]; n_rules];
-        let mut phi = vec![0.0f32; n_rules];
-        for (x, &y) in feats.iter().zip(labels) {
-            let q: Vec<f32> = self.rules.iter().map(|r| mahalanobis(x, r)).collect();
-            let q_min = q.iter().cloned().fold(f32::INFINITY, f32::min);
-            if q_min > Q_FAR {
-                continue;
-            }
-            let mut den = 0.0;
-            for (p, &qr) in phi.iter_mut().zip(&q) {
-                *p = (-(qr - q_min)).exp();
-                den += *p;
-            }
-            let z: [f64; P] = std::array::from_fn(|k| if k == 0 { 1.0 } else { x[k - 1] as f64 });
-            for r in 0..n_rules {
-                let wgt = (phi[r] / den) as f64;
-                if wgt < 1e-6 {
-                    continue;
-                }
-                for a in 0..P {
-                    aty[r][a] += wgt * z[a] * y as f64;
-                    for b in 0..P {
-                        ata[r][a][b] += wgt * z[a] * z[b];
-                    }
-                }
-            }
-        }
-        for (r, rule) in self.rules.iter_mut().enumerate() {
-            let mut m = ata[r];
-            for (k, row) in m.iter_mut().enumerate().skip(1) {
-                row[k] += lambda as f64;
-            }
-            m[0][0] += 1e-9;
-            if let Some(theta) = solve(m, aty[r]) {
-                rule.a0 = theta[0] as f32;
-                for d in 0..FEAT_DIM {
-                    rule.a[d] = theta[d + 1] as f32;
-                }
             }
         }
     }
@@ -427,34 +365,6 @@ fn quantile(v: &mut [f32], q: f32) -> f32 {
     *kth
 }
 
-/// Gaussian elimination with partial pivoting on a small dense system.
-fn solve<const P: usize>(mut a: [[f64; P]; P], mut b: [f64; P]) -> Option<[f64; P]> {
-    for col in 0..P {
-        let piv = (col..P).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[piv][col].abs() < 1e-12 {
-            return None;
-        }
-        a.swap(col, piv);
-        b.swap(col, piv);
-        for row in col + 1..P {
-            let f = a[row][col] / a[col][col];
-            for k in col..P {
-                a[row][k] -= f * a[col][k];
-            }
-            b[row] -= f * b[col];
-        }
-    }
-    let mut x = [0.0; P];
-    for row in (0..P).rev() {
-        let mut s = b[row];
-        for k in row + 1..P {
-            s -= a[row][k] * x[k];
-        }
-        x[row] = s / a[row][row];
-    }
-    Some(x)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -520,15 +430,7 @@ mod tests {
         let labels = [1.0, 1.0, 0.0, 0.0, 1.0];
         let centres = [[0.2; FEAT_DIM], [0.9; FEAT_DIM], [0.5; FEAT_DIM]];
         let assign = [0, 0, 1, 1, 1];
-        let m = Llnf::from_clusters(
-            &feats,
-            &labels,
-            &centres,
-            &assign,
-            SigmaMode::Max,
-            0.01,
-            Consequents::Constant,
-        );
+        let m = Llnf::from_clusters(&feats, &labels, &centres, &assign, SigmaMode::Max, 0.01);
         assert_eq!(m.rules.len(), 2, "empty cluster gives no rule");
         assert!((m.rules[0].a0 - 1.0).abs() < 1e-6);
         assert!((m.rules[1].a0 - 1.0 / 3.0).abs() < 1e-6);
@@ -545,7 +447,6 @@ mod tests {
             &[0],
             SigmaMode::Max,
             0.05,
-            Consequents::Constant,
         );
         assert!((m1.rules[0].inv_var[0] - 400.0).abs() < 1e-2);
     }
@@ -609,25 +510,5 @@ mod tests {
         assert_eq!(weight(Q_SKIP + 1e-3), 0.0);
         assert_eq!(weight(f32::INFINITY), 0.0);
         assert!(weight(Q_SKIP) > 0.0);
-    }
-
-    #[test]
-    fn weighted_least_squares_fits_a_line() {
-        // one rule, labels y = 0.5 · x0 + 0.1 exactly
-        let feats: Vec<Feature> = (0..50)
-            .map(|i| {
-                let mut f = [0.3; FEAT_DIM];
-                f[0] = i as f32 / 50.0;
-                f
-            })
-            .collect();
-        let labels: Vec<f32> = feats.iter().map(|f| 0.5 * f[0] + 0.1).collect();
-        let mut m = Llnf {
-            rules: vec![rule(0.5, 1.0, 0.0)],
-        };
-        m.fit_linear_consequents(&feats, &labels, 1e-6);
-        for (f, y) in feats.iter().zip(&labels) {
-            assert!((m.eval(f) - y).abs() < 1e-3);
-        }
     }
 }

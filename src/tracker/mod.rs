@@ -97,7 +97,7 @@ pub struct Tracker {
     bbox: BBox,
     init_score: f32,
     lost_frames: u32,
-    /// (width, height) scale pairs of the search: isotropic, or every pair with `anisotropic`.
+    /// (width, height) scale pairs of the LLNF search (isotropic).
     scale_pairs: Vec<(f32, f32)>,
     points: Vec<Point>,
     ys: Vec<f32>,
@@ -132,16 +132,7 @@ impl Tracker {
         let cfg_features = cfg.features;
         Ok(Tracker {
             rng: Rng::seed_from_u64(cfg.seed),
-            scale_pairs: {
-                let sc = cfg.scales();
-                if cfg.anisotropic {
-                    sc.iter()
-                        .flat_map(|&a| sc.iter().map(move |&b| (a, b)))
-                        .collect()
-                } else {
-                    sc.iter().map(|&a| (a, a)).collect()
-                }
-            },
+            scale_pairs: cfg.scales().iter().map(|&a| (a, a)).collect(),
             cfg,
             eval,
             model: Llnf::default(),
@@ -278,15 +269,8 @@ impl Tracker {
         let centres = clusterer.cluster(&data, &mut self.rng);
         let t_cluster = t0.elapsed().as_secs_f64() * 1e3 - t_feat;
         let asg = assign(&feats, &centres);
-        self.model = Llnf::from_clusters(
-            &feats,
-            &labels,
-            &centres,
-            &asg,
-            cfg.sigma,
-            cfg.sigma_floor,
-            cfg.consequents,
-        );
+        self.model =
+            Llnf::from_clusters(&feats, &labels, &centres, &asg, cfg.sigma, cfg.sigma_floor);
         self.model.weight_dimensions(&self.cfg.feature_weights);
         self.eval.set_model(&self.model)?;
         self.refresh.centres = centres;

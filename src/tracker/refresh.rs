@@ -112,7 +112,6 @@ impl Tracker {
             &asg,
             cfg.sigma,
             cfg.sigma_floor,
-            cfg.consequents,
         );
         self.model.weight_dimensions(&self.cfg.feature_weights);
         // validate on this frame: keep the new model only if it separates the box from its
