@@ -7,11 +7,11 @@ use super::{create, mean_scores, progress_bar, write_tracks};
 use crate::cli::{EvalArgs, apply_sets};
 use anyhow::{Context, Result, bail};
 use llnf_track::config::TrackerConfig;
-use llnf_track::eval::batch::{BatchJob, run_batch};
+use llnf_track::eval::batch::{BatchJob, run_batches};
 use llnf_track::eval::formats::{Sequence, detect, open_sequence};
 use llnf_track::eval::metrics::{Scores, score};
 use llnf_track::eval::report::{ReportRun, write_report};
-use llnf_track::eval::runner::{self, FrameSource, RunOptions, RunResult, run as run_seq};
+use llnf_track::eval::runner::{self, FrameSource, Job, RunOptions, RunResult, run_parallel};
 use llnf_track::eval::synth::{self, SCENARIOS};
 use llnf_track::evaluator::Backend;
 use llnf_track::evaluator::gpu::{AdapterChoice, GpuContext};
@@ -19,8 +19,6 @@ use llnf_track::frame::Frame;
 use llnf_track::geometry::BBox;
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// `K/N` of `--shard` (1 ≤ K ≤ N).
 fn parse_shard(s: &str) -> Result<(u64, u64)> {
@@ -290,7 +288,25 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             })
             .collect()
     } else {
-        match gpu_ctx {
+        // one job per (variant, sequence run); made when its run starts
+        let job_of = |k: usize| {
+            let (v, d) = jobs[k];
+            let (seed, seq) = &data[d];
+            let mut cfg = variants[v].cfg.clone();
+            cfg.seed = *seed;
+            let init = seq.groundtruth()[0].expect("checked");
+            (cfg, init, seq)
+        };
+        let scored = |k: usize, r: llnf_track::Result<RunResult>| -> JobResult {
+            let (v, d) = jobs[k];
+            let seq = &data[d].1;
+            let r = r.map_err(|e| format!("{}: {e}", seq.name())).map(|res| {
+                let s = score(seq.groundtruth(), &res.reported(), &res.boxes());
+                (res, s)
+            });
+            (v, d, r)
+        };
+        let runs = match gpu_ctx {
             Some(mut ctx) => {
                 if !a.quiet {
                     eprintln!(
@@ -300,84 +316,44 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
                         ctx.adapter_name()
                     );
                 }
-                let mut all = Vec::new();
-                for chunk in jobs.chunks(a.batch_size.max(1)) {
-                    let batch: Vec<BatchJob> = chunk
-                        .iter()
-                        .map(|&(v, d)| {
-                            let (seed, seq) = &data[d];
-                            let mut cfg = variants[v].cfg.clone();
-                            cfg.seed = *seed;
-                            let source = match seq.as_ref() {
-                                Data::Disk(s) => FrameSource::disk(s.frames.clone(), 2),
-                                Data::Memory(_, f, _) => FrameSource::memory(f),
-                            };
-                            BatchJob {
-                                cfg,
-                                init: seq.groundtruth()[0].expect("checked"),
-                                source,
-                            }
-                        })
-                        .collect();
-                    let res = run_batch(batch, &mut ctx, |_| {})?;
-                    for (&(v, d), r) in chunk.iter().zip(res) {
-                        let seq = &data[d].1;
-                        let r = r.map_err(|e| format!("{}: {e}", seq.name())).map(|res| {
-                            let s = score(seq.groundtruth(), &res.reported(), &res.boxes());
-                            (res, s)
-                        });
-                        all.push((v, d, r));
-                    }
-                    pb.set_position(all.len() as u64);
-                }
-                all
+                let job = |k: usize| {
+                    let (cfg, init, seq) = job_of(k);
+                    let source = match seq.as_ref() {
+                        Data::Disk(s) => FrameSource::disk(s.frames.clone(), 2),
+                        Data::Memory(_, f, _) => FrameSource::memory(f),
+                    };
+                    BatchJob { cfg, init, source }
+                };
+                run_batches(jobs.len(), a.batch_size, &mut ctx, job, |n| {
+                    pb.set_position(n as u64)
+                })?
             }
             None => {
-                let next = AtomicUsize::new(0);
-                let done = AtomicUsize::new(0);
-                let results: Mutex<Vec<JobResult>> = Mutex::new(Vec::new());
-                std::thread::scope(|sc| {
-                    for _ in 0..threads.min(jobs.len()) {
-                        sc.spawn(|| {
-                            loop {
-                                let k = next.fetch_add(1, Ordering::SeqCst);
-                                let Some(&(v, d)) = jobs.get(k) else { break };
-                                let (seed, seq) = &data[d];
-                                let mut cfg = variants[v].cfg.clone();
-                                cfg.seed = *seed;
-                                let gt = seq.groundtruth();
-                                let init = gt[0].expect("checked");
-                                let opts = RunOptions {
-                                    backend: a.backend,
-                                    strict: false,
-                                    quiet: true,
-                                };
-                                let src = match seq.as_ref() {
-                                    Data::Disk(s) => FrameSource::disk(
-                                        s.frames.clone(),
-                                        runner::ahead_of(s.frames.first().map(|p| p.as_path())),
-                                    ),
-                                    Data::Memory(_, f, _) => FrameSource::memory(f),
-                                };
-                                let r = run_seq(&cfg, init, src, opts, |_| {})
-                                    .map_err(|e| format!("{}: {e}", seq.name()));
-                                let r = r.map(|res| {
-                                    let s = score(gt, &res.reported(), &res.boxes());
-                                    (res, s)
-                                });
-                                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                                pb.set_position(n as u64);
-                                results
-                                    .lock()
-                                    .expect("no panics while held")
-                                    .push((v, d, r));
-                            }
-                        });
-                    }
-                });
-                results.into_inner().expect("threads joined")
+                let opts = RunOptions {
+                    backend: a.backend,
+                    strict: false,
+                    quiet: true,
+                };
+                let job = |k: usize| {
+                    let (cfg, init, seq) = job_of(k);
+                    let source = match seq.as_ref() {
+                        Data::Disk(s) => FrameSource::disk(
+                            s.frames.clone(),
+                            runner::ahead_of(s.frames.first().map(|p| p.as_path())),
+                        ),
+                        Data::Memory(_, f, _) => FrameSource::memory(f),
+                    };
+                    Job { cfg, init, source }
+                };
+                run_parallel(jobs.len(), threads, opts, job, |n| {
+                    pb.set_position(n as u64)
+                })
             }
-        }
+        };
+        runs.into_iter()
+            .enumerate()
+            .map(|(k, r)| scored(k, r))
+            .collect()
     };
     pb.finish_and_clear();
     let mut results = results;

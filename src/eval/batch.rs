@@ -153,3 +153,23 @@ pub fn run_batch<'a>(
         })
         .collect())
 }
+
+/// [`run_batch`] over `n` jobs in batches of at most `batch_size`, each job made by `job(k)`
+/// when its batch starts (a disk source decodes only then), `progress(done)` after each
+/// batch. The outer `Result` is a GPU failure; the results come in job order.
+pub fn run_batches<'a>(
+    n: usize,
+    batch_size: usize,
+    ctx: &mut GpuContext,
+    job: impl Fn(usize) -> BatchJob<'a>,
+    mut progress: impl FnMut(usize),
+) -> Result<Vec<Result<RunResult>>> {
+    let mut all = Vec::with_capacity(n);
+    let ks: Vec<usize> = (0..n).collect();
+    for chunk in ks.chunks(batch_size.max(1)) {
+        let batch: Vec<BatchJob> = chunk.iter().map(|&k| job(k)).collect();
+        all.extend(run_batch(batch, ctx, |_| {})?);
+        progress(all.len());
+    }
+    Ok(all)
+}

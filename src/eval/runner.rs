@@ -284,6 +284,49 @@ pub fn run(
     Ok(res)
 }
 
+/// One run of [`run_parallel`]: the configuration, the first frame's box, the frames.
+pub struct Job<'a> {
+    pub cfg: TrackerConfig,
+    pub init: BBox,
+    pub source: FrameSource<'a>,
+}
+
+/// Run `n` jobs on `threads` worker threads (scoped: all joined before this returns), each
+/// job made by `job(k)` on the thread that runs it (so a disk source starts decoding only
+/// when its run starts), `progress(done)` after each. The results come in job order.
+pub fn run_parallel<'a>(
+    n: usize,
+    threads: usize,
+    opts: RunOptions,
+    job: impl Fn(usize) -> Job<'a> + Sync,
+    progress: impl Fn(usize) + Sync,
+) -> Vec<Result<RunResult>> {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<(usize, Result<RunResult>)>> = Mutex::new(Vec::with_capacity(n));
+    std::thread::scope(|sc| {
+        for _ in 0..threads.clamp(1, n.max(1)) {
+            sc.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    if k >= n {
+                        break;
+                    }
+                    let Job { cfg, init, source } = job(k);
+                    let r = run(&cfg, init, source, opts, |_| {});
+                    progress(done.fetch_add(1, Ordering::SeqCst) + 1);
+                    results.lock().expect("no panics while held").push((k, r));
+                }
+            });
+        }
+    });
+    let mut r = results.into_inner().expect("threads joined");
+    r.sort_by_key(|(k, _)| *k);
+    r.into_iter().map(|(_, r)| r).collect()
+}
+
 /// The first frame of a run: decode it, `init` the tracker on `init`, and record the first
 /// track (the clipped box, found, the first frame's confidence), the decoding and init
 /// times and the rule count in `res`. Returns the frame size every later frame must have.

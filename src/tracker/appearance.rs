@@ -219,10 +219,14 @@ impl Tracker {
         };
         let (w, h) = app.size();
         let ring = self.cfg.ring_scale;
-        let c0 = self.init_score.max(0.05);
+        // the LLNF's contrast in steps of 1/1024: the GPU's LLNF outputs agree with the CPU's
+        // to about 1e-4, not bit for bit, and the fused peak's sub-cell refinement would carry
+        // such a difference into the box; quantised, the two backends give the same boxes
+        let q = |v: f32| (v * 1024.0).round() / 1024.0;
+        let c0 = q(self.init_score).max(0.05);
         let grid = &self.grid;
         let colour = |x: f32, y: f32| {
-            (grid.contrast(&BBox::from_center(x, y, w, h), ring) / c0).clamp(-1.0, 1.5)
+            (q(grid.contrast(&BBox::from_center(x, y, w, h), ring)) / c0).clamp(-1.0, 1.5)
         };
         let lost = self.lost_frames > 0;
         let mut best = app.peak(frame, pred.cx(), pred.cy(), &colour);
