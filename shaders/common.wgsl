@@ -24,7 +24,7 @@ struct Target {
     n_rules: u32,
     radius: u32,      // d of eq. 3
     hue_mode: u32,    // 0 = plain mean, 1 = circular
-    _pad: u32,
+    circular_hue: u32, // 1: the rules' hue distances on the circle (the model's circular_hue)
 }
 
 // One LLNF rule: centre c, diagonal of Σ⁻¹, slope a (6 each, padded to 8), offset a0 in a_hi.z.

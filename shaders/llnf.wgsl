@@ -10,12 +10,18 @@ const Q_FAR: f32 = 60.0; // = llnf::Q_FAR (tests/shaders.rs compares)
 const Q_SKIP: f32 = 17.0; // = llnf::Q_SKIP (tests/shaders.rs compares)
 const MAX_RULES: u32 = 64u; // = llnf::MAX_RULES (tests/shaders.rs compares)
 
-fn mahalanobis(x: array<f32, 6>, r: Rule) -> f32 {
+// The hue difference on the circle, folded to [−½, ½] (round: half to even, as the CPU's).
+const HUE: u32 = 3u; // = features::HUE (tests/shaders.rs compares)
+
+fn mahalanobis(x: array<f32, 6>, r: Rule, circular_hue: bool) -> f32 {
     let c = array<f32, 6>(r.c_lo.x, r.c_lo.y, r.c_lo.z, r.c_lo.w, r.c_hi.x, r.c_hi.y);
     let iv = array<f32, 6>(r.iv_lo.x, r.iv_lo.y, r.iv_lo.z, r.iv_lo.w, r.iv_hi.x, r.iv_hi.y);
     var q = 0.0;
     for (var i = 0u; i < 6u; i = i + 1u) {
-        let t = x[i] - c[i];
+        var t = x[i] - c[i];
+        if (circular_hue && i == HUE) {
+            t = t - round(t);
+        }
         q = q + t * t * iv[i];
     }
     return q;
@@ -29,7 +35,7 @@ fn llnf_eval(x: array<f32, 6>, t: Target) -> f32 {
     var q: array<f32, 64>;
     var q_min = 3.4e38;
     for (var k = 0u; k < n; k = k + 1u) {
-        q[k] = mahalanobis(x, rules[t.rule_base + k]);
+        q[k] = mahalanobis(x, rules[t.rule_base + k], t.circular_hue != 0u);
         q_min = min(q_min, q[k]);
     }
     if (q_min > Q_FAR) {

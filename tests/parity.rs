@@ -31,6 +31,7 @@ fn random_model(rules: usize, rng: &mut Rng) -> Llnf {
                 a0: rng.random(),
             })
             .collect(),
+        ..Default::default()
     }
 }
 
@@ -132,10 +133,12 @@ fn grid_layouts_match() {
     let mut points = grid(100, 160, 70, 120, 3);
     points.extend(grid(0, 160, 0, 120, 7));
     points.extend((0..50).map(|_| [rng.random_range(0..160), rng.random_range(0..120)]));
-    let model = random_model(32, &mut rng);
-    cpu.set_model(&model).unwrap();
-    gpu.set_model(&model).unwrap();
+    let mut model = random_model(32, &mut rng);
     for hue in [HueMode::Plain, HueMode::Circular] {
+        // with circular hue the rules' hue distances are taken on the circle too
+        model.circular_hue = hue == HueMode::Circular;
+        cpu.set_model(&model).unwrap();
+        gpu.set_model(&model).unwrap();
         let p = FeatureParams {
             radius: 2,
             hue,

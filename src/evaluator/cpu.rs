@@ -142,6 +142,7 @@ mod tests {
                     a0: (k % 2) as f32,
                 })
                 .collect(),
+            ..Default::default()
         };
         let mut points: Vec<Point> = Vec::new();
         for y in (40..70).step_by(3) {

@@ -28,6 +28,19 @@ pub const FEAT_DIM: usize = 6;
 pub type Feature = [f32; FEAT_DIM];
 
 /// How hue is averaged over the neighbourhood.
+/// Index of hue in a [`Feature`].
+pub const HUE: usize = 3;
+
+/// A hue difference on the circle: `t` folded to `[−½, ½]` (the nearest integer taken off by
+/// adding and subtracting 1.5·2²³, which rounds half to even for |t| < 2²², as WGSL's
+/// `round`). With [`HueMode::Circular`] every distance in feature space (eq. 6's and eq. 8's)
+/// takes hue's difference through it, so 0.02 and 0.98 are 0.04 apart, not 0.96.
+#[inline(always)]
+pub fn wrap_hue(t: f32) -> f32 {
+    const ROUND: f32 = 12_582_912.0;
+    t - ((t + ROUND) - ROUND)
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum HueMode {

@@ -9,7 +9,7 @@
 //! over non-empty clusters only (`separation_nonempty`) stops it from pushing centres into
 //! empty corners of colour space (docs/method.md §7).
 
-use crate::features::{FEAT_DIM, Feature};
+use crate::features::{FEAT_DIM, Feature, HUE, wrap_hue};
 
 /// Weights and options of eq. 6. A weight of `None` means "the count-normalised default".
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
@@ -41,16 +41,17 @@ pub struct FitnessTerms {
 
 /// Euclidean distance between feature vectors.
 #[inline]
-pub fn dist(a: &Feature, b: &Feature) -> f32 {
-    dist2(a, b).sqrt()
+pub fn dist(a: &Feature, b: &Feature, circ: bool) -> f32 {
+    dist2(a, b, circ).sqrt()
 }
 
 /// Squared Euclidean distance.
 #[inline]
-pub fn dist2(a: &Feature, b: &Feature) -> f32 {
+pub fn dist2(a: &Feature, b: &Feature, circ: bool) -> f32 {
     let mut s = 0.0;
     for i in 0..FEAT_DIM {
         let t = a[i] - b[i];
+        let t = if circ && i == HUE { wrap_hue(t) } else { t };
         s += t * t;
     }
     s
@@ -58,10 +59,10 @@ pub fn dist2(a: &Feature, b: &Feature) -> f32 {
 
 /// Index of the nearest centre and the squared distance to it.
 #[inline]
-pub fn nearest(x: &Feature, centres: &[Feature]) -> (usize, f32) {
+pub fn nearest(x: &Feature, centres: &[Feature], circ: bool) -> (usize, f32) {
     let mut best = (0, f32::INFINITY);
     for (j, c) in centres.iter().enumerate() {
-        let d = dist2(x, c);
+        let d = dist2(x, c, circ);
         if d < best.1 {
             best = (j, d);
         }
@@ -88,13 +89,14 @@ pub struct Scratch {
 pub fn nearest_all<'a>(
     feats: &[Feature],
     centres: &[Feature],
+    circ: bool,
     s: &'a mut Scratch,
 ) -> (&'a [u32], &'a [f32]) {
-    nearest_all_into(feats, centres, s);
+    nearest_all_into(feats, centres, circ, s);
     (&s.best_j, &s.best_d2)
 }
 
-fn nearest_all_into(feats: &[Feature], centres: &[Feature], s: &mut Scratch) {
+fn nearest_all_into(feats: &[Feature], centres: &[Feature], circ: bool, s: &mut Scratch) {
     let n = feats.len();
     for d in 0..FEAT_DIM {
         let col = &mut s.soa[d];
@@ -116,9 +118,16 @@ fn nearest_all_into(feats: &[Feature], centres: &[Feature], s: &mut Scratch) {
             acc.fill(0.0);
             for d in 0..FEAT_DIM {
                 let (col, cd) = (&s.soa[d][b0..b1], c[d]);
-                for (a, &x) in acc.iter_mut().zip(col) {
-                    let t = x - cd;
-                    *a += t * t;
+                if circ && d == HUE {
+                    for (a, &x) in acc.iter_mut().zip(col) {
+                        let t = wrap_hue(x - cd);
+                        *a += t * t;
+                    }
+                } else {
+                    for (a, &x) in acc.iter_mut().zip(col) {
+                        let t = x - cd;
+                        *a += t * t;
+                    }
                 }
             }
             // branch-free select (a mask), so this loop vectorises
@@ -139,6 +148,7 @@ pub fn terms(
     labels: &[f32],
     centres: &[Feature],
     sep_nonempty: bool,
+    circ: bool,
     s: &mut Scratch,
 ) -> FitnessTerms {
     let r = centres.len();
@@ -150,7 +160,7 @@ pub fn terms(
     s.sum_l2.resize(r, 0.0);
     let mut compactness = 0.0f32;
     if r > 0 {
-        nearest_all_into(feats, centres, s);
+        nearest_all_into(feats, centres, circ, s);
         for (i, &l) in labels.iter().enumerate().take(feats.len()) {
             let j = s.best_j[i] as usize;
             compactness += s.best_d2[i].sqrt();
@@ -174,7 +184,7 @@ pub fn terms(
             if sep_nonempty && (s.count[j] == 0 || s.count[k] == 0) {
                 continue;
             }
-            separation += dist(&centres[j], &centres[k]);
+            separation += dist(&centres[j], &centres[k], circ);
             pairs += 1;
         }
     }
@@ -194,9 +204,10 @@ pub fn fitness(
     labels: &[f32],
     centres: &[Feature],
     w: &FitnessWeights,
+    circ: bool,
     s: &mut Scratch,
 ) -> f32 {
-    let t = terms(feats, labels, centres, w.separation_nonempty, s);
+    let t = terms(feats, labels, centres, w.separation_nonempty, circ, s);
     let r = centres.len().max(1) as f32;
     let w1 = w.w1.unwrap_or(1.0 / feats.len().max(1) as f32);
     let w2 = w.w2.unwrap_or(1.0 / t.pairs.max(1) as f32);
@@ -223,12 +234,19 @@ mod tests {
         let labels = [0.0, 1.0, 1.0];
         let c = [f(0.0), f(10.0)];
         let mut s = Scratch::default();
-        let t = terms(&feats, &labels, &c, false, &mut s);
+        let t = terms(&feats, &labels, &c, false, false, &mut s);
         assert_eq!(t.compactness, 1.0);
         assert_eq!(t.separation, 10.0);
         assert_eq!(t.label_variance, 0.25);
         // default weights: w1 = 1/3, w2 = 1/1, w3 = 1/2
-        let fit = fitness(&feats, &labels, &c, &FitnessWeights::default(), &mut s);
+        let fit = fitness(
+            &feats,
+            &labels,
+            &c,
+            &FitnessWeights::default(),
+            false,
+            &mut s,
+        );
         assert!((fit - (1.0 / 3.0 - 10.0 + 0.125)).abs() < 1e-6);
         let w = FitnessWeights {
             w1: Some(1.0),
@@ -236,7 +254,7 @@ mod tests {
             w3: Some(0.0),
             separation_nonempty: false,
         };
-        assert_eq!(fitness(&feats, &labels, &c, &w, &mut s), 1.0);
+        assert_eq!(fitness(&feats, &labels, &c, &w, false, &mut s), 1.0);
     }
 
     /// An empty cluster far away inflates the separation unless only non-empty ones count.
@@ -246,8 +264,8 @@ mod tests {
         let labels = [0.0, 1.0];
         let c = [f(0.0), f(1.0), f(100.0)];
         let mut s = Scratch::default();
-        let all = terms(&feats, &labels, &c, false, &mut s);
-        let ne = terms(&feats, &labels, &c, true, &mut s);
+        let all = terms(&feats, &labels, &c, false, false, &mut s);
+        let ne = terms(&feats, &labels, &c, true, false, &mut s);
         assert_eq!(all.pairs, 3);
         assert_eq!(all.separation, 1.0 + 100.0 + 99.0);
         assert_eq!(ne.pairs, 1);

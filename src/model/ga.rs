@@ -53,7 +53,14 @@ impl Clusterer for Ga {
         let mut pop: Vec<(Vec<Feature>, f32)> = (0..n)
             .map(|_| {
                 let c = random_centres(data.feats, data.r, rng);
-                let f = fitness::fitness(data.feats, data.labels, &c, &data.weights, &mut s);
+                let f = fitness::fitness(
+                    data.feats,
+                    data.labels,
+                    &c,
+                    &data.weights,
+                    data.circular_hue,
+                    &mut s,
+                );
                 (c, f)
             })
             .collect();
@@ -77,7 +84,14 @@ impl Clusterer for Ga {
                         }
                     }
                 }
-                let f = fitness::fitness(data.feats, data.labels, &child, &data.weights, &mut s);
+                let f = fitness::fitness(
+                    data.feats,
+                    data.labels,
+                    &child,
+                    &data.weights,
+                    data.circular_hue,
+                    &mut s,
+                );
                 next.push((child, f));
             }
             pop.append(&mut next);
@@ -122,15 +136,30 @@ mod tests {
             labels: &labels,
             r: 3,
             weights: FitnessWeights::default(),
+            circular_hue: false,
         };
         let mut s = Scratch::default();
         let mut r0 = Rng::seed_from_u64(5);
         let start = random_centres(&feats, 3, &mut r0);
-        let f0 = fitness::fitness(&feats, &labels, &start, &data.weights, &mut s);
+        let f0 = fitness::fitness(
+            &feats,
+            &labels,
+            &start,
+            &data.weights,
+            data.circular_hue,
+            &mut s,
+        );
         let best = Ga::default().cluster(&data, &mut rng);
-        let f1 = fitness::fitness(&feats, &labels, &best, &data.weights, &mut s);
+        let f1 = fitness::fitness(
+            &feats,
+            &labels,
+            &best,
+            &data.weights,
+            data.circular_hue,
+            &mut s,
+        );
         assert!(f1 <= f0, "{f1} > {f0}");
-        let t = fitness::terms(&feats, &labels, &best, false, &mut s);
+        let t = fitness::terms(&feats, &labels, &best, false, false, &mut s);
         assert_eq!(t.nonempty, 3, "{t:?}");
     }
 }

@@ -18,7 +18,7 @@
 //! is eq. 9 exactly; and when even the nearest rule is far (`q_min >` [`Q_FAR`], i.e. every
 //! `w_r < e^−Q_FAR`) the point is far from every centre and the output is 0 (background).
 
-use crate::features::{FEAT_DIM, Feature};
+use crate::features::{FEAT_DIM, Feature, HUE, wrap_hue};
 
 /// Beyond this Mahalanobis distance of the nearest rule, `Σ w_r → 0`: the output is 0.
 /// The same constant in `shaders/llnf.wgsl` (tests/shaders.rs compares the two).
@@ -61,6 +61,10 @@ pub struct Rule {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Llnf {
     pub rules: Vec<Rule>,
+    /// Hue (dimension [`HUE`]) is circular: its differences from the centres are taken on
+    /// the circle ([`wrap_hue`]), as the features' [`crate::features::HueMode::Circular`]
+    /// mean is.
+    pub circular_hue: bool,
 }
 
 impl Llnf {
@@ -71,7 +75,7 @@ impl Llnf {
         let mut q_min = f32::INFINITY;
         // Pass 1: Mahalanobis distances, nearest rule.
         for (k, r) in self.rules.iter().enumerate().take(MAX_RULES) {
-            q[k] = mahalanobis(x, r);
+            q[k] = mahalanobis(x, r, self.circular_hue);
             q_min = q_min.min(q[k]);
         }
         if self.rules.is_empty() || q_min > Q_FAR {
@@ -107,6 +111,7 @@ impl Llnf {
         assign: &[usize],
         sigma: SigmaMode,
         sigma_floor: f32,
+        circular_hue: bool,
     ) -> Llnf {
         let r_count = centres.len();
         let mut members: Vec<Vec<usize>> = vec![Vec::new(); r_count];
@@ -123,7 +128,11 @@ impl Llnf {
             let mut inv_var = [0.0; FEAT_DIM];
             for d in 0..FEAT_DIM {
                 devs.clear();
-                devs.extend(m.iter().map(|&i| (feats[i][d] - c[d]).abs()));
+                let circ = circular_hue && d == HUE;
+                devs.extend(m.iter().map(|&i| {
+                    let t = feats[i][d] - c[d];
+                    (if circ { wrap_hue(t) } else { t }).abs()
+                }));
                 let spread = match sigma {
                     SigmaMode::Max => devs.iter().cloned().fold(0.0, f32::max),
                     SigmaMode::Quantile(q) => quantile(&mut devs, q),
@@ -139,7 +148,10 @@ impl Llnf {
                 a0,
             });
         }
-        Llnf { rules }
+        Llnf {
+            rules,
+            circular_hue,
+        }
     }
 
     /// Scale every rule's Σ⁻¹ per dimension (a weight of 0 ignores that feature).
@@ -169,6 +181,7 @@ pub struct LlnfSoa {
     /// Added to each distance: 0 for a rule, +∞ for the padding (so it is never near).
     pad: Vec<[f32; LANES]>,
     linear: bool,
+    circular_hue: bool,
 }
 
 impl LlnfSoa {
@@ -189,6 +202,7 @@ impl LlnfSoa {
             a0: col(&or0(|r| r.a0)),
             pad: col(&|r| if r.is_some() { 0.0 } else { f32::INFINITY }),
             linear: rules.iter().any(|r| r.a.iter().any(|&v| v != 0.0)),
+            circular_hue: m.circular_hue,
         }
     }
 
@@ -241,6 +255,15 @@ impl LlnfSoa {
         }
         for d in 1..FEAT_DIM {
             let (c, iv) = (&self.c[d][..NB], &self.iv[d][..NB]);
+            if self.circular_hue && d == HUE {
+                for b in 0..NB {
+                    for k in 0..LANES {
+                        let t = wrap_hue(x[d] - c[b][k]);
+                        q[b][k] += t * t * iv[b][k];
+                    }
+                }
+                continue;
+            }
             for b in 0..NB {
                 for k in 0..LANES {
                     let t = x[d] - c[b][k];
@@ -346,10 +369,15 @@ pub fn exp_neg(t: f32) -> f32 {
 
 /// `(x − c)ᵀ Σ⁻¹ (x − c)` for a diagonal Σ.
 #[inline]
-pub fn mahalanobis(x: &Feature, r: &Rule) -> f32 {
+pub fn mahalanobis(x: &Feature, r: &Rule, circular_hue: bool) -> f32 {
     let mut q = 0.0f32;
     for i in 0..FEAT_DIM {
         let t = x[i] - r.centre[i];
+        let t = if circular_hue && i == HUE {
+            wrap_hue(t)
+        } else {
+            t
+        };
         q += t * t * r.inv_var[i];
     }
     q
@@ -385,6 +413,7 @@ mod tests {
     fn eq9_by_hand() {
         let m = Llnf {
             rules: vec![rule(0.0, 1.0, 0.0), rule(1.0, 1.0, 1.0)],
+            ..Default::default()
         };
         let y = m.eval(&[0.25; FEAT_DIM]);
         let want = 1.0 / (1.0 + 3.0f32.exp());
@@ -397,7 +426,10 @@ mod tests {
     fn eq7_linear_consequent() {
         let mut r = rule(0.0, 1.0, 0.1);
         r.a[0] = 2.0;
-        let m = Llnf { rules: vec![r] };
+        let m = Llnf {
+            rules: vec![r],
+            ..Default::default()
+        };
         let mut x = [0.0; FEAT_DIM];
         x[0] = 0.2;
         assert!((m.eval(&x) - 0.5).abs() < 1e-6);
@@ -407,6 +439,7 @@ mod tests {
     fn guards_far_point_and_empty_model() {
         let m = Llnf {
             rules: vec![rule(0.0, 1e-4, 1.0)],
+            ..Default::default()
         };
         // q = 6 · 1 / 1e-4 = 60000 > Q_FAR: background, not NaN
         assert_eq!(m.eval(&[1.0; FEAT_DIM]), 0.0);
@@ -414,6 +447,7 @@ mod tests {
         // far from both, but one is nearer: without the q_min shift this would be 0/0
         let m2 = Llnf {
             rules: vec![rule(0.0, 0.01, 1.0), rule(0.2, 0.01, 0.0)],
+            ..Default::default()
         };
         let y = m2.eval(&[0.07; FEAT_DIM]);
         assert!(y.is_finite() && y > 0.5);
@@ -430,7 +464,15 @@ mod tests {
         let labels = [1.0, 1.0, 0.0, 0.0, 1.0];
         let centres = [[0.2; FEAT_DIM], [0.9; FEAT_DIM], [0.5; FEAT_DIM]];
         let assign = [0, 0, 1, 1, 1];
-        let m = Llnf::from_clusters(&feats, &labels, &centres, &assign, SigmaMode::Max, 0.01);
+        let m = Llnf::from_clusters(
+            &feats,
+            &labels,
+            &centres,
+            &assign,
+            SigmaMode::Max,
+            0.01,
+            false,
+        );
         assert_eq!(m.rules.len(), 2, "empty cluster gives no rule");
         assert!((m.rules[0].a0 - 1.0).abs() < 1e-6);
         assert!((m.rules[1].a0 - 1.0 / 3.0).abs() < 1e-6);
@@ -447,16 +489,54 @@ mod tests {
             &[0],
             SigmaMode::Max,
             0.05,
+            false,
         );
         assert!((m1.rules[0].inv_var[0] - 400.0).abs() < 1e-2);
     }
 
-    /// The structure-of-arrays layout gives exactly `eval`'s outputs.
+    #[test]
+    fn circular_hue_distances_wrap_around_red() {
+        assert!((wrap_hue(0.96) + 0.04).abs() < 1e-6 && (wrap_hue(-0.96) - 0.04).abs() < 1e-6);
+        assert_eq!(wrap_hue(0.25), 0.25);
+        // a rule centred at hue 0.98 and a point at hue 0.02: far as a line, near on the circle
+        let r = Rule {
+            centre: [0.5, 0.5, 0.5, 0.98, 0.5, 0.5],
+            inv_var: [1.0, 1.0, 1.0, 100.0, 1.0, 1.0],
+            a: [0.0; FEAT_DIM],
+            a0: 1.0,
+        };
+        let x = [0.5, 0.5, 0.5, 0.02, 0.5, 0.5];
+        assert!((mahalanobis(&x, &r, false) - 92.16).abs() < 1e-3); // 0.96² · 100
+        assert!((mahalanobis(&x, &r, true) - 0.16).abs() < 1e-4); // 0.04² · 100
+        // and Σ from a cluster straddling red: deviations of 0.03 and 0.03, not 0.47
+        let feats = [
+            [0.5, 0.5, 0.5, 0.01, 0.5, 0.5],
+            [0.5, 0.5, 0.5, 0.97, 0.5, 0.5],
+        ];
+        let centre = [[0.5, 0.5, 0.5, 0.99, 0.5, 0.5]];
+        let m = Llnf::from_clusters(
+            &feats,
+            &[1.0, 1.0],
+            &centre,
+            &[0, 0],
+            SigmaMode::Max,
+            1e-3,
+            true,
+        );
+        assert!(
+            (m.rules[0].inv_var[HUE] - 1.0 / (0.02f32 * 0.02)).abs() < 1.0,
+            "{:?}",
+            m.rules[0].inv_var
+        );
+    }
+
+    /// The structure-of-arrays layout gives exactly `eval`'s outputs (plain and circular hue,
+    /// with and without slopes).
     #[test]
     fn soa_layout_is_bit_identical() {
         use rand::{Rng as _, SeedableRng};
         let mut rng = crate::Rng::seed_from_u64(4);
-        for linear in [false, true] {
+        for (linear, circular_hue) in [(false, false), (true, false), (false, true)] {
             let m = Llnf {
                 rules: (0..32)
                     .map(|_| Rule {
@@ -474,11 +554,13 @@ mod tests {
                         a0: rng.random(),
                     })
                     .collect(),
+                ..Default::default()
             };
             // rule counts that fill the vectors, and that leave padding
             for n in [32, 13, 1] {
                 let m = Llnf {
                     rules: m.rules[..n].to_vec(),
+                    circular_hue,
                 };
                 let soa = LlnfSoa::new(&m);
                 for _ in 0..2000 {

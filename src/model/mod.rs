@@ -23,6 +23,9 @@ pub struct ClusterData<'a> {
     pub r: usize,
     /// Weights of eq. 6 (used by the evolutionary clusterers).
     pub weights: FitnessWeights,
+    /// Hue is circular ([`crate::features::HueMode::Circular`]): its differences are taken
+    /// on the circle in every distance.
+    pub circular_hue: bool,
 }
 
 /// One interface for the three clusterers, so an ablation compares them on equal terms.
@@ -65,9 +68,9 @@ pub(crate) fn random_centres(feats: &[Feature], r: usize, rng: &mut Rng) -> Vec<
 }
 
 /// The nearest-centre assignment of every sample.
-pub fn assign(feats: &[Feature], centres: &[Feature]) -> Vec<usize> {
+pub fn assign(feats: &[Feature], centres: &[Feature], circ: bool) -> Vec<usize> {
     feats
         .iter()
-        .map(|x| fitness::nearest(x, centres).0)
+        .map(|x| fitness::nearest(x, centres, circ).0)
         .collect()
 }

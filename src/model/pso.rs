@@ -53,7 +53,14 @@ impl Clusterer for Pso {
     fn cluster(&self, data: &ClusterData, rng: &mut Rng) -> Vec<Feature> {
         let mut s = Scratch::default();
         let fit = |c: &[Feature], s: &mut Scratch| {
-            fitness::fitness(data.feats, data.labels, c, &data.weights, s)
+            fitness::fitness(
+                data.feats,
+                data.labels,
+                c,
+                &data.weights,
+                data.circular_hue,
+                s,
+            )
         };
         let n = self.particles.max(1);
         let mut x: Vec<Vec<Feature>> = (0..n)
@@ -154,10 +161,11 @@ mod tests {
             labels: &labels,
             r: 2,
             weights: FitnessWeights::default(),
+            circular_hue: false,
         };
         let c = Pso::default().cluster(&data, &mut rng);
         let mut s = Scratch::default();
-        let t = terms(&feats, &labels, &c, false, &mut s);
+        let t = terms(&feats, &labels, &c, false, false, &mut s);
         assert_eq!(t.nonempty, 2);
         assert!(t.label_variance < 0.01, "blobs mixed: {t:?}");
     }

@@ -35,7 +35,7 @@ use crate::colour::{ColourMap, ColourNorm, ColourStats};
 use crate::config::{Estimator, TrackerConfig};
 use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, cpu::CpuEvaluator};
-use crate::features::{Feature, FeatureParams};
+use crate::features::{Feature, FeatureParams, HueMode};
 use crate::frame::Frame;
 use crate::geometry::{BBox, Point};
 use crate::model::ga::Ga;
@@ -260,6 +260,7 @@ impl Tracker {
             labels: &labels,
             r: cfg.clusters,
             weights: cfg.fitness,
+            circular_hue: cfg.features.hue == HueMode::Circular,
         };
         let clusterer: &dyn Clusterer = match cfg.clusterer {
             ClustererKind::Pso => &cfg.pso as &Pso,
@@ -268,9 +269,17 @@ impl Tracker {
         };
         let centres = clusterer.cluster(&data, &mut self.rng);
         let t_cluster = t0.elapsed().as_secs_f64() * 1e3 - t_feat;
-        let asg = assign(&feats, &centres);
-        self.model =
-            Llnf::from_clusters(&feats, &labels, &centres, &asg, cfg.sigma, cfg.sigma_floor);
+        let circ = cfg.features.hue == HueMode::Circular;
+        let asg = assign(&feats, &centres, circ);
+        self.model = Llnf::from_clusters(
+            &feats,
+            &labels,
+            &centres,
+            &asg,
+            cfg.sigma,
+            cfg.sigma_floor,
+            circ,
+        );
         self.model.weight_dimensions(&self.cfg.feature_weights);
         self.eval.set_model(&self.model)?;
         self.refresh.centres = centres;

@@ -3,7 +3,7 @@
 use super::Tracker;
 use crate::Rng;
 use crate::error::Result;
-use crate::features::Feature;
+use crate::features::{Feature, HueMode};
 use crate::frame::Frame;
 use crate::geometry::{BBox, Point};
 use crate::model::assign;
@@ -102,8 +102,9 @@ impl Tracker {
                 self.refresh.ring_pos += 1;
             }
         }
-        crate::model::kmeans::lloyd(&self.refresh.pool_feats, &mut self.refresh.centres, 5);
-        let asg = assign(&self.refresh.pool_feats, &self.refresh.centres);
+        let circ = self.cfg.features.hue == HueMode::Circular;
+        crate::model::kmeans::lloyd(&self.refresh.pool_feats, &mut self.refresh.centres, 5, circ);
+        let asg = assign(&self.refresh.pool_feats, &self.refresh.centres, circ);
         let cfg = &self.cfg;
         self.model = Llnf::from_clusters(
             &self.refresh.pool_feats,
@@ -112,6 +113,7 @@ impl Tracker {
             &asg,
             cfg.sigma,
             cfg.sigma_floor,
+            circ,
         );
         self.model.weight_dimensions(&self.cfg.feature_weights);
         // validate on this frame: keep the new model only if it separates the box from its

@@ -169,7 +169,7 @@ impl GpuContext {
                     HueMode::Plain => 0,
                     HueMode::Circular => 1,
                 },
-                _pad: 0,
+                circular_hue: it.model.circular_hue as u32,
             });
             self.point_data
                 .extend(it.points.iter().map(|p| [p[0], p[1], ti as u32, 0]));

@@ -27,7 +27,7 @@ pub(super) struct GpuTarget {
     pub(super) n_rules: u32,
     pub(super) radius: u32,
     pub(super) hue_mode: u32,
-    pub(super) _pad: u32,
+    pub(super) circular_hue: u32,
 }
 
 /// `struct Rule` of `shaders/common.wgsl` (tests/shaders.rs checks the size): c[6], pad[2], Σ⁻¹[6], pad[2],
