@@ -198,71 +198,16 @@ fn plan(a: &EvalArgs) -> Result<Plan> {
     })
 }
 
-pub fn eval(a: EvalArgs) -> Result<i32> {
-    let Plan {
-        variants,
-        shard,
-        compare,
-    } = plan(&a)?;
-    let t_start = std::time::Instant::now();
-    // data: per seed (the synthetic set depends on the seed; disk sequences do not)
-    let mut errors = Vec::new();
-    let mut disk = Vec::new();
-    for p in collect_sequences(&a.inputs)? {
-        match open_sequence(&p, a.format) {
-            Ok(s) if s.groundtruth.first().copied().flatten().is_some() => disk.push(s),
-            Ok(s) => errors.push(format!(
-                "{}: no visible first ground-truth box",
-                s.dir.display()
-            )),
-            Err(e) => errors.push(e.to_string()),
-        }
-    }
-    let mut data: Vec<(u64, std::sync::Arc<Data>)> = Vec::new();
-    for &seed in &a.seed {
-        for s in &disk {
-            data.push((seed, std::sync::Arc::new(Data::Disk(s.clone()))));
-        }
-        if a.synth {
-            for name in SCENARIOS {
-                let s = synth::generate(name, seed).expect("known");
-                data.push((
-                    seed,
-                    std::sync::Arc::new(Data::Memory(
-                        format!("synth-{name}"),
-                        s.frames,
-                        s.groundtruth,
-                    )),
-                ));
-            }
-        }
-    }
-    if let Some(d) = &a.results {
-        std::fs::create_dir_all(d)
-            .with_context(|| format!("{}: cannot create --results folder", d.display()))?;
-    }
-    let mut json_file = a.json.as_deref().map(create).transpose()?;
-    if let Some((k, n)) = shard {
-        data.retain(|(_, d)| shard_of(d.name(), n) == k - 1);
-        if !a.quiet {
-            eprintln!(
-                "llnf-track: shard {k}/{n}: {} sequence run(s) of this shard",
-                data.len()
-            );
-        }
-    }
-    let jobs: Vec<(usize, usize)> = (0..variants.len())
-        .flat_map(|v| (0..data.len()).map(move |d| (v, d)))
-        .collect();
-    let threads = a
-        .jobs
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .max(1);
-    let pb = progress_bar("eval", jobs.len(), "runs", a.quiet);
+/// Every job's result: scored from the `--merge` folders, or tracked in GPU lockstep batches,
+/// or on `threads` CPU threads. The outer error is a GPU failure.
+fn execute(
+    a: &EvalArgs,
+    variants: &[Variant],
+    data: &[(u64, std::sync::Arc<Data>)],
+    jobs: &[(usize, usize)],
+    threads: usize,
+    pb: &indicatif::ProgressBar,
+) -> Result<Vec<JobResult>> {
     // the GPU batch path: all runs in lockstep, one dispatch per frame step
     let gpu_ctx = if a.no_batch || jobs.len() < 2 {
         None
@@ -275,7 +220,7 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
                 .ok(),
         }
     };
-    let results: Vec<JobResult> = if !a.merge.is_empty() {
+    Ok(if !a.merge.is_empty() {
         // no tracking: score the result folders of earlier (sharded) runs
         jobs.iter()
             .map(|&(v, d)| {
@@ -354,7 +299,140 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             .enumerate()
             .map(|(k, r)| scored(k, r))
             .collect()
-    };
+    })
+}
+
+/// The report (`--report DIR`): our runs, and the `--compare` trackers' result folders scored
+/// on the same sequences (a missing file is an error of that tracker, the others still go in).
+fn report(
+    a: &EvalArgs,
+    dir: &Path,
+    variants: &[Variant],
+    data: &[(u64, std::sync::Arc<Data>)],
+    results: &[JobResult],
+    compare: &[(String, PathBuf)],
+    errors: &mut Vec<String>,
+) -> Result<()> {
+    let mut runs = Vec::new();
+    let single = variants.len() == 1;
+    for (v, d, r) in results {
+        if let Ok((res, sc)) = r {
+            let seq = &data[*d].1;
+            runs.push(ReportRun {
+                tracker: if single {
+                    "llnf-track".into()
+                } else {
+                    variants[*v].name.clone()
+                },
+                sequence: seq.name().to_string(),
+                groundtruth: seq.groundtruth().to_vec(),
+                boxes: res.boxes(),
+                scores: *sc,
+            });
+        }
+    }
+    for (cname, cdir) in compare {
+        let mut seen = std::collections::BTreeSet::new();
+        for (_, seq) in data {
+            if !seen.insert(seq.name().to_string()) {
+                continue;
+            }
+            let f = cdir.join(format!("{}.txt", seq.name()));
+            match llnf_track::eval::formats::read_otb_boxes(&f) {
+                Ok(b) => {
+                    let boxes: Vec<BBox> = b
+                        .iter()
+                        .map(|x| x.unwrap_or(BBox::new(0.0, 0.0, 0.0, 0.0)))
+                        .collect();
+                    let sc = score(seq.groundtruth(), &b, &boxes);
+                    runs.push(ReportRun {
+                        tracker: cname.to_string(),
+                        sequence: seq.name().to_string(),
+                        groundtruth: seq.groundtruth().to_vec(),
+                        boxes,
+                        scores: sc,
+                    });
+                }
+                Err(e) => errors.push(format!("--compare {cname}: {e}")),
+            }
+        }
+    }
+    write_report(dir, &runs)?;
+    if !a.quiet {
+        eprintln!(
+            "llnf-track: report written to {}",
+            dir.join("report.md").display()
+        );
+    }
+    Ok(())
+}
+
+pub fn eval(a: EvalArgs) -> Result<i32> {
+    let Plan {
+        variants,
+        shard,
+        compare,
+    } = plan(&a)?;
+    let t_start = std::time::Instant::now();
+    // data: per seed (the synthetic set depends on the seed; disk sequences do not)
+    let mut errors = Vec::new();
+    let mut disk = Vec::new();
+    for p in collect_sequences(&a.inputs)? {
+        match open_sequence(&p, a.format) {
+            Ok(s) if s.groundtruth.first().copied().flatten().is_some() => disk.push(s),
+            Ok(s) => errors.push(format!(
+                "{}: no visible first ground-truth box",
+                s.dir.display()
+            )),
+            Err(e) => errors.push(e.to_string()),
+        }
+    }
+    let mut data: Vec<(u64, std::sync::Arc<Data>)> = Vec::new();
+    for &seed in &a.seed {
+        for s in &disk {
+            data.push((seed, std::sync::Arc::new(Data::Disk(s.clone()))));
+        }
+        if a.synth {
+            for name in SCENARIOS {
+                let s = synth::generate(name, seed).expect("known");
+                data.push((
+                    seed,
+                    std::sync::Arc::new(Data::Memory(
+                        format!("synth-{name}"),
+                        s.frames,
+                        s.groundtruth,
+                    )),
+                ));
+            }
+        }
+    }
+    if let Some(d) = &a.results {
+        std::fs::create_dir_all(d)
+            .with_context(|| format!("{}: cannot create --results folder", d.display()))?;
+    }
+    let mut json_file = a.json.as_deref().map(create).transpose()?;
+    if let Some((k, n)) = shard {
+        data.retain(|(_, d)| shard_of(d.name(), n) == k - 1);
+        if !a.quiet {
+            eprintln!(
+                "llnf-track: shard {k}/{n}: {} sequence run(s) of this shard",
+                data.len()
+            );
+        }
+    }
+    let jobs: Vec<(usize, usize)> = (0..variants.len())
+        .flat_map(|v| (0..data.len()).map(move |d| (v, d)))
+        .collect();
+    let threads = a
+        .jobs
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .max(1);
+    let pb = progress_bar("eval", jobs.len(), "runs", a.quiet);
+    let results = execute(&a, &variants, &data, &jobs, threads, &pb)?;
     pb.finish_and_clear();
     let mut results = results;
     results.sort_by_key(|r| (r.0, r.1));
@@ -491,57 +569,7 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             "bobot": m.bobot, "tracker_fps": mfps, "seed_min_mean_iou": lo, "seed_max_mean_iou": hi}}));
     }
     if let Some(dir) = &a.report {
-        let mut runs = Vec::new();
-        let single = variants.len() == 1;
-        for (v, d, r) in &results {
-            if let Ok((res, sc)) = r {
-                let seq = &data[*d].1;
-                runs.push(ReportRun {
-                    tracker: if single {
-                        "llnf-track".into()
-                    } else {
-                        variants[*v].name.clone()
-                    },
-                    sequence: seq.name().to_string(),
-                    groundtruth: seq.groundtruth().to_vec(),
-                    boxes: res.boxes(),
-                    scores: *sc,
-                });
-            }
-        }
-        for (cname, cdir) in &compare {
-            let mut seen = std::collections::BTreeSet::new();
-            for (_, seq) in &data {
-                if !seen.insert(seq.name().to_string()) {
-                    continue;
-                }
-                let f = cdir.join(format!("{}.txt", seq.name()));
-                match llnf_track::eval::formats::read_otb_boxes(&f) {
-                    Ok(b) => {
-                        let boxes: Vec<BBox> = b
-                            .iter()
-                            .map(|x| x.unwrap_or(BBox::new(0.0, 0.0, 0.0, 0.0)))
-                            .collect();
-                        let sc = score(seq.groundtruth(), &b, &boxes);
-                        runs.push(ReportRun {
-                            tracker: cname.to_string(),
-                            sequence: seq.name().to_string(),
-                            groundtruth: seq.groundtruth().to_vec(),
-                            boxes,
-                            scores: sc,
-                        });
-                    }
-                    Err(e) => errors.push(format!("--compare {cname}: {e}")),
-                }
-            }
-        }
-        write_report(dir, &runs)?;
-        if !a.quiet {
-            eprintln!(
-                "llnf-track: report written to {}",
-                dir.join("report.md").display()
-            );
-        }
+        report(&a, dir, &variants, &data, &results, &compare, &mut errors)?;
     }
     let secs = t_start.elapsed().as_secs_f64();
     println!(
