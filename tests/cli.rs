@@ -254,6 +254,10 @@ fn corrupt_and_mis_sized_frames() {
         1,
         "0003.png",
     );
+    // ... and keeps the boxes up to it (frames 1 and 2), with their scores
+    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 2);
+    let sc = std::fs::read_to_string(out.with_file_name("r.scores.csv")).unwrap();
+    assert_eq!(sc.lines().count(), 3, "{sc}");
     // a corrupt first frame is an error
     std::fs::write(seq.join("img/0001.png"), b"garbage").unwrap();
     assert_error(&run(&["track", s, "--backend", "cpu"]), 1, "0001.png");
@@ -263,7 +267,10 @@ fn corrupt_and_mis_sized_frames() {
 fn unwritable_output_path() {
     let d = tempfile::tempdir().unwrap();
     let seq = write_seq(d.path(), 2);
-    let bad = d.path().join("no/such/dir/out.txt");
+    // a missing folder is created now; a regular file where a folder must be cannot be
+    let file = d.path().join("a-file");
+    std::fs::write(&file, b"x").unwrap();
+    let bad = file.join("out.txt");
     assert_error(
         &run(&[
             "track",
@@ -334,6 +341,22 @@ fn gpu_backend_without_adapter_is_a_clear_error() {
         .output()
         .unwrap();
     assert_error(&o, 1, "GPU");
+    // with outputs asked for, none is left behind empty
+    let out = d.path().join("g.txt");
+    let o = bin()
+        .args([
+            "track",
+            seq.to_str().unwrap(),
+            "--backend",
+            "gpu",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .env("WGPU_ADAPTER_NAME", "no-such-adapter-xyz")
+        .output()
+        .unwrap();
+    assert_error(&o, 1, "GPU");
+    assert!(!out.exists() && !d.path().join("g.scores.csv").exists());
     // auto falls back to the CPU and says so
     let o = bin()
         .args([
@@ -704,5 +727,50 @@ fn eval_flags_are_checked_before_tracking() {
             "{all:?} tracked before failing"
         );
         assert!(!rep.exists(), "{all:?} wrote a report");
+    }
+}
+
+/// The usual first mistakes are answered with what to do.
+#[test]
+fn first_mistakes_answered_with_what_to_do() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 4);
+    let s = seq.to_str().unwrap();
+    // the img/ folder instead of the sequence: the parent is suggested
+    let img = seq.join("img");
+    assert_error(
+        &run(&["track", img.to_str().unwrap(), "--backend", "cpu"]),
+        1,
+        &format!("this is the img/ folder of a sequence: give the sequence folder, {s}"),
+    );
+    // a box outside the frame: said in the user's coordinates, with the frame's size
+    assert_error(
+        &run(&["track", s, "--backend", "cpu", "--init", "1000,1000,10,10"]),
+        1,
+        "--init 1000,1000,10,10: the box lies outside the 320x240 frame",
+    );
+    // outputs in folders that do not exist yet are created, as --render and --report are
+    let out = d.path().join("new/dir/res.txt");
+    let stats = d.path().join("other/stats.json");
+    let o = run(&[
+        "track",
+        s,
+        "--backend",
+        "cpu",
+        "-q",
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 4);
+    assert!(out.with_file_name("res.scores.csv").is_file() && stats.is_file());
+    // -o /dev/null: no /dev/null.scores.csv
+    #[cfg(unix)]
+    {
+        let o = run(&["track", s, "--backend", "cpu", "-q", "-o", "/dev/null"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(!Path::new("/dev/null.scores.csv").exists());
     }
 }

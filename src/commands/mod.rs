@@ -23,7 +23,12 @@ pub fn run(cli: Cli) -> Result<i32> {
     }
 }
 /// Create (truncate) a file for writing, failing early with the path in the message.
+/// Missing parent folders are created (as `--render` and `--report` create theirs).
 fn create(path: &Path) -> Result<std::fs::File> {
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("{}: cannot create its folder", path.display()))?;
+    }
     std::fs::File::create(path).with_context(|| format!("{}: cannot write", path.display()))
 }
 

@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use llnf_track::config::TrackerConfig;
 use llnf_track::eval::formats::{Sequence, open_sequence};
 use llnf_track::eval::metrics::score;
-use llnf_track::eval::runner::{self, FrameSource, RunOptions, RunResult, run as run_seq};
+use llnf_track::eval::runner::{self, FrameSource, RunOptions, RunResult};
 use llnf_track::frame::Frame;
 use llnf_track::geometry::BBox;
 use serde_json::json;
@@ -68,10 +68,12 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
     };
     // open every output before the run, so an unwritable path fails at once
     let mut out_file = a.output.as_deref().map(create).transpose()?;
+    // the scores file goes next to a regular output file only (not `/dev/null.scores.csv`)
+    let regular = |p: &Path| std::fs::metadata(p).map_or(true, |m| m.is_file());
     let scores_p = a
         .scores
         .clone()
-        .or_else(|| a.output.as_deref().map(scores_path));
+        .or_else(|| a.output.as_deref().filter(|p| regular(p)).map(scores_path));
     let mut scores_file = scores_p.as_deref().map(create).transpose()?;
     let mut stats_file = a.stats.as_deref().map(create).transpose()?;
     let n = seq.frames.len();
@@ -87,13 +89,28 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
             runner::ahead_of(seq.frames.first().map(|p| p.as_path())),
         ),
     };
-    let res = run_seq(
+    let (res, failed) = runner::run_partial(
         &cfg,
         init,
         source,
         opts,
         progress_printer(seq.name.clone(), n, a.tracker.quiet),
-    )?;
+    );
+    if let Some(e) = failed.as_ref().filter(|_| res.tracks.is_empty()) {
+        // nothing was tracked (no GPU, an unusable first frame or box): leave no empty
+        // output files behind
+        for p in [a.output.as_deref(), scores_p.as_deref(), a.stats.as_deref()]
+            .into_iter()
+            .flatten()
+            .filter(|p| regular(p))
+        {
+            let _ = std::fs::remove_file(p);
+        }
+        if let (llnf_track::Error::InitBox { reason, .. }, Some(init)) = (e, &a.init) {
+            bail!("--init {init}: {reason}");
+        }
+        return Err(failed.expect("checked").into());
+    }
     let stdout = std::io::stdout();
     let mut lock = stdout.lock();
     let boxes: &mut dyn Write = match out_file.as_mut() {
@@ -155,6 +172,13 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
             );
         }
         eprintln!("{line}");
+    }
+    if let Some(e) = failed {
+        // --strict (or a failure mid-run): the boxes up to here are written
+        return Err(anyhow::Error::new(e).context(format!(
+            "stopped after {} frame(s); their boxes were written",
+            res.tracks.len()
+        )));
     }
     if !res.bad_frames.is_empty() {
         eprintln!(

@@ -331,6 +331,18 @@ pub fn open_otb(dir: &Path) -> Result<Sequence> {
             reason: "not a folder (expected an OTB sequence folder with img/)".into(),
         });
     }
+    // the frames folder of a sequence given instead of the sequence
+    if let Some(parent) = dir.parent().filter(|p| {
+        dir.file_name().is_some_and(|n| n == "img") && p.join("groundtruth_rect.txt").is_file()
+    }) {
+        return Err(Error::Sequence {
+            path: dir.to_path_buf(),
+            reason: format!(
+                "this is the img/ folder of a sequence: give the sequence folder, {}",
+                parent.display()
+            ),
+        });
+    }
     let img = dir.join("img");
     let frames = if img.is_dir() {
         list_frames(&img)?

@@ -248,19 +248,42 @@ pub struct RunOptions {
 pub fn run(
     cfg: &TrackerConfig,
     init: BBox,
+    source: FrameSource,
+    opts: RunOptions,
+    progress: impl FnMut(usize),
+) -> Result<RunResult> {
+    match run_partial(cfg, init, source, opts, progress) {
+        (res, None) => Ok(res),
+        (_, Some(e)) => Err(e),
+    }
+}
+
+/// [`run`], but what was tracked before an error is kept: the result so far and the error
+/// (none if the run completed). With `strict`, the first unusable frame is that error; a
+/// caller writes the boxes up to it.
+pub fn run_partial(
+    cfg: &TrackerConfig,
+    init: BBox,
     mut source: FrameSource,
     opts: RunOptions,
     mut progress: impl FnMut(usize),
-) -> Result<RunResult> {
+) -> (RunResult, Option<Error>) {
     let wall = Instant::now();
-    let eval = evaluator::create(opts.backend, opts.quiet)?;
-    let mut tracker = Tracker::with_evaluator(cfg.clone(), eval)?;
+    let mut tracker = match evaluator::create(opts.backend, opts.quiet)
+        .and_then(|eval| Tracker::with_evaluator(cfg.clone(), eval))
+    {
+        Ok(t) => t,
+        Err(e) => return (RunResult::default(), Some(e)),
+    };
     let mut res = RunResult {
         backend: tracker.backend_name().into(),
         adapter: tracker.adapter(),
         ..Default::default()
     };
-    let size = start(&mut tracker, &mut source, init, &mut res)?;
+    let size = match start(&mut tracker, &mut source, init, &mut res) {
+        Ok(s) => s,
+        Err(e) => return (res, Some(e)),
+    };
     progress(1);
     while let Some(d) = source.next_frame() {
         res.decode_secs += d.decode_secs;
@@ -271,17 +294,23 @@ pub fn run(
                 if let Some(s) = stats {
                     tracker.hint_colour_stats(s);
                 }
-                let tr = tracker.update(&f)?;
+                let tr = match tracker.update(&f) {
+                    Ok(t) => t,
+                    Err(e) => return (res, Some(e)),
+                };
                 res.update_secs += t.elapsed().as_secs_f64();
                 res.tracks.push(tr);
             }
             Err(e) if !opts.strict => res.hold_bad_frame(&e),
-            Err(e) => return Err(e),
+            Err(e) => {
+                res.wall_secs = wall.elapsed().as_secs_f64();
+                return (res, Some(e));
+            }
         }
         progress(index + 1);
     }
     res.wall_secs = wall.elapsed().as_secs_f64();
-    Ok(res)
+    (res, None)
 }
 
 /// One run of [`run_parallel`]: the configuration, the first frame's box, the frames.
