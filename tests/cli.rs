@@ -774,3 +774,57 @@ fn first_mistakes_answered_with_what_to_do() {
         assert!(!Path::new("/dev/null.scores.csv").exists());
     }
 }
+
+/// A shard holding no sequence says so (not a table of means over nothing), and `--set`
+/// overrides are recorded in the variant's name and the JSON.
+#[test]
+fn empty_shards_and_recorded_overrides() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 3);
+    let s = seq.to_str().unwrap();
+    let mut empty = 0;
+    for k in 1..=4 {
+        let o = run(&[
+            "eval",
+            s,
+            "--backend",
+            "cpu",
+            "-q",
+            "--shard",
+            &format!("{k}/4"),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let out = String::from_utf8_lossy(&o.stdout).to_string();
+        if out.contains(&format!("shard {k}/4 holds no sequence")) {
+            empty += 1;
+            assert!(!out.contains("MEAN"), "{out}");
+        } else {
+            assert!(out.contains("MEAN"), "{out}");
+        }
+    }
+    assert_eq!(empty, 3, "one sequence lies in exactly one of 4 shards");
+    let js = d.path().join("e.json");
+    let o = run(&[
+        "eval",
+        s,
+        "--backend",
+        "cpu",
+        "-q",
+        "--set",
+        "lost_ratio=0.5",
+        "--json",
+        js.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
+    assert_eq!(v["set"], serde_json::json!(["lost_ratio=0.5"]));
+    assert_eq!(
+        v["variants"][0]["variant"],
+        "default/kmeans/plain+lost_ratio=0.5"
+    );
+    assert_eq!(
+        v["sequences"][0]["variant"],
+        "default/kmeans/plain+lost_ratio=0.5"
+    );
+}

@@ -165,10 +165,12 @@ fn plan(a: &EvalArgs) -> Result<Plan> {
                 cfg.features.hue = h;
                 apply_sets(&mut cfg, &a.set)?;
                 cfg.validate()?;
-                variants.push(Variant {
-                    name: format!("{p}/{c}/{h:?}").to_lowercase(),
-                    cfg,
-                });
+                // the overrides are part of the variant's name (and of its results' file names)
+                let mut name = format!("{p}/{c}/{h:?}").to_lowercase();
+                if !a.set.is_empty() {
+                    name += &format!("+{}", a.set.join("+"));
+                }
+                variants.push(Variant { name, cfg });
             }
         }
     }
@@ -413,6 +415,20 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
     let mut json_file = a.json.as_deref().map(create).transpose()?;
     if let Some((k, n)) = shard {
         data.retain(|(_, d)| shard_of(d.name(), n) == k - 1);
+        if data.is_empty() {
+            // a valid assignment of a job array: nothing to do, said as such (not a table of
+            // means over nothing)
+            println!("shard {k}/{n} holds no sequence of these inputs: nothing to track");
+            if let Some(f) = json_file.as_mut() {
+                let v = json!({"sequences": [], "mean": null, "variants": [], "errors": errors,
+                               "set": a.set, "shard": format!("{k}/{n}"), "shard_empty": true});
+                serde_json::to_writer_pretty(&mut *f, &v).context("writing --json")?;
+            }
+            for e in &errors {
+                eprintln!("llnf-track: error: {e}");
+            }
+            return Ok(if errors.is_empty() { 0 } else { 1 });
+        }
         if !a.quiet {
             eprintln!(
                 "llnf-track: shard {k}/{n}: {} sequence run(s) of this shard",
@@ -563,7 +579,7 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             m.failures,
             mfps
         );
-        variant_json.push(json!({"variant": var.name, "mean": {
+        variant_json.push(json!({"variant": var.name, "set": a.set, "mean": {
             "mean_iou": m.mean_iou, "auc": m.auc, "precision_20px": m.precision_20px, "failures": m.failures,
             "lost_recall": m.lost_recall, "false_lost": m.false_lost,
             "bobot": m.bobot, "tracker_fps": mfps, "seed_min_mean_iou": lo, "seed_max_mean_iou": hi}}));
@@ -581,7 +597,7 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             .first()
             .map(|v| v["mean"].clone())
             .unwrap_or(json!({}));
-        let v = json!({"sequences": seq_json, "mean": first, "variants": variant_json, "errors": errors, "seconds": secs});
+        let v = json!({"sequences": seq_json, "mean": first, "variants": variant_json, "errors": errors, "seconds": secs, "set": a.set});
         serde_json::to_writer_pretty(&mut *f, &v).context("writing --json")?;
     }
     for e in &errors {
