@@ -165,8 +165,10 @@ pub struct EvalArgs {
     /// (OTB boxes, 1-based), e.g. results of OpenCV trackers (repeatable).
     #[arg(long, value_name = "NAME=DIR")]
     pub compare: Vec<String>,
-    /// Write a contact sheet per run (DIR/<sequence>.png: 12 frames with our box and the
-    /// ground truth), and every frame of the first seed's default variant under DIR/<sequence>/.
+    /// Write a contact sheet per run (12 labelled frames with our box and the ground truth):
+    /// DIR/<sequence>.png for one variant and seed, else
+    /// DIR/<sequence>.<variant>.seed<N>.png; and every frame of the first variant's first
+    /// seed as DIR/<sequence>/NNNN.png.
     #[arg(long, value_name = "DIR")]
     pub render: Option<PathBuf>,
     /// Annotation format of the sequences (default: detected per folder).

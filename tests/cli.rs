@@ -523,6 +523,12 @@ fn synth_then_eval_with_report_render_and_results() {
         80
     );
     assert!(ren.join("scale/0080.png").is_file());
+    // the contact sheet where --help says: DIR/<sequence>.png for one variant and seed
+    assert!(
+        ren.join("scale.png").is_file(),
+        "no {}",
+        ren.join("scale.png").display()
+    );
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
     let iou = v["sequences"][0]["mean_iou"].as_f64().unwrap();

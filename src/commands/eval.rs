@@ -489,29 +489,31 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
                             .or_default()
                             .push(s.mean_iou);
                         if let Some(dir) = &a.render {
+                            // DIR/<sequence>.png (one variant and seed) or
+                            // DIR/<sequence>.<variant>.seed<N>.png; every frame of the first
+                            // variant's first seed under DIR/<sequence>/
                             let every = vi == 0 && data[*d].0 == a.seed[0];
-                            let stem = format!(
-                                "{}.{}.seed{}.png",
-                                name,
-                                var.name.replace('/', "-"),
-                                data[*d].0
-                            );
-                            let target = if every {
-                                dir.join(name)
+                            let sheet = if variants.len() == 1 && a.seed.len() == 1 {
+                                dir.join(format!("{name}.png"))
                             } else {
-                                dir.to_path_buf()
+                                dir.join(format!(
+                                    "{}.{}.seed{}.png",
+                                    name,
+                                    var.name.replace('/', "-"),
+                                    data[*d].0
+                                ))
                             };
+                            let frames_dir = every.then(|| dir.join(name));
                             let mut get = |i: usize| match data[*d].1.as_ref() {
                                 Data::Disk(s) => s.frames.get(i).and_then(|p| Frame::load(p).ok()),
                                 Data::Memory(_, f, _) => f.get(i).cloned(),
                             };
                             render_run(
-                                &target,
-                                &stem,
+                                &sheet,
+                                frames_dir.as_deref(),
                                 &mut get,
                                 res,
                                 data[*d].1.groundtruth(),
-                                every,
                             )?;
                         }
                         if let Some(dir) = &a.results {

@@ -130,12 +130,11 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
             );
         } else {
             render_run(
-                dir,
-                "contact_sheet.png",
+                &dir.join("contact_sheet.png"),
+                Some(dir),
                 &mut |i| seq.frames.get(i).and_then(|p| Frame::load(p).ok()),
                 &res,
                 &seq.groundtruth,
-                true,
             )?;
         }
     }
@@ -198,35 +197,39 @@ fn peak_rss_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
-/// Write annotated frames (when `every_frame`) and a contact sheet of 12 frames.
+/// Write a contact sheet of 12 frames to `sheet`, and every annotated frame as
+/// `frames_dir/NNNN.png` when there is one.
 pub(super) fn render_run(
-    dir: &Path,
-    sheet_name: &str,
+    sheet: &Path,
+    frames_dir: Option<&Path>,
     frames: &mut dyn FnMut(usize) -> Option<Frame>,
     res: &RunResult,
     gt: &[Option<BBox>],
-    every_frame: bool,
 ) -> Result<()> {
     use llnf_track::eval::render::{ContactSheet, annotate};
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("{}: cannot create --render folder", dir.display()))?;
+    for d in [sheet.parent(), frames_dir].into_iter().flatten() {
+        std::fs::create_dir_all(d)
+            .with_context(|| format!("{}: cannot create --render folder", d.display()))?;
+    }
+    let every_frame = frames_dir.is_some();
+    let sheet_path = sheet;
     let n = res.tracks.len();
     let pick: Vec<usize> = (0..12).map(|k| k * (n.max(1) - 1) / 11).collect();
-    let mut sheet = ContactSheet::new();
+    let mut contact = ContactSheet::new();
     for (i, t) in res.tracks.iter().enumerate() {
         if !every_frame && !pick.contains(&i) {
             continue;
         }
         let Some(f) = frames(i) else { continue };
         let a = annotate(&f, &t.bbox, t.found, gt.get(i).copied().flatten().as_ref());
-        if every_frame {
+        if let Some(dir) = frames_dir {
             a.save(&dir.join(format!("{:04}.png", i + 1)))?;
         }
         if pick.contains(&i) {
-            sheet.push(&a, if f.width > 640 { 4 } else { 2 });
+            contact.push(&a, if f.width > 640 { 4 } else { 2 }, i + 1, t.found);
         }
     }
-    sheet.save(&dir.join(sheet_name))?;
+    contact.save(sheet_path)?;
     Ok(())
 }
 

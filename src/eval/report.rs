@@ -50,7 +50,7 @@ impl ReportRun {
     }
 }
 
-fn register_font() -> Result<()> {
+pub(crate) fn register_font() -> Result<()> {
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
         .map_err(|_| Error::Internal("the embedded plot font is unreadable".into()))
 }
@@ -86,17 +86,39 @@ fn line_chart(
     register_font()?;
     let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
+    // headroom above y_max (no curve goes there) for the legend, so it never covers a curve
+    let y_top = y_max * (1.0 + 0.075 * (curves.len() + 1) as f64);
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)
-        .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+        .build_cartesian_2d(0.0..x_max, 0.0..y_top)
         .map_err(|e| plot_err(path, e))?;
+    // frames and pixels are whole numbers: "20", not "20.0"
+    let whole = x_max > 2.0;
+    let x_fmt = |v: &f64| {
+        if whole {
+            format!("{v:.0}")
+        } else {
+            format!("{v:.1}")
+        }
+    };
+    let y_fmt = |v: &f64| {
+        if *v > y_max + 1e-9 {
+            String::new()
+        } else if y_max > 2.0 {
+            format!("{v:.0}")
+        } else {
+            format!("{v:.1}")
+        }
+    };
     chart
         .configure_mesh()
         .x_desc(xlabel)
         .y_desc(ylabel)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(|e| plot_err(path, e))?;
@@ -110,6 +132,7 @@ fn line_chart(
     }
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 13))
