@@ -48,7 +48,8 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
             groundtruth: Vec::new(),
         };
         let depth = runner::ahead(r.width, r.height);
-        (seq, Some(FrameSource::y4m(r, name, depth)))
+        let joinable = a.seq_dir.as_os_str() != "-";
+        (seq, Some(FrameSource::y4m(r, name, depth, joinable)))
     } else {
         (open_sequence(&a.seq_dir, a.format)?, None)
     };

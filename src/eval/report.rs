@@ -217,7 +217,7 @@ pub fn write_report(dir: &Path, runs: &[ReportRun]) -> Result<()> {
     }
     let _ = writeln!(
         md,
-        "\nThe Table 1 rows are the paper's published averages on BoBoT, for reference; they were not measured here.\n"
+        "\nThe Table 1 rows are the paper's published averages on its nine BoBoT sequences (A–I), for reference only: they were not measured here, and the rows above are means over this report's sequences, which are others. Compare them with a row of this report only for a run on those BoBoT sequences.\n"
     );
     let _ = writeln!(md, "## Per sequence (mean IoU %)\n");
     let _ = writeln!(

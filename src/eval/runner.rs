@@ -43,14 +43,29 @@ pub fn ahead_of(first: Option<&std::path::Path>) -> usize {
 
 /// Frames in order: from disk (decoded ahead on a worker thread) or from memory.
 pub enum FrameSource<'a> {
+    /// Frames decoded ahead by a worker thread, which is joined when the source is dropped
+    /// (its channel closed first, so it stops after the frame in hand): no decoding thread
+    /// outlives its run, and none is alive when the process exits (a thread still running
+    /// then raced the libraries' exit-time destructors).
     Disk {
-        rx: mpsc::Receiver<Decoded>,
-        _worker: std::thread::JoinHandle<()>,
+        rx: Option<mpsc::Receiver<Decoded>>,
+        worker: Option<std::thread::JoinHandle<()>>,
     },
     Memory {
         frames: &'a [Frame],
         next: usize,
     },
+}
+
+impl Drop for FrameSource<'_> {
+    fn drop(&mut self) {
+        if let FrameSource::Disk { rx, worker } = self {
+            drop(rx.take());
+            if let Some(w) = worker.take() {
+                let _ = w.join();
+            }
+        }
+    }
 }
 
 impl<'a> FrameSource<'a> {
@@ -76,16 +91,20 @@ impl<'a> FrameSource<'a> {
             }
         });
         FrameSource::Disk {
-            rx,
-            _worker: worker,
+            rx: Some(rx),
+            worker: Some(worker),
         }
     }
 
-    /// A Y4M stream (a file, or stdin), decoded ahead on a worker thread.
+    /// A Y4M stream (a file, or stdin), decoded ahead on a worker thread. `joinable`: the
+    /// reader cannot block for ever (a file), so the worker is joined on drop; a reader on
+    /// stdin may wait for input that never comes after an early stop, and its worker is
+    /// left to end with the process.
     pub fn y4m<R: std::io::BufRead + Send + 'static>(
         reader: crate::frame::Y4mReader<R>,
         name: String,
         depth: usize,
+        joinable: bool,
     ) -> FrameSource<'static> {
         let (tx, rx) = mpsc::sync_channel(depth.max(1));
         let mut reader = reader;
@@ -113,8 +132,8 @@ impl<'a> FrameSource<'a> {
             }
         });
         FrameSource::Disk {
-            rx,
-            _worker: worker,
+            rx: Some(rx),
+            worker: joinable.then_some(worker),
         }
     }
 
@@ -126,7 +145,7 @@ impl<'a> FrameSource<'a> {
     /// The next frame, `None` at the end.
     pub fn next_frame(&mut self) -> Option<Decoded> {
         match self {
-            FrameSource::Disk { rx, .. } => rx.recv().ok(),
+            FrameSource::Disk { rx, .. } => rx.as_ref()?.recv().ok(),
             FrameSource::Memory { frames, next } => {
                 let i = *next;
                 let f = frames.get(i)?;

@@ -88,10 +88,27 @@ impl GpuContext {
     /// Find an adapter (honouring `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`), create the device,
     /// compile the shaders, and allocate buffers for a first capacity.
     pub fn new(choice: AdapterChoice) -> Result<GpuContext> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all());
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        // WGPU_BACKEND decides when set; else the primary backends (Vulkan, Metal, DX12) and
+        // GL only where they have no adapter at all and any adapter will do: GL's EGL loader
+        // is then never opened when Vulkan settles the choice (its exit-time destructor raced
+        // worker threads: aborts at exit)
+        let enumerate = |backends: wgpu::Backends| {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+            desc.backends = backends;
+            let instance = wgpu::Instance::new(desc);
+            pollster::block_on(instance.enumerate_adapters(backends))
+        };
+        let mut adapters = match wgpu::Backends::from_env() {
+            Some(b) => enumerate(b),
+            None => {
+                let primary = enumerate(wgpu::Backends::PRIMARY);
+                if primary.is_empty() && choice == AdapterChoice::Any {
+                    enumerate(wgpu::Backends::GL)
+                } else {
+                    primary
+                }
+            }
+        };
         if let Ok(name) = std::env::var("WGPU_ADAPTER_NAME") {
             let name = name.to_lowercase();
             adapters.retain(|a| a.get_info().name.to_lowercase().contains(&name));
