@@ -834,3 +834,72 @@ fn empty_shards_and_recorded_overrides() {
         "default/kmeans/plain+lost_ratio=0.5"
     );
 }
+
+/// A video file is read through ffmpeg (a child decoding to a Y4M pipe); without ffmpeg the
+/// error says how to get it or how to pipe a stream; a file ffmpeg cannot decode says so.
+/// Needs ffmpeg on PATH (`.ci/run` installs it and sets LLNF_REQUIRE_FFMPEG=1).
+#[test]
+fn track_reads_a_video_file_through_ffmpeg() {
+    let have = Command::new("ffmpeg").arg("-version").output().is_ok();
+    if !have {
+        if std::env::var("LLNF_REQUIRE_FFMPEG").is_ok_and(|v| v == "1") {
+            panic!("LLNF_REQUIRE_FFMPEG=1 but ffmpeg is not on PATH");
+        }
+        eprintln!("SKIP track_reads_a_video_file_through_ffmpeg: no ffmpeg on PATH");
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 12);
+    let clip = d.path().join("clip.mp4");
+    let enc = Command::new("ffmpeg")
+        .args(["-loglevel", "error", "-framerate", "25", "-i"])
+        .arg(seq.join("img/%04d.png"))
+        .args(["-c:v", "mpeg4", "-q:v", "2", "-pix_fmt", "yuv420p"])
+        .arg(&clip)
+        .output()
+        .unwrap();
+    assert!(
+        enc.status.success(),
+        "{}",
+        String::from_utf8_lossy(&enc.stderr)
+    );
+    let gt = std::fs::read_to_string(seq.join("groundtruth_rect.txt")).unwrap();
+    let first = gt.lines().next().unwrap();
+    let out = d.path().join("v.txt");
+    let o = run(&[
+        "track",
+        clip.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "-q",
+        "--init",
+        first,
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let boxes = llnf_track::eval::formats::read_otb_boxes(&out).unwrap();
+    assert_eq!(boxes.len(), 12, "one box per frame of the clip");
+    let truth =
+        llnf_track::eval::formats::read_otb_boxes(&seq.join("groundtruth_rect.txt")).unwrap();
+    let iou = boxes[11].unwrap().iou(&truth[11].unwrap());
+    assert!(
+        iou > 0.5,
+        "the last frame's box is off the target: IoU {iou}"
+    );
+    // not a video
+    let junk = d.path().join("junk.mp4");
+    std::fs::write(&junk, b"not a video at all").unwrap();
+    assert_error(
+        &run(&["track", junk.to_str().unwrap(), "--init", first]),
+        1,
+        "ffmpeg cannot decode it",
+    );
+    // no ffmpeg on PATH
+    let o = bin()
+        .args(["track", clip.to_str().unwrap(), "--init", first])
+        .env("PATH", d.path())
+        .output()
+        .unwrap();
+    assert_error(&o, 1, "ffmpeg, which is not on PATH: install it");
+}
