@@ -73,8 +73,22 @@ fn read_results(dirs: &[PathBuf], name: &str) -> std::result::Result<RunResult, 
 /// Every sequence folder under the inputs: a folder with img/ (or ground truth) is one,
 /// else each such subfolder is one.
 fn collect_sequences(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    use llnf_track::eval::video::is_video;
+    // a video file counts when its annotation <name>.txt lies beside it
+    let annotated = |q: &Path| is_video(q) && q.with_extension("txt").is_file();
     let mut out = Vec::new();
     for p in inputs {
+        if is_video(p) {
+            if !annotated(p) {
+                bail!(
+                    "{}: no annotation {} beside it (OTB boxes x,y,w,h, 1-based, one line per frame)",
+                    p.display(),
+                    p.with_extension("txt").display()
+                );
+            }
+            out.push(p.clone());
+            continue;
+        }
         if !p.is_dir() {
             bail!("{}: no such folder", p.display());
         }
@@ -85,12 +99,12 @@ fn collect_sequences(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         let mut subs: Vec<PathBuf> = std::fs::read_dir(p)
             .with_context(|| format!("{}: cannot list", p.display()))?
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|q| q.is_dir() && detect(q).is_some())
+            .filter(|q| (q.is_dir() && detect(q).is_some()) || annotated(q))
             .collect();
         subs.sort();
         if subs.is_empty() {
             bail!(
-                "{}: neither an OTB sequence (img/) nor a folder of them",
+                "{}: neither an OTB sequence (img/) nor a folder of them (or of video files with an annotation <name>.txt each)",
                 p.display()
             );
         }
@@ -101,19 +115,21 @@ fn collect_sequences(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
 
 enum Data {
     Disk(Sequence),
+    /// A video file (`dir` is its path) with its annotation, decoded by ffmpeg per run.
+    Video(Sequence),
     Memory(String, Vec<Frame>, Vec<Option<BBox>>),
 }
 
 impl Data {
     fn name(&self) -> &str {
         match self {
-            Data::Disk(s) => &s.name,
+            Data::Disk(s) | Data::Video(s) => &s.name,
             Data::Memory(n, ..) => n,
         }
     }
     fn groundtruth(&self) -> &[Option<BBox>] {
         match self {
-            Data::Disk(s) => &s.groundtruth,
+            Data::Disk(s) | Data::Video(s) => &s.groundtruth,
             Data::Memory(_, _, g) => g,
         }
     }
@@ -267,9 +283,10 @@ fn execute(
                     let (cfg, init, seq) = job_of(k);
                     let source = match seq.as_ref() {
                         Data::Disk(s) => FrameSource::disk(s.frames.clone(), 2),
+                        Data::Video(s) => FrameSource::video(&s.dir)?,
                         Data::Memory(_, f, _) => FrameSource::memory(f),
                     };
-                    BatchJob { cfg, init, source }
+                    Ok(BatchJob { cfg, init, source })
                 };
                 run_batches(jobs.len(), a.batch_size, &mut ctx, job, |n| {
                     pb.set_position(n as u64)
@@ -288,9 +305,10 @@ fn execute(
                             s.frames.clone(),
                             runner::ahead_of(s.frames.first().map(|p| p.as_path())),
                         ),
+                        Data::Video(s) => FrameSource::video(&s.dir)?,
                         Data::Memory(_, f, _) => FrameSource::memory(f),
                     };
-                    Job { cfg, init, source }
+                    Ok(Job { cfg, init, source })
                 };
                 run_parallel(jobs.len(), threads, opts, job, |n| {
                     pb.set_position(n as u64)
@@ -379,7 +397,29 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
     // data: per seed (the synthetic set depends on the seed; disk sequences do not)
     let mut errors = Vec::new();
     let mut disk = Vec::new();
+    let mut videos = Vec::new();
     for p in collect_sequences(&a.inputs)? {
+        if llnf_track::eval::video::is_video(&p) {
+            // a video file and its annotation <name>.txt beside it (OTB boxes, 1-based)
+            let ann = p.with_extension("txt");
+            match llnf_track::eval::formats::read_otb_boxes(&ann) {
+                Ok(gt) if gt.first().copied().flatten().is_some() => videos.push(Sequence {
+                    name: p
+                        .file_stem()
+                        .map(|s| s.to_string_lossy().into_owned())
+                        .unwrap_or_default(),
+                    dir: p.clone(),
+                    frames: Vec::new(),
+                    groundtruth: gt,
+                }),
+                Ok(_) => errors.push(format!(
+                    "{}: no visible first ground-truth box",
+                    ann.display()
+                )),
+                Err(e) => errors.push(e.to_string()),
+            }
+            continue;
+        }
         match open_sequence(&p, a.format) {
             Ok(s) if s.groundtruth.first().copied().flatten().is_some() => disk.push(s),
             Ok(s) => errors.push(format!(
@@ -393,6 +433,9 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
     for &seed in &a.seed {
         for s in &disk {
             data.push((seed, std::sync::Arc::new(Data::Disk(s.clone()))));
+        }
+        for s in &videos {
+            data.push((seed, std::sync::Arc::new(Data::Video(s.clone()))));
         }
         if a.synth {
             for name in SCENARIOS {
@@ -506,6 +549,8 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
                             let frames_dir = every.then(|| dir.join(name));
                             let mut get = |i: usize| match data[*d].1.as_ref() {
                                 Data::Disk(s) => s.frames.get(i).and_then(|p| Frame::load(p).ok()),
+                                // a video is not decoded twice: no sheet
+                                Data::Video(_) => None,
                                 Data::Memory(_, f, _) => f.get(i).cloned(),
                             };
                             render_run(

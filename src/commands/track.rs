@@ -22,45 +22,32 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
         || a.seq_dir
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("y4m"));
-    // any other file is a video: ffmpeg decodes it to a Y4M pipe (killed when we are done)
-    let mut decoder: Option<Ffmpeg> = None;
-    let (seq, y4m_source) = if is_y4m || a.seq_dir.is_file() {
-        let name = if a.seq_dir.as_os_str() == "-" {
+    let (seq, y4m_source) = if !is_y4m && a.seq_dir.is_file() {
+        // any other file is a video: ffmpeg decodes it to a Y4M pipe
+        let seq = Sequence {
+            name: file_stem(&a.seq_dir),
+            dir: a.seq_dir.clone(),
+            frames: Vec::new(),
+            groundtruth: Vec::new(),
+        };
+        (seq, Some(FrameSource::video(&a.seq_dir)?))
+    } else if is_y4m {
+        let name = if stdin {
             "stdin".to_string()
         } else {
             a.seq_dir.display().to_string()
         };
         let reader: Box<dyn std::io::BufRead + Send> = if stdin {
             Box::new(std::io::BufReader::new(std::io::stdin()))
-        } else if !is_y4m {
-            let (d, out) = Ffmpeg::spawn(&a.seq_dir)?;
-            decoder = Some(d);
-            Box::new(std::io::BufReader::new(out))
         } else {
             Box::new(std::io::BufReader::new(
                 std::fs::File::open(&a.seq_dir)
                     .with_context(|| format!("{}: cannot open", a.seq_dir.display()))?,
             ))
         };
-        let r = match llnf_track::frame::Y4mReader::new(reader, &name) {
-            Ok(r) => r,
-            // ffmpeg could not decode it: its own words say why
-            Err(e) => match decoder.take() {
-                Some(d) => bail!(
-                    "{}: ffmpeg cannot decode it: {}",
-                    a.seq_dir.display(),
-                    d.finish()
-                ),
-                None => return Err(e.into()),
-            },
-        };
-        let stem = a
-            .seq_dir
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "stdin".into());
+        let r = llnf_track::frame::Y4mReader::new(reader, &name)?;
         let seq = Sequence {
-            name: stem,
+            name: file_stem(&a.seq_dir),
             dir: a.seq_dir.clone(),
             frames: Vec::new(),
             groundtruth: Vec::new(),
@@ -207,58 +194,11 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
     Ok(0)
 }
 
-/// An `ffmpeg` child decoding a video file to a Y4M stream on its stdout (8-bit 4:2:0).
-/// Dropped, it is killed and reaped: no decoder outlives the run, on an error or an early
-/// stop either.
-struct Ffmpeg {
-    child: std::process::Child,
-}
-
-impl Ffmpeg {
-    fn spawn(video: &Path) -> Result<(Ffmpeg, std::process::ChildStdout)> {
-        use std::process::{Command, Stdio};
-        let mut child = Command::new("ffmpeg")
-            .args(["-nostdin", "-loglevel", "error", "-i"])
-            .arg(video)
-            .args(["-pix_fmt", "yuv420p", "-f", "yuv4mpegpipe", "-"])
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .map_err(|e| {
-                if e.kind() == std::io::ErrorKind::NotFound {
-                    anyhow::anyhow!(
-                        "{}: a video file is read through ffmpeg, which is not on PATH: install it (Debian/Ubuntu: apt-get install ffmpeg), or give a folder of frames, a .y4m file, or a Y4M stream on stdin (ffmpeg -i clip.mp4 -pix_fmt yuv420p -f yuv4mpegpipe - | llnf-track track - --init x,y,w,h)",
-                        video.display()
-                    )
-                } else {
-                    anyhow::anyhow!("{}: cannot run ffmpeg: {e}", video.display())
-                }
-            })?;
-        let out = child.stdout.take().expect("piped");
-        Ok((Ffmpeg { child }, out))
-    }
-
-    /// Wait for ffmpeg and return the last line it wrote on stderr (why it failed).
-    fn finish(mut self) -> String {
-        use std::io::Read;
-        let mut err = String::new();
-        if let Some(mut e) = self.child.stderr.take() {
-            let _ = e.read_to_string(&mut err);
-        }
-        let _ = self.child.wait();
-        err.lines()
-            .last()
-            .unwrap_or("no output (not a video?)")
-            .to_string()
-    }
-}
-
-impl Drop for Ffmpeg {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
+/// A file's name without its extension (`stdin` for `-`).
+fn file_stem(p: &Path) -> String {
+    p.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "stdin".into())
 }
 
 /// Peak resident memory of this process (Linux: VmHWM), in MiB; `None` elsewhere.

@@ -155,20 +155,38 @@ pub fn run_batch<'a>(
 }
 
 /// [`run_batch`] over `n` jobs in batches of at most `batch_size`, each job made by `job(k)`
-/// when its batch starts (a disk source decodes only then), `progress(done)` after each
+/// when its batch starts (a disk source decodes only then; a job that cannot be made is
+/// that job's error), `progress(done)` after each
 /// batch. The outer `Result` is a GPU failure; the results come in job order.
 pub fn run_batches<'a>(
     n: usize,
     batch_size: usize,
     ctx: &mut GpuContext,
-    job: impl Fn(usize) -> BatchJob<'a>,
+    job: impl Fn(usize) -> Result<BatchJob<'a>>,
     mut progress: impl FnMut(usize),
 ) -> Result<Vec<Result<RunResult>>> {
     let mut all = Vec::with_capacity(n);
     let ks: Vec<usize> = (0..n).collect();
     for chunk in ks.chunks(batch_size.max(1)) {
-        let batch: Vec<BatchJob> = chunk.iter().map(|&k| job(k)).collect();
-        all.extend(run_batch(batch, ctx, |_| {})?);
+        // a job that cannot be made is its own error; the others run in the batch
+        let made: Vec<Result<BatchJob>> = chunk.iter().map(|&k| job(k)).collect();
+        let mut batch = Vec::new();
+        let mut slots = Vec::with_capacity(made.len());
+        for m in made {
+            match m {
+                Ok(j) => {
+                    batch.push(j);
+                    slots.push(None);
+                }
+                Err(e) => slots.push(Some(Err(e))),
+            }
+        }
+        let mut ran = run_batch(batch, ctx, |_| {})?.into_iter();
+        all.extend(
+            slots
+                .into_iter()
+                .map(|s| s.unwrap_or_else(|| ran.next().expect("one result per job run"))),
+        );
         progress(all.len());
     }
     Ok(all)

@@ -7,3 +7,4 @@ pub mod render;
 pub mod report;
 pub mod runner;
 pub mod synth;
+pub mod video;

@@ -50,6 +50,8 @@ pub enum FrameSource<'a> {
     Disk {
         rx: Option<mpsc::Receiver<Decoded>>,
         worker: Option<std::thread::JoinHandle<()>>,
+        /// The ffmpeg child a video source reads from (killed before the worker is joined).
+        decoder: Option<crate::eval::video::Ffmpeg>,
     },
     Memory {
         frames: &'a [Frame],
@@ -59,11 +61,20 @@ pub enum FrameSource<'a> {
 
 impl Drop for FrameSource<'_> {
     fn drop(&mut self) {
-        if let FrameSource::Disk { rx, worker } = self {
+        if let FrameSource::Disk {
+            rx,
+            worker,
+            decoder,
+        } = self
+        {
             drop(rx.take());
+            if let Some(d) = decoder.as_mut() {
+                d.kill();
+            }
             if let Some(w) = worker.take() {
                 let _ = w.join();
             }
+            drop(decoder.take());
         }
     }
 }
@@ -93,6 +104,7 @@ impl<'a> FrameSource<'a> {
         FrameSource::Disk {
             rx: Some(rx),
             worker: Some(worker),
+            decoder: None,
         }
     }
 
@@ -134,6 +146,31 @@ impl<'a> FrameSource<'a> {
         FrameSource::Disk {
             rx: Some(rx),
             worker: joinable.then_some(worker),
+            decoder: None,
+        }
+    }
+
+    /// A video file, decoded by an `ffmpeg` child ([`crate::eval::video`]) to a Y4M stream
+    /// read ahead on a worker thread; the child is killed and reaped when the source is
+    /// dropped. An error names the file: no ffmpeg on PATH (and how to get it), or ffmpeg's
+    /// own reason when it cannot decode the file.
+    pub fn video(path: &std::path::Path) -> Result<FrameSource<'static>> {
+        let (decoder, out) = crate::eval::video::Ffmpeg::spawn(path)?;
+        let name = path.display().to_string();
+        let reader = std::io::BufReader::new(out);
+        match crate::frame::Y4mReader::new(reader, &name) {
+            Ok(r) => {
+                let depth = ahead(r.width, r.height);
+                let mut s = FrameSource::y4m(r, name, depth, true);
+                if let FrameSource::Disk { decoder: d, .. } = &mut s {
+                    *d = Some(decoder);
+                }
+                Ok(s)
+            }
+            Err(_) => Err(Error::Sequence {
+                path: path.to_path_buf(),
+                reason: format!("ffmpeg cannot decode it: {}", decoder.finish()),
+            }),
         }
     }
 
@@ -341,12 +378,13 @@ pub struct Job<'a> {
 
 /// Run `n` jobs on `threads` worker threads (scoped: all joined before this returns), each
 /// job made by `job(k)` on the thread that runs it (so a disk source starts decoding only
-/// when its run starts), `progress(done)` after each. The results come in job order.
+/// when its run starts; a job that cannot be made is that job's error), `progress(done)`
+/// after each. The results come in job order.
 pub fn run_parallel<'a>(
     n: usize,
     threads: usize,
     opts: RunOptions,
-    job: impl Fn(usize) -> Job<'a> + Sync,
+    job: impl Fn(usize) -> Result<Job<'a>> + Sync,
     progress: impl Fn(usize) + Sync,
 ) -> Vec<Result<RunResult>> {
     use std::sync::Mutex;
@@ -362,8 +400,9 @@ pub fn run_parallel<'a>(
                     if k >= n {
                         break;
                     }
-                    let Job { cfg, init, source } = job(k);
-                    let r = run(&cfg, init, source, opts, |_| {});
+                    let r = job(k).and_then(|Job { cfg, init, source }| {
+                        run(&cfg, init, source, opts, |_| {})
+                    });
                     progress(done.fetch_add(1, Ordering::SeqCst) + 1);
                     results.lock().expect("no panics while held").push((k, r));
                 }
