@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The ablation table of the README: from the paper's method to the final default, one row
-# per change, on the synthetic set + Crossing, seeds 1,2,3. Each row is the default preset
-# with --set overrides that undo the later changes.
+# The LLNF path's ablation table of the README: from the paper's method to the previous
+# round's default, one row per change, on the synthetic set + Crossing, seeds 1,2,3. Each row
+# is the default preset without the correlation filter (--set cf=0: its own ablation is in
+# the README's real-footage section) and with --set overrides that undo the later changes.
 #   usage: scripts/ablation.sh [path/to/Crossing] > ablation.txt
 set -euo pipefail
 bin=${LLNF_BIN:-target/release/llnf-track}
@@ -20,7 +21,7 @@ rows=(
   "6 + ring 1.4x, 5 scales 0.95-1.05, prior 1|$new --set frame_samples=4096"
   "7 + M = 3000 grid points|$new"
   "8 + colour correction to the first frame's light (affine, dead band 6 / 0.05)|--set recheck_interval=0 --set restart_on_reacquire=0"
-  "9 + whole-frame re-check on probation, predictor restart = final default|"
+  "9 + whole-frame re-check on probation, predictor restart = the previous round's default|"
   "default, colour correction without dead band|--set colour_band_mean=0 --set colour_band_gain=0"
   "default, gain-only colour correction|--set colour_norm=gain"
   "default, re-check without the predictor restart|--set restart_on_reacquire=0"
@@ -34,7 +35,7 @@ for row in "${rows[@]}"; do
   name=${row%%|*}
   args=${row#*|}
   # shellcheck disable=SC2086
-  "$bin" eval "$crossing" --synth --backend cpu -q --seed "$seeds" $args --json /tmp/ablation_row.json > /dev/null
+  "$bin" eval "$crossing" --synth --backend cpu -q --seed "$seeds" --set cf=0 $args --json /tmp/ablation_row.json > /dev/null
   python3 - "$name" <<'PY'
 import json, sys
 from collections import defaultdict
