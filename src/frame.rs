@@ -104,6 +104,11 @@ pub struct Y4mReader<R: std::io::BufRead> {
     name: String,
 }
 
+/// The largest Y4M frame read: 16384 pixels a side, 64 megapixels (8K × 8K), refused before
+/// anything is allocated.
+pub const MAX_SIDE: u32 = 16_384;
+pub const MAX_PIXELS: u64 = 64_000_000;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Chroma {
     C420,
@@ -130,16 +135,26 @@ impl<R: std::io::BufRead> Y4mReader<R> {
         }
         let (mut w, mut h, mut chroma) = (0u32, 0u32, Chroma::C420);
         for tok in it {
-            let (k, v) = tok.split_at(tok.len().min(1));
+            // the tag is the first character, whatever its width in bytes
+            let Some(k) = tok.chars().next() else {
+                continue;
+            };
+            let v = &tok[k.len_utf8()..];
             match k {
-                "W" => w = v.parse().map_err(|_| err(format!("bad width {v:?}")))?,
-                "H" => h = v.parse().map_err(|_| err(format!("bad height {v:?}")))?,
-                "C" => {
+                'W' => w = v.parse().map_err(|_| err(format!("bad width {v:?}")))?,
+                'H' => h = v.parse().map_err(|_| err(format!("bad height {v:?}")))?,
+                'C' => {
                     chroma = match v {
-                        s if s.starts_with("420") => Chroma::C420,
+                        // 8-bit 4:2:0 and its chroma sitings
+                        "420" | "420jpeg" | "420paldv" | "420mpeg2" => Chroma::C420,
                         "422" => Chroma::C422,
                         "444" => Chroma::C444,
                         "mono" => Chroma::Mono,
+                        other if other.contains('p') => {
+                            return Err(err(format!(
+                                "colour space C{other}: more than 8 bits per sample is not supported; convert with ffmpeg -pix_fmt yuv420p"
+                            )));
+                        }
                         other => {
                             return Err(err(format!(
                                 "colour space C{other} not supported (8-bit 420, 422, 444, mono)"
@@ -152,6 +167,12 @@ impl<R: std::io::BufRead> Y4mReader<R> {
         }
         if w == 0 || h == 0 {
             return Err(err("header has no W/H".into()));
+        }
+        if w > MAX_SIDE || h > MAX_SIDE || w as u64 * h as u64 > MAX_PIXELS {
+            return Err(err(format!(
+                "frame size {w}x{h} is beyond what is read ({MAX_SIDE} pixels a side, {} megapixels)",
+                MAX_PIXELS / 1_000_000
+            )));
         }
         Ok(Y4mReader {
             input,

@@ -903,3 +903,39 @@ fn track_reads_a_video_file_through_ffmpeg() {
         .unwrap();
     assert_error(&o, 1, "ffmpeg, which is not on PATH: install it");
 }
+
+/// A ground truth shorter than the sequence is scored over the frames it has, and said so
+/// (naming the folder and both counts) in `track` and in `eval` and its JSON.
+#[test]
+fn short_groundtruth_is_warned_about() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 12);
+    let gt = seq.join("groundtruth_rect.txt");
+    let five: String = std::fs::read_to_string(&gt)
+        .unwrap()
+        .lines()
+        .take(5)
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&gt, five).unwrap();
+    let want =
+        "the ground truth has 5 lines for 12 frames: the scores cover the first 5 frames only";
+    let o = run(&["track", seq.to_str().unwrap(), "--backend", "cpu", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains(want), "{}", stderr(&o));
+    let js = d.path().join("w.json");
+    let o = run(&[
+        "eval",
+        seq.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "-q",
+        "--json",
+        js.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains(want), "{}", stderr(&o));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
+    assert!(v["warnings"][0].as_str().unwrap().contains(want), "{v}");
+}

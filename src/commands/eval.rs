@@ -398,6 +398,7 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
     let mut errors = Vec::new();
     let mut disk = Vec::new();
     let mut videos = Vec::new();
+    let mut warnings: Vec<String> = Vec::new();
     for p in collect_sequences(&a.inputs)? {
         if llnf_track::eval::video::is_video(&p) {
             // a video file and its annotation <name>.txt beside it (OTB boxes, 1-based)
@@ -421,7 +422,13 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             continue;
         }
         match open_sequence(&p, a.format) {
-            Ok(s) if s.groundtruth.first().copied().flatten().is_some() => disk.push(s),
+            Ok(s) if s.groundtruth.first().copied().flatten().is_some() => {
+                if let Some(w) = llnf_track::eval::formats::groundtruth_shortfall(&s) {
+                    eprintln!("llnf-track: warning: {w}");
+                    warnings.push(w);
+                }
+                disk.push(s)
+            }
             Ok(s) => errors.push(format!(
                 "{}: no visible first ground-truth box",
                 s.dir.display()
@@ -644,7 +651,7 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             .first()
             .map(|v| v["mean"].clone())
             .unwrap_or(json!({}));
-        let v = json!({"sequences": seq_json, "mean": first, "variants": variant_json, "errors": errors, "seconds": secs, "set": a.set});
+        let v = json!({"sequences": seq_json, "mean": first, "variants": variant_json, "errors": errors, "warnings": warnings, "seconds": secs, "set": a.set});
         serde_json::to_writer_pretty(&mut *f, &v).context("writing --json")?;
     }
     for e in &errors {

@@ -55,7 +55,11 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
         let depth = runner::ahead(r.width, r.height);
         (seq, Some(FrameSource::y4m(r, name, depth, !stdin)))
     } else {
-        (open_sequence(&a.seq_dir, a.format)?, None)
+        let seq = open_sequence(&a.seq_dir, a.format)?;
+        if let Some(w) = llnf_track::eval::formats::groundtruth_shortfall(&seq) {
+            eprintln!("llnf-track: warning: {w}");
+        }
+        (seq, None)
     };
     let init = match &a.init {
         Some(s) => parse_init(s)?,

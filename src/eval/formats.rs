@@ -196,6 +196,18 @@ fn bobot_file(dir: &Path) -> Option<PathBuf> {
     })
 }
 
+/// A warning when a sequence's ground truth has fewer lines than it has frames: its scores
+/// then cover only the first frames, which a mean over "the sequence" would hide.
+pub fn groundtruth_shortfall(seq: &Sequence) -> Option<String> {
+    let (g, f) = (seq.groundtruth.len(), seq.frames.len());
+    (g > 0 && g < f).then(|| {
+        format!(
+            "{}: the ground truth has {g} lines for {f} frames: the scores cover the first {g} frames only",
+            seq.dir.display()
+        )
+    })
+}
+
 /// Open a sequence folder in the given (or detected) format.
 pub fn open_sequence(dir: &Path, format: Option<Format>) -> Result<Sequence> {
     if !dir.is_dir() {
