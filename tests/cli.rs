@@ -73,17 +73,15 @@ fn track_writes_boxes_scores_and_stats() {
     assert_eq!(scores.lines().count(), 13);
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-    for k in [
-        "frames",
-        "backend",
-        "adapter",
-        "init_ms",
-        "tracker_fps",
-        "decode_fps",
-        "e2e_fps",
-    ] {
-        assert!(v.get(k).is_some(), "--stats lacks {k}: {v}");
+    // the speeds are numbers (serde writes NaN as null: a null would be a bug), positive
+    for k in ["init_ms", "tracker_fps", "decode_fps", "e2e_fps"] {
+        let x = v[k]
+            .as_f64()
+            .unwrap_or_else(|| panic!("--stats {k} is not a number: {v}"));
+        assert!(x.is_finite() && x > 0.0, "--stats {k} = {x}");
     }
+    let iou = v["mean_iou"].as_f64().expect("mean_iou with ground truth");
+    assert!((0.5..=1.0).contains(&iou), "mean_iou {iou}");
     assert_eq!(v["frames"], 12);
     assert_eq!(v["backend"], "cpu");
     assert!(v["adapter"].is_null());
@@ -109,7 +107,30 @@ fn demo_runs_the_embedded_default() {
     let o = run(&["demo", "--scenario", "smooth", "--backend", "cpu", "-q"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("smooth") && text.contains("mean"), "{text}");
+    // the rows a user reads: the sequence's and the mean's, with finite scores in range
+    let row = |name: &str| -> Vec<f64> {
+        let l = text
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("no {name} row in {text}"));
+        l.split_whitespace()
+            .skip(1)
+            .map(|v| v.parse().unwrap())
+            .collect()
+    };
+    for r in [row("smooth"), row("mean")] {
+        let (iou, auc, p20) = (r[0], r[1], r[2]);
+        assert!((80.0..=100.0).contains(&iou), "mean IoU {iou} %: {text}");
+        assert!(
+            (0.8..=1.0).contains(&auc) && (0.9..=1.0).contains(&p20),
+            "{text}"
+        );
+    }
+    assert_eq!(
+        row("smooth")[0],
+        row("mean")[0],
+        "one sequence: its mean is its score"
+    );
 }
 
 fn assert_error(o: &Output, code: i32, needle: &str) {
@@ -314,20 +335,27 @@ fn eval_json_keys_and_bad_sequence_in_a_folder() {
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let s = &v["sequences"][0];
-    for k in [
-        "name",
-        "frames",
-        "mean_iou",
-        "auc",
-        "precision_20px",
-        "failures",
-        "tracker_fps",
-        "e2e_fps",
-    ] {
-        assert!(s.get(k).is_some(), "sequence entry lacks {k}: {s}");
+    // fractions in [0, 1], speeds positive, counts whole: a null (NaN) fails
+    for k in ["mean_iou", "auc", "precision_20px"] {
+        let x = s[k]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{k} is not a number: {s}"));
+        assert!((0.0..=1.0).contains(&x), "{k} = {x}");
     }
+    for k in ["tracker_fps", "e2e_fps"] {
+        let x = s[k]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{k} is not a number: {s}"));
+        assert!(x > 0.0, "{k} = {x}");
+    }
+    assert_eq!(s["frames"], 5);
+    assert!(s["failures"].as_u64().is_some(), "{s}");
     assert_eq!(s["name"], "seq");
-    assert!(v["mean"].get("mean_iou").is_some());
+    let m = v["mean"]["mean_iou"].as_f64().expect("a mean");
+    assert!(
+        (m - s["mean_iou"].as_f64().unwrap()).abs() < 1e-12,
+        "one sequence: mean = its score"
+    );
 }
 
 #[test]
@@ -511,7 +539,23 @@ fn synth_then_eval_with_report_render_and_results() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
-    assert!(md.contains("| scale |") && md.contains("82.73"), "{md}");
+    // the computed rows: the per-sequence row carries this run's score (not only the
+    // paper's hard-coded Table 1 row)
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
+    let iou = 100.0 * v["sequences"][0]["mean_iou"].as_f64().unwrap();
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| scale |"))
+        .unwrap_or_else(|| panic!("no scale row in {md}"));
+    assert!(
+        row.contains(&format!("{iou:.1}")),
+        "{row} should carry {iou:.1}"
+    );
+    assert!(
+        md.contains("| llnf-track |"),
+        "no overall row for our tracker: {md}"
+    );
     for f in ["success.png", "precision.png", "overlap_scale.png"] {
         assert!(std::fs::metadata(rep.join(f)).unwrap().len() > 5000, "{f}");
     }
