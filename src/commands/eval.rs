@@ -5,10 +5,10 @@
 use super::track::render_run;
 use super::{create, mean_scores, progress_bar, write_tracks};
 use crate::cli::{EvalArgs, apply_sets};
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use llnf_track::config::TrackerConfig;
 use llnf_track::eval::batch::{BatchJob, run_batches};
-use llnf_track::eval::formats::{Sequence, detect, open_sequence};
+use llnf_track::eval::formats::{Sequence, open_sequence};
 use llnf_track::eval::metrics::{Scores, score};
 use llnf_track::eval::report::{ReportRun, write_report};
 use llnf_track::eval::runner::{self, FrameSource, Job, RunOptions, RunResult, run_parallel};
@@ -20,120 +20,9 @@ use llnf_track::geometry::BBox;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
-/// `K/N` of `--shard` (1 ≤ K ≤ N).
-fn parse_shard(s: &str) -> Result<(u64, u64)> {
-    let bad = || {
-        anyhow::Error::new(crate::cli::Usage(format!(
-            "--shard {s:?}: expected K/N with 1 <= K <= N, e.g. 2/8"
-        )))
-    };
-    let (k, n) = s.split_once('/').ok_or_else(bad)?;
-    let (k, n): (u64, u64) = (
-        k.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
-    if n == 0 || k == 0 || k > n {
-        return Err(bad());
-    }
-    Ok((k, n))
-}
+mod inputs;
 
-/// The shard (0-based) of a sequence: FNV-1a of its name modulo N, so the split depends
-/// only on the names (not on the order or the other sequences of the corpus).
-fn shard_of(name: &str, n: u64) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in name.bytes() {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h % n
-}
-
-/// A sequence's results from the first `--merge` folder that has `<name>.txt` (found/score
-/// from `<name>.scores.csv` when present).
-fn read_results(dirs: &[PathBuf], name: &str) -> std::result::Result<RunResult, String> {
-    for d in dirs {
-        let p = d.join(format!("{name}.txt"));
-        if !p.is_file() {
-            continue;
-        }
-        let sp = d.join(format!("{name}.scores.csv"));
-        let tracks =
-            llnf_track::eval::formats::read_tracks(&p, sp.is_file().then_some(sp.as_path()))
-                .map_err(|e| e.to_string())?;
-        return Ok(RunResult {
-            tracks,
-            backend: "merged".into(),
-            ..Default::default()
-        });
-    }
-    Err(format!("{name}: no {name}.txt in any --merge folder"))
-}
-
-/// Every sequence folder under the inputs: a folder with img/ (or ground truth) is one,
-/// else each such subfolder is one.
-fn collect_sequences(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    use llnf_track::eval::video::is_video;
-    // a video file counts when its annotation <name>.txt lies beside it
-    let annotated = |q: &Path| is_video(q) && q.with_extension("txt").is_file();
-    let mut out = Vec::new();
-    for p in inputs {
-        if is_video(p) {
-            if !annotated(p) {
-                bail!(
-                    "{}: no annotation {} beside it (OTB boxes x,y,w,h, 1-based, one line per frame)",
-                    p.display(),
-                    p.with_extension("txt").display()
-                );
-            }
-            out.push(p.clone());
-            continue;
-        }
-        if !p.is_dir() {
-            bail!("{}: no such folder", p.display());
-        }
-        if detect(p).is_some() {
-            out.push(p.clone());
-            continue;
-        }
-        let mut subs: Vec<PathBuf> = std::fs::read_dir(p)
-            .with_context(|| format!("{}: cannot list", p.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|q| (q.is_dir() && detect(q).is_some()) || annotated(q))
-            .collect();
-        subs.sort();
-        if subs.is_empty() {
-            bail!(
-                "{}: neither an OTB sequence (img/) nor a folder of them (or of video files with an annotation <name>.txt each)",
-                p.display()
-            );
-        }
-        out.extend(subs);
-    }
-    Ok(out)
-}
-
-enum Data {
-    Disk(Sequence),
-    /// A video file (`dir` is its path) with its annotation, decoded by ffmpeg per run.
-    Video(Sequence),
-    Memory(String, Vec<Frame>, Vec<Option<BBox>>),
-}
-
-impl Data {
-    fn name(&self) -> &str {
-        match self {
-            Data::Disk(s) | Data::Video(s) => &s.name,
-            Data::Memory(n, ..) => n,
-        }
-    }
-    fn groundtruth(&self) -> &[Option<BBox>] {
-        match self {
-            Data::Disk(s) | Data::Video(s) => &s.groundtruth,
-            Data::Memory(_, _, g) => g,
-        }
-    }
-}
+use inputs::{Data, collect_sequences, parse_shard, read_results, shard_of};
 
 /// (variant index, data index, outcome) of one run.
 type JobResult = (
