@@ -268,15 +268,19 @@ fn check_boxes(cpu: &[BBox], gpu: &[BBox]) {
             .max((c.y - g.y).abs())
             .max((c.w - g.w).abs())
             .max((c.h - g.h).abs());
+        // measured 0 px on these sequences (the fused estimator quantises the LLNF
+        // contrast so that the GPU's 1e-4 output differences cannot move the box): a
+        // tolerance of whole pixels would let a real drift through (it was 3.5 px on
+        // BoBoT-ped-a before the quantisation)
         assert!(
-            d <= 1.0,
-            "frame {i}: cpu {c} gpu {g} differ by {d} px (max 1)"
+            d <= 0.05,
+            "frame {i}: cpu {c} gpu {g} differ by {d} px (max 0.05)"
         );
         max = max.max(d);
         sum += d;
     }
     let mean = sum / cpu.len() as f32;
-    assert!(mean <= 0.25, "mean box difference {mean} px (max 0.25)");
+    assert!(mean <= 0.01, "mean box difference {mean} px (max 0.01)");
     eprintln!("whole-sequence parity: max {max} px, mean {mean} px");
 }
 
@@ -301,10 +305,20 @@ fn whole_sequence_parity_synthetic() {
 
 #[test]
 fn whole_sequence_parity_crossing() {
-    if common::gpu("whole_sequence_parity_crossing").is_none() {
+    real_sequence_parity("Crossing", "whole_sequence_parity_crossing");
+}
+
+/// The real sequence where the fused estimator once drifted apart on the GPU (3.5 px).
+#[test]
+fn whole_sequence_parity_bobot() {
+    real_sequence_parity("BoBoT-ped-a", "whole_sequence_parity_bobot");
+}
+
+fn real_sequence_parity(name: &str, test: &str) {
+    if common::gpu(test).is_none() {
         return;
     }
-    let Some(dir) = common::crossing("whole_sequence_parity_crossing") else {
+    let Some(dir) = common::otb(name, test) else {
         return;
     };
     let seq = llnf_track::eval::formats::open_otb(&dir).unwrap();
