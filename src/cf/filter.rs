@@ -60,6 +60,9 @@ pub struct Translation {
     tmp: Vec<Complex32>,
     response: Vec<f32>,
     scratch: HogScratch,
+    /// Scratch of `train`: the label's shift as phasors per column and per row.
+    ramp_u: Vec<Complex32>,
+    ramp_v: Vec<Complex32>,
     trained: bool,
 }
 
@@ -100,6 +103,8 @@ impl Translation {
             tmp: Vec::new(),
             response: Vec::new(),
             scratch: HogScratch::default(),
+            ramp_u: Vec::new(),
+            ramp_v: Vec::new(),
             trained: false,
         }
     }
@@ -128,14 +133,20 @@ impl Translation {
         self.num.resize(CHANNELS * nc, Complex32::ZERO);
         self.den.resize(nc, 0.0);
         let (cw, ch) = (self.cells_w, self.cells_h);
-        // the label shifted by (dx, dy): a phase ramp; spectrum layout is [u][v]
+        // the label shifted by (dx, dy): a phase ramp, separable into a phasor per column
+        // and one per row (cw + ch sines and cosines, not cw·ch); spectrum layout is [u][v]
         let tau = 2.0 * std::f32::consts::PI;
+        let phasor = |p: f32| Complex32::new(p.cos(), p.sin());
+        self.ramp_u.clear();
+        self.ramp_u
+            .extend((0..cw).map(|u| phasor(-tau * signed(u, cw) * dx / cw as f32)));
+        self.ramp_v.clear();
+        self.ramp_v
+            .extend((0..ch).map(|v| phasor(-tau * signed(v, ch) * dy / ch as f32)));
         for u in 0..cw {
-            let pu = -tau * signed(u, cw) * dx / cw as f32;
             for v in 0..ch {
                 let k = u * ch + v;
-                let p = pu - tau * signed(v, ch) * dy / ch as f32;
-                let g = self.label[k] * Complex32::new(p.cos(), p.sin());
+                let g = self.label[k] * (self.ramp_u[u] * self.ramp_v[v]);
                 let gc = g.conj();
                 let mut e = 0.0;
                 for l in 0..CHANNELS {
