@@ -23,7 +23,7 @@ fn wgsl_module_parses_and_validates() {
     );
 }
 
-/// The struct layouts the host relies on: Target is 12 u32 (48 bytes), Rule 6 vec4 (96).
+/// The struct layouts the host relies on: Target is 16 u32 (64 bytes), Rule 6 vec4 (96).
 #[test]
 fn wgsl_struct_sizes_match_the_host() {
     let module = naga::front::wgsl::parse_str(SHADER_SOURCE).unwrap();
@@ -31,7 +31,7 @@ fn wgsl_struct_sizes_match_the_host() {
     layouter.update(module.to_ctx()).unwrap();
     for (h, ty) in module.types.iter() {
         let want = match ty.name.as_deref() {
-            Some("Target") => 48,
+            Some("Target") => 64,
             Some("Rule") => 96,
             Some("Globals") => 16,
             _ => continue,

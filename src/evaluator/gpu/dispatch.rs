@@ -1,9 +1,8 @@
 //! Per call: grow the buffers when a call needs more, pack the frame crops, points,
 //! targets and rules, dispatch, and read the outputs back (one submit, one readback).
 
-use super::layout::{Buffers, Caps, GpuGlobals, GpuRule, GpuTarget};
+use super::layout::{Buffers, Caps, Crop, GpuGlobals, GpuRule, GpuTarget, NO_LUT};
 use super::{BatchItem, GpuContext, WORKGROUP, gpu_err};
-use crate::colour::map_pixel;
 use crate::error::{Error, Result};
 use crate::features::{FEAT_DIM, HueMode};
 use std::sync::atomic::Ordering;
@@ -117,63 +116,107 @@ impl GpuContext {
         Ok(())
     }
 
-    /// Pack the items: crops, points with their target index, targets, rules.
+    /// Pack the items: crops, colour tables, points with their target index, targets, rules.
+    /// Items on the same frame (the same `Frame` in memory: the targets of one video) share
+    /// one crop, the bounding box of all their windows, so the frame goes up once; each
+    /// target's colour correction is its own table, applied by the shader to the raw bytes
+    /// (the same table the CPU evaluator maps through, crate::colour).
     pub(super) fn pack(&mut self, items: &[BatchItem]) -> Result<()> {
         self.pixel_data.clear();
         self.point_data.clear();
         self.target_data.clear();
         self.rule_data.clear();
-        for (ti, it) in items.iter().enumerate() {
+        // the frames of the batch (by address) and the union of their items' windows
+        self.crops.clear();
+        let mut frame_of = std::mem::take(&mut self.frame_of);
+        frame_of.clear();
+        for it in items {
             let f = it.frame;
-            let d = it.params.radius;
-            // the crop: bounding box of the points' windows, clamped to the frame
-            let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0u32, 0u32);
             crate::evaluator::check_points(f, it.points)?;
+            let same = |c: &Crop| std::ptr::eq(items[c.item].frame, f);
+            let g = match self.crops.iter().position(same) {
+                Some(g) => g,
+                None => {
+                    self.crops.push(Crop {
+                        item: frame_of.len(),
+                        x0: u32::MAX,
+                        y0: u32::MAX,
+                        x1: 0,
+                        y1: 0,
+                        base: 0,
+                    });
+                    self.crops.len() - 1
+                }
+            };
+            frame_of.push(g);
+            let c = &mut self.crops[g];
+            let d = it.params.radius;
             for p in it.points {
-                x0 = x0.min(p[0].saturating_sub(d));
-                y0 = y0.min(p[1].saturating_sub(d));
-                x1 = x1.max((p[0] + d).min(f.width - 1));
-                y1 = y1.max((p[1] + d).min(f.height - 1));
+                c.x0 = c.x0.min(p[0].saturating_sub(d));
+                c.y0 = c.y0.min(p[1].saturating_sub(d));
+                c.x1 = c.x1.max((p[0] + d).min(f.width - 1));
+                c.y1 = c.y1.max((p[1] + d).min(f.height - 1));
             }
-            if it.points.is_empty() {
-                (x0, y0, x1, y1) = (0, 0, 0, 0);
+        }
+        for c in self.crops.iter_mut() {
+            if c.x0 > c.x1 || c.y0 > c.y1 {
+                // no points on this frame: a one-pixel crop keeps the indices valid
+                (c.x0, c.y0, c.x1, c.y1) = (0, 0, 0, 0);
             }
-            let (cw, ch) = (x1 - x0 + 1, y1 - y0 + 1);
-            let base = self.pixel_data.len() as u32;
-            // the colour correction is applied here, on the host, to the same bytes the
-            // CPU evaluator maps (crate::colour)
-            let lut = it.params.colour.lut();
-            for y in y0..=y1 {
-                let row = &f.rgb[3 * (y as usize * f.width as usize + x0 as usize)
-                    ..3 * (y as usize * f.width as usize + x1 as usize + 1)];
-                self.pixel_data.extend(row.chunks_exact(3).map(|c| {
-                    let [r, g, b] = map_pixel(lut.as_ref(), [c[0], c[1], c[2]]);
-                    r as u32 | (g as u32) << 8 | (b as u32) << 16
-                }));
+            c.base = self.pixel_data.len() as u32;
+            let f = items[c.item].frame;
+            for y in c.y0..=c.y1 {
+                let row = &f.rgb[3 * (y as usize * f.width as usize + c.x0 as usize)
+                    ..3 * (y as usize * f.width as usize + c.x1 as usize + 1)];
+                self.pixel_data.extend(
+                    row.chunks_exact(3)
+                        .map(|p| p[0] as u32 | (p[1] as u32) << 8 | (p[2] as u32) << 16),
+                );
             }
+        }
+        for (ti, it) in items.iter().enumerate() {
+            let c = &self.crops[frame_of[ti]];
+            let lut_base = match it.params.colour.lut() {
+                None => NO_LUT,
+                Some(lut) => {
+                    let base = self.pixel_data.len() as u32;
+                    for ch in &lut.0 {
+                        self.pixel_data.extend(ch.chunks_exact(4).map(|q| {
+                            q[0] as u32
+                                | (q[1] as u32) << 8
+                                | (q[2] as u32) << 16
+                                | (q[3] as u32) << 24
+                        }));
+                    }
+                    base
+                }
+            };
             let rule_base = self.rule_data.len() as u32;
             self.rule_data
                 .extend(it.model.rules.iter().map(GpuRule::from_rule));
             self.target_data.push(GpuTarget {
-                pixel_base: base,
-                crop_x0: x0,
-                crop_y0: y0,
-                crop_w: cw,
-                crop_h: ch,
-                frame_w: f.width,
-                frame_h: f.height,
+                pixel_base: c.base,
+                crop_x0: c.x0,
+                crop_y0: c.y0,
+                crop_w: c.x1 - c.x0 + 1,
+                crop_h: c.y1 - c.y0 + 1,
+                frame_w: it.frame.width,
+                frame_h: it.frame.height,
                 rule_base,
                 n_rules: it.model.rules.len() as u32,
-                radius: d,
+                radius: it.params.radius,
                 hue_mode: match it.params.hue {
                     HueMode::Plain => 0,
                     HueMode::Circular => 1,
                 },
                 circular_hue: it.model.circular_hue as u32,
+                lut_base,
+                _pad: [0; 3],
             });
             self.point_data
                 .extend(it.points.iter().map(|p| [p[0], p[1], ti as u32, 0]));
         }
+        self.frame_of = frame_of;
         Ok(())
     }
 

@@ -28,7 +28,13 @@ pub(super) struct GpuTarget {
     pub(super) radius: u32,
     pub(super) hue_mode: u32,
     pub(super) circular_hue: u32,
+    /// Index in `pixels` of the target's colour table, or `NO_LUT`.
+    pub(super) lut_base: u32,
+    pub(super) _pad: [u32; 3],
 }
+
+/// `NO_LUT` of `shaders/common.wgsl`: the target's colour map is the identity.
+pub(super) const NO_LUT: u32 = u32::MAX;
 
 /// `struct Rule` of `shaders/common.wgsl` (tests/shaders.rs checks the size): c[6], pad[2], Σ⁻¹[6], pad[2],
 /// a[6], a0, pad.
@@ -65,4 +71,16 @@ pub(super) struct Caps {
     pub(super) points: u64,
     pub(super) targets: u64,
     pub(super) rules: u64,
+}
+
+/// One frame's crop in a batch: the union of the windows of the items on that frame (the
+/// first of them is `item`), and where its pixels start in the upload.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Crop {
+    pub(super) item: usize,
+    pub(super) x0: u32,
+    pub(super) y0: u32,
+    pub(super) x1: u32,
+    pub(super) y1: u32,
+    pub(super) base: u32,
 }

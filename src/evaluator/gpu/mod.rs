@@ -78,6 +78,8 @@ pub struct GpuContext {
     point_data: Vec<[u32; 4]>,
     target_data: Vec<GpuTarget>,
     rule_data: Vec<GpuRule>,
+    crops: Vec<layout::Crop>,
+    frame_of: Vec<usize>,
 }
 
 fn gpu_err(what: &str, e: impl std::fmt::Display) -> Error {
@@ -241,6 +243,8 @@ impl GpuContext {
             point_data: Vec::new(),
             target_data: Vec::new(),
             rule_data: Vec::new(),
+            crops: Vec::new(),
+            frame_of: Vec::new(),
         })
     }
 
