@@ -125,6 +125,17 @@ pub struct TrackArgs {
     /// Stop at the first corrupt or mis-sized frame instead of warning and holding the box.
     #[arg(long)]
     pub strict: bool,
+    /// Track many targets in one pass: FILE has one `id,frame,x,y,w,h` line per target
+    /// (frame 1-based, box in OTB 1-based pixels, `#` comments). Each target starts on its
+    /// frame with its own tracker and seed (derived from --seed and the id); the output is
+    /// MOTChallenge CSV `frame,id,x,y,w,h,conf,-1,-1,-1`, and --scores gets
+    /// `frame,id,found,score`.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["init", "render"])]
+    pub targets: Option<PathBuf>,
+    /// With --targets: CPU threads the targets are spread over (default: the number of
+    /// cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
     #[command(flatten)]
     pub tracker: TrackerArgs,
 }

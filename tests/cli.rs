@@ -1,7 +1,10 @@
 //! The command line: the main job, the outputs other tools read, and every bad input
 //! giving a one-line error that names the file, line or flag, with a non-zero exit code.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::write_seq;
+use std::path::Path;
 use std::process::{Command, Output};
 
 fn bin() -> Command {
@@ -25,23 +28,6 @@ fn error_line(o: &Output) -> String {
         .rfind(|l| l.starts_with("llnf-track: error"))
         .unwrap_or_default()
         .to_string()
-}
-
-/// A small OTB sequence written from the synthetic generator (12 frames).
-fn write_seq(dir: &Path, frames: usize) -> PathBuf {
-    let s = llnf_track::eval::synth::generate("smooth", 1).unwrap();
-    let seq = dir.join("seq");
-    std::fs::create_dir_all(seq.join("img")).unwrap();
-    let mut gt = String::new();
-    for i in 0..frames {
-        s.frames[i]
-            .save(&seq.join("img").join(format!("{:04}.png", i + 1)))
-            .unwrap();
-        gt += &llnf_track::eval::formats::format_box(&s.groundtruth[i].unwrap());
-        gt += "\n";
-    }
-    std::fs::write(seq.join("groundtruth_rect.txt"), gt).unwrap();
-    seq
 }
 
 #[test]

@@ -4,6 +4,7 @@
 mod config;
 mod demo;
 mod eval;
+mod targets;
 mod track;
 
 use crate::cli::{Cli, Command};

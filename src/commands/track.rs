@@ -15,52 +15,15 @@ use std::io::Write;
 use std::path::Path;
 
 pub(super) fn track(a: TrackArgs) -> Result<i32> {
+    if a.targets.is_some() {
+        return super::targets::track_targets(a);
+    }
+    if a.jobs.is_some() {
+        crate::usage!("--jobs spreads the targets of --targets over threads: give --targets FILE");
+    }
     // every flag checked before any input is read
     let cfg = a.tracker.config(a.seed)?;
-    let stdin = a.seq_dir.as_os_str() == "-";
-    let is_y4m = stdin
-        || a.seq_dir
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("y4m"));
-    let (seq, y4m_source) = if !is_y4m && a.seq_dir.is_file() {
-        // any other file is a video: ffmpeg decodes it to a Y4M pipe
-        let seq = Sequence {
-            name: file_stem(&a.seq_dir),
-            dir: a.seq_dir.clone(),
-            frames: Vec::new(),
-            groundtruth: Vec::new(),
-        };
-        (seq, Some(FrameSource::video(&a.seq_dir)?))
-    } else if is_y4m {
-        let name = if stdin {
-            "stdin".to_string()
-        } else {
-            a.seq_dir.display().to_string()
-        };
-        let reader: Box<dyn std::io::BufRead + Send> = if stdin {
-            Box::new(std::io::BufReader::new(std::io::stdin()))
-        } else {
-            Box::new(std::io::BufReader::new(
-                std::fs::File::open(&a.seq_dir)
-                    .with_context(|| format!("{}: cannot open", a.seq_dir.display()))?,
-            ))
-        };
-        let r = llnf_track::frame::Y4mReader::new(reader, &name)?;
-        let seq = Sequence {
-            name: file_stem(&a.seq_dir),
-            dir: a.seq_dir.clone(),
-            frames: Vec::new(),
-            groundtruth: Vec::new(),
-        };
-        let depth = runner::ahead(r.width, r.height);
-        (seq, Some(FrameSource::y4m(r, name, depth, !stdin)))
-    } else {
-        let seq = open_sequence(&a.seq_dir, a.format)?;
-        if let Some(w) = llnf_track::eval::formats::groundtruth_shortfall(&seq) {
-            eprintln!("llnf-track: warning: {w}");
-        }
-        (seq, None)
-    };
+    let (seq, y4m_source) = open_input(&a)?;
     let init = match &a.init {
         Some(s) => parse_init(s)?,
         None => match seq.groundtruth.first() {
@@ -196,6 +159,55 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
         return Ok(1);
     }
     Ok(0)
+}
+
+/// The sequence of `track`'s input (a folder, a Y4M file or stream, a video file) and, for
+/// a stream or a video, its frame source (a folder's frames are read from `seq.frames`).
+pub(super) fn open_input(a: &TrackArgs) -> Result<(Sequence, Option<FrameSource<'static>>)> {
+    let stdin = a.seq_dir.as_os_str() == "-";
+    let is_y4m = stdin
+        || a.seq_dir
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("y4m"));
+    Ok(if !is_y4m && a.seq_dir.is_file() {
+        // any other file is a video: ffmpeg decodes it to a Y4M pipe
+        let seq = Sequence {
+            name: file_stem(&a.seq_dir),
+            dir: a.seq_dir.clone(),
+            frames: Vec::new(),
+            groundtruth: Vec::new(),
+        };
+        (seq, Some(FrameSource::video(&a.seq_dir)?))
+    } else if is_y4m {
+        let name = if stdin {
+            "stdin".to_string()
+        } else {
+            a.seq_dir.display().to_string()
+        };
+        let reader: Box<dyn std::io::BufRead + Send> = if stdin {
+            Box::new(std::io::BufReader::new(std::io::stdin()))
+        } else {
+            Box::new(std::io::BufReader::new(
+                std::fs::File::open(&a.seq_dir)
+                    .with_context(|| format!("{}: cannot open", a.seq_dir.display()))?,
+            ))
+        };
+        let r = llnf_track::frame::Y4mReader::new(reader, &name)?;
+        let seq = Sequence {
+            name: file_stem(&a.seq_dir),
+            dir: a.seq_dir.clone(),
+            frames: Vec::new(),
+            groundtruth: Vec::new(),
+        };
+        let depth = runner::ahead(r.width, r.height);
+        (seq, Some(FrameSource::y4m(r, name, depth, !stdin)))
+    } else {
+        let seq = open_sequence(&a.seq_dir, a.format)?;
+        if let Some(w) = llnf_track::eval::formats::groundtruth_shortfall(&seq) {
+            eprintln!("llnf-track: warning: {w}");
+        }
+        (seq, None)
+    })
 }
 
 /// A file's name without its extension (`stdin` for `-`).

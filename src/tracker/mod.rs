@@ -118,6 +118,8 @@ pub struct Tracker {
     fparams: FeatureParams,
     /// The correlation filters of the fused estimator (`cfg.cf.enabled`).
     appearance: Option<Appearance>,
+    /// Seconds spent in the evaluator by `update` so far.
+    eval_secs: f64,
 }
 
 impl Tracker {
@@ -153,6 +155,7 @@ impl Tracker {
             recheck: Recheck::default(),
             fparams: cfg_features,
             appearance: None,
+            eval_secs: 0.0,
         })
     }
 
@@ -187,6 +190,11 @@ impl Tracker {
     /// What `init` learnt and how long it took.
     pub fn init_info(&self) -> &InitInfo {
         &self.info
+    }
+
+    /// Seconds `update` has spent in the evaluator (features + LLNF outputs) so far.
+    pub fn evaluate_secs(&self) -> f64 {
+        self.eval_secs
     }
 
     /// `"cpu"` or `"gpu"`.
@@ -350,9 +358,11 @@ impl Tracker {
     pub fn update(&mut self, frame: &Frame) -> Result<Track> {
         self.prepare(frame)?;
         let mut ys = std::mem::take(&mut self.ys);
+        let t0 = std::time::Instant::now();
         let r = self
             .eval
             .evaluate(frame, &self.points, &self.fparams, &mut ys);
+        self.eval_secs += t0.elapsed().as_secs_f64();
         let t = r.and_then(|_| self.finish(frame, &ys));
         self.ys = ys;
         t

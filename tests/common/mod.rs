@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use llnf_track::evaluator::gpu::{AdapterChoice, GpuEvaluator};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn required(var: &str) -> bool {
     std::env::var(var).map(|v| v == "1").unwrap_or(false)
@@ -39,4 +39,21 @@ pub fn otb(name: &str, test: &str) -> Option<PathBuf> {
         eprintln!("SKIP {test}: {} not found", p.display());
         None
     }
+}
+
+/// A small OTB sequence written from the synthetic generator (`frames` of the smooth scene, seed 1).
+pub fn write_seq(dir: &Path, frames: usize) -> PathBuf {
+    let s = llnf_track::eval::synth::generate("smooth", 1).unwrap();
+    let seq = dir.join("seq");
+    std::fs::create_dir_all(seq.join("img")).unwrap();
+    let mut gt = String::new();
+    for i in 0..frames {
+        s.frames[i]
+            .save(&seq.join("img").join(format!("{:04}.png", i + 1)))
+            .unwrap();
+        gt += &llnf_track::eval::formats::format_box(&s.groundtruth[i].unwrap());
+        gt += "\n";
+    }
+    std::fs::write(seq.join("groundtruth_rect.txt"), gt).unwrap();
+    seq
 }

@@ -1,0 +1,542 @@
+//! Many targets in one video: a [`MultiTracker`] owns one [`Tracker`] per target (its own
+//! model, swarm and seed, so one target's boxes do not depend on the others) and one
+//! evaluator for all of them. Every frame is decoded once by the caller and handed to
+//! [`MultiTracker::step`]; the frame's colour statistics are computed once for every
+//! target; on the GPU the points of every target go up in **one dispatch** per frame with
+//! the frame uploaded once ([`GpuContext::evaluate_batch`] shares the crop of items on the
+//! same frame); on the CPU the targets are spread over threads.
+//!
+//! Targets start on their own frames (`TargetSpec::start`); a target whose start fails (a
+//! box outside the frame) is recorded in [`MultiTracker::failures`] and the others go on.
+//!
+//! ```no_run
+//! use llnf_track::multi::{MultiBackend, MultiTracker, TargetSpec};
+//! use llnf_track::{BBox, Frame, TrackerConfig};
+//! # fn main() -> llnf_track::Result<()> {
+//! let targets = vec![
+//!     TargetSpec { id: 1, start: 0, bbox: BBox::new(10.0, 20.0, 30.0, 40.0), line: 1 },
+//!     TargetSpec { id: 2, start: 5, bbox: BBox::new(100.0, 50.0, 20.0, 20.0), line: 2 },
+//! ];
+//! let mut mt = MultiTracker::new(TrackerConfig::default(), targets, MultiBackend::Cpu { threads: 4 })?;
+//! for k in 1..=100 {
+//!     let frame = Frame::load(format!("seq/img/{k:04}.jpg").as_ref())?;
+//!     for t in mt.step(&frame, None)? {
+//!         println!("{},{},{}", t.frame + 1, t.id, t.track.bbox);
+//!     }
+//! }
+//! # Ok(()) }
+//! ```
+
+use crate::colour::{ColourNorm, ColourStats};
+use crate::config::TrackerConfig;
+use crate::error::{Error, Result};
+use crate::evaluator::cpu::CpuEvaluator;
+use crate::evaluator::gpu::{BatchItem, GpuContext};
+use crate::frame::Frame;
+use crate::geometry::BBox;
+use crate::tracker::{Track, Tracker};
+use std::time::Instant;
+
+/// One target: its id, the frame it starts on (0-based) and its box there (0-based pixels).
+/// `line` is where it came from (the line of a targets file), for error messages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetSpec {
+    pub id: u32,
+    pub start: usize,
+    pub bbox: BBox,
+    pub line: usize,
+}
+
+/// The seed of target `id` in a run with seed `seed`: a mix of both (SplitMix64), so every
+/// target draws its own numbers whatever the other targets are. A single-target run with
+/// this seed gives the same boxes as the target's boxes in a multi-target run. 63 bits, as
+/// every seed of the configuration.
+pub fn derive_seed(seed: u64, id: u32) -> u64 {
+    fn mix(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    mix(seed ^ mix(id as u64 ^ 0x6c6c_6e66_0000_0000)) >> 1
+}
+
+/// Where the targets' points are evaluated.
+pub enum MultiBackend {
+    /// The CPU, the targets spread over `threads` threads (1: all on the caller's thread).
+    Cpu { threads: usize },
+    /// One GPU dispatch per frame for every target; `threads` threads lay out the points and
+    /// finish the frames (the correlation filters, the swarm) on the CPU.
+    Gpu {
+        ctx: Box<GpuContext>,
+        threads: usize,
+    },
+}
+
+/// A target's result on one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetTrack {
+    pub id: u32,
+    /// The frame (0-based).
+    pub frame: usize,
+    pub track: Track,
+}
+
+/// A target that could not start (or stopped): its spec and why.
+#[derive(Debug)]
+pub struct TargetFailure {
+    pub spec: TargetSpec,
+    /// The frame (0-based) it failed on.
+    pub frame: usize,
+    pub error: Error,
+}
+
+/// Time spent so far, summed over the frames.
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct MultiTiming {
+    pub frames: usize,
+    /// Target updates (a target's frame after its start frame).
+    pub target_updates: usize,
+    /// Targets started (their first frame: init).
+    pub target_inits: usize,
+    /// Wall-clock seconds in [`MultiTracker::step`].
+    pub step_secs: f64,
+    /// Of `step_secs`, the part spent on features + LLNF outputs: the GPU dispatch's wall
+    /// time, or on the CPU the threads' evaluator time scaled to the wall clock.
+    pub evaluate_secs: f64,
+}
+
+enum State {
+    Waiting,
+    Live(Box<Tracker>),
+    Done,
+}
+
+struct Slot {
+    spec: TargetSpec,
+    state: State,
+    /// This frame's outcome, between the phases of a step.
+    out: Option<Result<Track>>,
+    /// This frame's thread time: the whole target's, and of it the evaluator's.
+    cpu_secs: f64,
+    eval_secs: f64,
+}
+
+/// N trackers, one evaluator. See the module docs.
+pub struct MultiTracker {
+    cfg: TrackerConfig,
+    slots: Vec<Slot>,
+    backend: MultiBackend,
+    frame: usize,
+    size: Option<(u32, u32)>,
+    ys: Vec<f32>,
+    tracks: Vec<TargetTrack>,
+    failures: Vec<TargetFailure>,
+    timing: MultiTiming,
+}
+
+impl MultiTracker {
+    /// Trackers for `targets` (sorted by id; ids must be distinct), each with the
+    /// configuration `cfg` and the seed [`derive_seed`]`(cfg.seed, id)`.
+    pub fn new(
+        cfg: TrackerConfig,
+        mut targets: Vec<TargetSpec>,
+        backend: MultiBackend,
+    ) -> Result<MultiTracker> {
+        cfg.validate()?;
+        targets.sort_by_key(|t| t.id);
+        if let Some(w) = targets.windows(2).find(|w| w[0].id == w[1].id) {
+            return Err(Error::Input(format!(
+                "line {}: target id {} is already used on line {}",
+                w[1].line.max(w[0].line),
+                w[1].id,
+                w[1].line.min(w[0].line)
+            )));
+        }
+        Ok(MultiTracker {
+            cfg,
+            slots: targets
+                .into_iter()
+                .map(|spec| Slot {
+                    spec,
+                    state: State::Waiting,
+                    out: None,
+                    cpu_secs: 0.0,
+                    eval_secs: 0.0,
+                })
+                .collect(),
+            backend,
+            frame: 0,
+            size: None,
+            ys: Vec::new(),
+            tracks: Vec::new(),
+            failures: Vec::new(),
+            timing: MultiTiming::default(),
+        })
+    }
+
+    /// `"cpu"` or `"gpu"`.
+    pub fn backend_name(&self) -> &'static str {
+        match self.backend {
+            MultiBackend::Cpu { .. } => "cpu",
+            MultiBackend::Gpu { .. } => "gpu",
+        }
+    }
+
+    /// The GPU adapter's name, if any.
+    pub fn adapter(&self) -> Option<String> {
+        match &self.backend {
+            MultiBackend::Cpu { .. } => None,
+            MultiBackend::Gpu { ctx, .. } => Some(ctx.adapter_name()),
+        }
+    }
+
+    /// The targets, sorted by id.
+    pub fn targets(&self) -> impl Iterator<Item = &TargetSpec> {
+        self.slots.iter().map(|s| &s.spec)
+    }
+
+    /// The targets that could not start or stopped, in the order they failed.
+    pub fn failures(&self) -> &[TargetFailure] {
+        &self.failures
+    }
+
+    /// The targets whose start frame has not come yet.
+    pub fn waiting(&self) -> impl Iterator<Item = &TargetSpec> {
+        self.slots
+            .iter()
+            .filter(|s| matches!(s.state, State::Waiting))
+            .map(|s| &s.spec)
+    }
+
+    /// Frames stepped so far (the index of the next frame).
+    pub fn frame_index(&self) -> usize {
+        self.frame
+    }
+
+    /// Time spent so far.
+    pub fn timing(&self) -> MultiTiming {
+        self.timing
+    }
+
+    /// A frame that could not be read: nothing is tracked on it (the live targets keep
+    /// their state, as a single-target run holds its box), and the targets that were to
+    /// start on it fail.
+    pub fn skip_frame(&mut self) {
+        let k = self.frame;
+        for s in self.slots.iter_mut() {
+            if matches!(s.state, State::Waiting) && s.spec.start == k {
+                s.state = State::Done;
+                self.failures.push(TargetFailure {
+                    spec: s.spec,
+                    frame: k,
+                    error: Error::Input(format!("its start frame {} could not be read", k + 1)),
+                });
+            }
+        }
+        self.frame += 1;
+    }
+
+    /// Track every target into the next frame: targets starting on it are initialised
+    /// (their track is the clipped start box, found, with the first frame's confidence), the
+    /// others updated. Returns the tracks of this frame in id order. `stats`: the frame's
+    /// colour statistics when the caller has them (e.g. from the decoding thread). A
+    /// target's own failure goes to [`failures`](Self::failures); the `Err` is a failure of
+    /// the GPU or a frame of another size than the first.
+    pub fn step(&mut self, frame: &Frame, stats: Option<ColourStats>) -> Result<&[TargetTrack]> {
+        let t0 = Instant::now();
+        let size = (frame.width, frame.height);
+        if *self.size.get_or_insert(size) != size {
+            let (w, h) = self.size.expect("set");
+            return Err(Error::Input(format!(
+                "frame {} is {}x{}, but the first frame was {w}x{h}",
+                self.frame + 1,
+                frame.width,
+                frame.height
+            )));
+        }
+        let k = self.frame;
+        let stats = if self.cfg.colour_norm == ColourNorm::Off {
+            None
+        } else {
+            stats.or_else(|| {
+                self.slots
+                    .iter()
+                    .any(|s| matches!(s.state, State::Live(_)))
+                    .then(|| ColourStats::of(frame))
+            })
+        };
+        let cfg = &self.cfg;
+        let mut eval_wall = 0.0;
+        match &mut self.backend {
+            MultiBackend::Cpu { threads } => {
+                par_each(&mut self.slots, *threads, |s| {
+                    let t = Instant::now();
+                    s.out = begin(s, cfg, k, frame, stats, true);
+                    s.cpu_secs = t.elapsed().as_secs_f64();
+                });
+            }
+            MultiBackend::Gpu { ctx, threads } => {
+                par_each(&mut self.slots, *threads, |s| {
+                    let t = Instant::now();
+                    s.out = begin(s, cfg, k, frame, stats, false);
+                    s.cpu_secs = t.elapsed().as_secs_f64();
+                });
+                let t = Instant::now();
+                let items: Vec<BatchItem> = self
+                    .slots
+                    .iter()
+                    .filter(|s| s.out.is_none())
+                    .filter_map(|s| match &s.state {
+                        State::Live(tr) => Some(BatchItem {
+                            frame,
+                            points: tr.points(),
+                            params: *tr.feature_params(),
+                            model: tr.model(),
+                        }),
+                        _ => None,
+                    })
+                    .collect();
+                if !items.is_empty() {
+                    ctx.evaluate_batch(&items, &mut self.ys)?;
+                }
+                drop(items);
+                eval_wall = t.elapsed().as_secs_f64();
+                // every prepared target's outputs, in slot order
+                let mut work: Vec<(&mut Slot, &[f32])> = Vec::new();
+                let mut off = 0;
+                for s in self.slots.iter_mut() {
+                    if s.out.is_some() {
+                        continue;
+                    }
+                    if let State::Live(tr) = &s.state {
+                        let n = tr.points().len();
+                        work.push((s, &self.ys[off..off + n]));
+                        off += n;
+                    }
+                }
+                par_each(&mut work, *threads, |(s, ys)| {
+                    let t = Instant::now();
+                    if let State::Live(tr) = &mut s.state {
+                        s.out = Some(tr.finish(frame, ys));
+                    }
+                    s.cpu_secs += t.elapsed().as_secs_f64();
+                });
+            }
+        }
+        // collect: tracks in id order, failures recorded and their trackers dropped
+        self.tracks.clear();
+        let (mut cpu, mut ev) = (0.0, 0.0);
+        for s in self.slots.iter_mut() {
+            cpu += s.cpu_secs;
+            ev += s.eval_secs;
+            s.cpu_secs = 0.0;
+            s.eval_secs = 0.0;
+            match s.out.take() {
+                None => {}
+                Some(Ok(track)) => {
+                    if s.spec.start == k {
+                        self.timing.target_inits += 1;
+                    } else {
+                        self.timing.target_updates += 1;
+                    }
+                    self.tracks.push(TargetTrack {
+                        id: s.spec.id,
+                        frame: k,
+                        track,
+                    });
+                }
+                Some(Err(error)) => {
+                    s.state = State::Done;
+                    self.failures.push(TargetFailure {
+                        spec: s.spec,
+                        frame: k,
+                        error,
+                    });
+                }
+            }
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        self.timing.frames += 1;
+        self.timing.step_secs += wall;
+        self.timing.evaluate_secs += match self.backend {
+            MultiBackend::Gpu { .. } => eval_wall,
+            MultiBackend::Cpu { .. } if cpu > 0.0 => wall * ev / cpu,
+            MultiBackend::Cpu { .. } => 0.0,
+        };
+        self.frame += 1;
+        Ok(&self.tracks)
+    }
+}
+
+/// A slot's work on frame `k` before any batch: start it on its start frame, else update it
+/// (`whole`: prepare + evaluate + finish on its own evaluator) or only prepare it (the GPU
+/// batch evaluates, then `finish`). `None`: nothing to report yet (prepared, or not live).
+fn begin(
+    s: &mut Slot,
+    cfg: &TrackerConfig,
+    k: usize,
+    frame: &Frame,
+    stats: Option<ColourStats>,
+    whole: bool,
+) -> Option<Result<Track>> {
+    match &mut s.state {
+        State::Done => None,
+        State::Waiting if s.spec.start != k => None,
+        State::Waiting => {
+            let mut c = cfg.clone();
+            c.seed = derive_seed(cfg.seed, s.spec.id);
+            let started =
+                Tracker::with_evaluator(c, Box::new(CpuEvaluator::default())).and_then(|mut tr| {
+                    tr.init(frame, s.spec.bbox)?;
+                    Ok(tr)
+                });
+            Some(started.map(|tr| {
+                let track = Track {
+                    bbox: s.spec.bbox.clip_to(frame.width, frame.height),
+                    found: true,
+                    score: tr.init_info().init_score,
+                };
+                s.state = State::Live(Box::new(tr));
+                track
+            }))
+        }
+        State::Live(tr) => {
+            if let Some(st) = stats {
+                tr.hint_colour_stats(st);
+            }
+            if whole {
+                let before = tr.evaluate_secs();
+                let r = tr.update(frame);
+                s.eval_secs = tr.evaluate_secs() - before;
+                Some(r)
+            } else {
+                tr.prepare(frame).err().map(Err)
+            }
+        }
+    }
+}
+
+/// `f` on every item, the items split into `threads` contiguous runs on scoped threads.
+fn par_each<T: Send>(items: &mut [T], threads: usize, f: impl Fn(&mut T) + Sync) {
+    if threads <= 1 || items.len() <= 1 {
+        items.iter_mut().for_each(f);
+        return;
+    }
+    let chunk = items.len().div_ceil(threads);
+    std::thread::scope(|sc| {
+        for c in items.chunks_mut(chunk) {
+            let f = &f;
+            sc.spawn(move || c.iter_mut().for_each(f));
+        }
+    });
+}
+
+/// Parse a targets file: one target per line, `id,frame,x,y,w,h` (frame 1-based, the box
+/// in OTB 1-based pixels; commas, tabs or spaces between the fields), `#` starts a comment,
+/// blank lines are skipped. An error names the line (1-based) and what was wrong with it.
+pub fn parse_targets(text: &str) -> std::result::Result<Vec<TargetSpec>, (usize, String)> {
+    let mut out: Vec<TargetSpec> = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        let body = raw.split('#').next().unwrap_or("").trim();
+        if body.is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = body
+            .split([',', '\t', ' ', ';'])
+            .filter(|s| !s.is_empty())
+            .collect();
+        if fields.len() != 6 {
+            return Err((
+                line,
+                format!(
+                    "expected id,frame,x,y,w,h (6 fields), found {} in {body:?}",
+                    fields.len()
+                ),
+            ));
+        }
+        let id: u32 = fields[0].parse().map_err(|_| {
+            (
+                line,
+                format!("id {:?} is not a whole number in 0..=4294967295", fields[0]),
+            )
+        })?;
+        let frame: usize = fields[1].parse().ok().filter(|&f| f >= 1).ok_or_else(|| {
+            (
+                line,
+                format!("frame {:?} is not a frame number (1, 2, ...)", fields[1]),
+            )
+        })?;
+        let mut v = [0f32; 4];
+        for (k, f) in fields[2..].iter().enumerate() {
+            v[k] = f
+                .parse::<f32>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| (line, format!("{f:?} is not a finite number")))?;
+        }
+        if v[2] <= 0.0 || v[3] <= 0.0 {
+            return Err((
+                line,
+                format!("the box's width and height must be positive, got {body:?}"),
+            ));
+        }
+        if let Some(prev) = out.iter().find(|t| t.id == id) {
+            return Err((
+                line,
+                format!("target id {id} is already used on line {}", prev.line),
+            ));
+        }
+        out.push(TargetSpec {
+            id,
+            start: frame - 1,
+            bbox: BBox::new(v[0] - 1.0, v[1] - 1.0, v[2], v[3]),
+            line,
+        });
+    }
+    if out.is_empty() {
+        return Err((
+            0,
+            "no target in the file (one id,frame,x,y,w,h line each)".into(),
+        ));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn targets_file_lines_and_their_errors() {
+        let t = parse_targets("# id,frame,x,y,w,h\n3,1,11,21,30,40\n\n 7, 5, 1,1,2,2 # late\n")
+            .unwrap();
+        assert_eq!(t.len(), 2);
+        assert_eq!(t[0].id, 3);
+        assert_eq!(t[0].start, 0);
+        assert_eq!(t[0].bbox, BBox::new(10.0, 20.0, 30.0, 40.0));
+        assert_eq!(t[0].line, 2);
+        assert_eq!((t[1].id, t[1].start, t[1].line), (7, 4, 4));
+        for (text, line, what) in [
+            ("1,1,1,1,2\n", 1, "6 fields"),
+            ("a,1,1,1,2,2\n", 1, "id"),
+            ("1,0,1,1,2,2\n", 1, "frame"),
+            ("1,1,1,1,2,2\n2,1,x,1,2,2\n", 2, "finite"),
+            ("1,1,1,1,0,2\n", 1, "positive"),
+            ("1,1,1,1,2,2\n1,3,1,1,2,2\n", 2, "line 1"),
+            ("# nothing\n", 0, "no target"),
+        ] {
+            let (l, e) = parse_targets(text).unwrap_err();
+            assert_eq!(l, line, "{text:?}: {e}");
+            assert!(e.contains(what), "{text:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn derived_seeds_differ_per_target_and_per_run_seed() {
+        assert_ne!(derive_seed(0, 1), derive_seed(0, 2));
+        assert_ne!(derive_seed(0, 1), derive_seed(1, 1));
+        assert_eq!(derive_seed(5, 9), derive_seed(5, 9));
+    }
+}
