@@ -209,9 +209,15 @@ pub struct EvalArgs {
     /// Write the scores as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Write our boxes as DIR/<sequence>.txt (OTB format) and DIR/<sequence>.scores.csv.
+    /// Write our boxes as DIR/<sequence>.txt (OTB format) and DIR/<sequence>.scores.csv,
+    /// and the run's record DIR/<sequence>.run.json (every file written under a temporary
+    /// name and renamed when complete, as each run ends).
     #[arg(long)]
     pub results: Option<PathBuf>,
+    /// With --results DIR: skip the runs whose complete results are in DIR (an earlier
+    /// run of the same command that was killed or interrupted), scoring them from there.
+    #[arg(long)]
+    pub resume: bool,
     /// On a GPU, do not run the sequences in lockstep GPU batches (one dispatch per frame
     /// step for all of them); run them one by one instead.
     #[arg(long)]

@@ -59,6 +59,9 @@ pub enum Error {
     /// `update` was called before `init`.
     #[error("tracker used before init(): call init(frame, box) first")]
     NotInitialised,
+    /// The run was stopped by [`crate::eval::runner::cancel`] (e.g. on SIGINT).
+    #[error("interrupted")]
+    Interrupted,
     /// No GPU adapter, device creation failed, device lost, or a shader/validation error.
     #[error("GPU: {0}")]
     Gpu(String),

@@ -4,10 +4,10 @@
 //! **0-based** pixel coordinates (continuous: pixel `i` covers `[i, i+1)`). OTB files are
 //! 1-based; the conversion happens only in [`crate::eval::formats`] and the CLI.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// An axis-aligned box: top-left corner and size, in pixels (0-based).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BBox {
     pub x: f32,
     pub y: f32,

@@ -3,7 +3,7 @@
 //! and renders; `--shard` / `--merge` for corpora spread over many machines.
 
 use super::track::render_run;
-use super::{create, mean_scores, progress_bar, write_tracks};
+use super::{create, mean_scores, progress_bar};
 use crate::cli::{EvalArgs, apply_sets};
 use anyhow::{Context, Result};
 use llnf_track::config::TrackerConfig;
@@ -21,8 +21,10 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 
 mod inputs;
+mod resume;
 
 use inputs::{Data, collect_sequences, parse_shard, read_results, shard_of};
+use resume::Record;
 
 /// (variant index, data index, outcome) of one run.
 type JobResult = (
@@ -95,6 +97,12 @@ fn plan(a: &EvalArgs) -> Result<Plan> {
         }
         compare.push((name.to_string(), PathBuf::from(dir)));
     }
+    if a.resume && a.results.is_none() {
+        crate::usage!("--resume continues from the files of --results DIR: give --results DIR too");
+    }
+    if a.resume && !a.merge.is_empty() {
+        crate::usage!("--resume is for runs that track; --merge only scores folders");
+    }
     if !compare.is_empty() && a.report.is_none() {
         crate::usage!("--compare puts other trackers into the report: give --report DIR too");
     }
@@ -105,18 +113,23 @@ fn plan(a: &EvalArgs) -> Result<Plan> {
     })
 }
 
-/// Every job's result: scored from the `--merge` folders, or tracked in GPU lockstep batches,
-/// or on `threads` CPU threads. The outer error is a GPU failure.
+/// A finished run: (job index, outcome).
+type Done = (usize, llnf_track::Result<RunResult>);
+
+/// The runs of `todo` (indices into `jobs`): tracked in GPU lockstep batches, or on
+/// `threads` CPU threads; `done` is called as each completes (the results files). The
+/// outer error is a GPU failure or an interruption of a GPU batch.
 fn execute(
     a: &EvalArgs,
     variants: &[Variant],
     data: &[(u64, std::sync::Arc<Data>)],
     jobs: &[(usize, usize)],
+    todo: &[usize],
     threads: usize,
-    pb: &indicatif::ProgressBar,
-) -> Result<Vec<JobResult>> {
+    done: &(dyn Fn(usize, &llnf_track::Result<RunResult>) + Sync),
+) -> Result<Vec<Done>> {
     // the GPU batch path: all runs in lockstep, one dispatch per frame step
-    let gpu_ctx = if a.no_batch || jobs.len() < 2 {
+    let gpu_ctx = if a.no_batch || todo.len() < 2 {
         None
     } else {
         match a.backend {
@@ -127,88 +140,76 @@ fn execute(
                 .ok(),
         }
     };
-    Ok(if !a.merge.is_empty() {
-        // no tracking: score the result folders of earlier (sharded) runs
-        jobs.iter()
-            .map(|&(v, d)| {
-                let seq = &data[d].1;
-                let r = read_results(&a.merge, seq.name()).map(|res| {
-                    let s = score(seq.groundtruth(), &res.reported(), &res.boxes());
-                    (res, s)
-                });
-                (v, d, r)
-            })
-            .collect()
-    } else {
-        // one job per (variant, sequence run); made when its run starts
-        let job_of = |k: usize| {
-            let (v, d) = jobs[k];
-            let (seed, seq) = &data[d];
-            let mut cfg = variants[v].cfg.clone();
-            cfg.seed = *seed;
-            let init = seq.groundtruth()[0].expect("checked");
-            (cfg, init, seq)
-        };
-        let scored = |k: usize, r: llnf_track::Result<RunResult>| -> JobResult {
-            let (v, d) = jobs[k];
-            let seq = &data[d].1;
-            let r = r.map_err(|e| format!("{}: {e}", seq.name())).map(|res| {
-                let s = score(seq.groundtruth(), &res.reported(), &res.boxes());
-                (res, s)
-            });
-            (v, d, r)
-        };
-        let runs = match gpu_ctx {
-            Some(mut ctx) => {
-                if !a.quiet {
-                    eprintln!(
-                        "llnf-track: eval: {} runs in GPU batches of up to {} on {}",
-                        jobs.len(),
-                        a.batch_size,
-                        ctx.adapter_name()
-                    );
-                }
-                let job = |k: usize| {
-                    let (cfg, init, seq) = job_of(k);
-                    let source = match seq.as_ref() {
-                        Data::Disk(s) => FrameSource::disk(s.frames.clone(), 2),
-                        Data::Video(s) => FrameSource::video(&s.dir)?,
-                        Data::Memory(_, f, _) => FrameSource::memory(f),
-                    };
-                    Ok(BatchJob { cfg, init, source })
-                };
-                run_batches(jobs.len(), a.batch_size, &mut ctx, job, |n| {
-                    pb.set_position(n as u64)
-                })?
+    // one job per (variant, sequence run); made when its run starts
+    let job_of = |k: usize| {
+        let (v, d) = jobs[todo[k]];
+        let (seed, seq) = &data[d];
+        let mut cfg = variants[v].cfg.clone();
+        cfg.seed = *seed;
+        let init = seq.groundtruth()[0].expect("checked");
+        (cfg, init, seq)
+    };
+    let runs = match gpu_ctx {
+        Some(mut ctx) => {
+            if !a.quiet {
+                eprintln!(
+                    "llnf-track: eval: {} runs in GPU batches of up to {} on {}",
+                    todo.len(),
+                    a.batch_size,
+                    ctx.adapter_name()
+                );
             }
-            None => {
-                let opts = RunOptions {
-                    backend: a.backend,
-                    strict: false,
-                    quiet: true,
+            let job = |k: usize| {
+                let (cfg, init, seq) = job_of(k);
+                let source = match seq.as_ref() {
+                    Data::Disk(s) => FrameSource::disk(s.frames.clone(), 2),
+                    Data::Video(s) => FrameSource::video(&s.dir)?,
+                    Data::Memory(_, f, _) => FrameSource::memory(f),
                 };
-                let job = |k: usize| {
-                    let (cfg, init, seq) = job_of(k);
-                    let source = match seq.as_ref() {
-                        Data::Disk(s) => FrameSource::disk(
-                            s.frames.clone(),
-                            runner::ahead_of(s.frames.first().map(|p| p.as_path())),
-                        ),
-                        Data::Video(s) => FrameSource::video(&s.dir)?,
-                        Data::Memory(_, f, _) => FrameSource::memory(f),
-                    };
-                    Ok(Job { cfg, init, source })
+                Ok(BatchJob { cfg, init, source })
+            };
+            run_batches(todo.len(), a.batch_size, &mut ctx, job, |k, r| {
+                done(todo[k], r)
+            })?
+        }
+        None => {
+            let opts = RunOptions {
+                backend: a.backend,
+                strict: false,
+                quiet: true,
+            };
+            let job = |k: usize| {
+                let (cfg, init, seq) = job_of(k);
+                let source = match seq.as_ref() {
+                    Data::Disk(s) => FrameSource::disk(
+                        s.frames.clone(),
+                        runner::ahead_of(s.frames.first().map(|p| p.as_path())),
+                    ),
+                    Data::Video(s) => FrameSource::video(&s.dir)?,
+                    Data::Memory(_, f, _) => FrameSource::memory(f),
                 };
-                run_parallel(jobs.len(), threads, opts, job, |n| {
-                    pb.set_position(n as u64)
-                })
-            }
-        };
-        runs.into_iter()
-            .enumerate()
-            .map(|(k, r)| scored(k, r))
-            .collect()
-    })
+                Ok(Job { cfg, init, source })
+            };
+            run_parallel(todo.len(), threads, opts, job, |k, r| done(todo[k], r))
+        }
+    };
+    Ok(runs
+        .into_iter()
+        .enumerate()
+        .map(|(k, r)| (todo[k], r))
+        .collect())
+}
+
+/// `--merge`: no tracking; every job's result read from the result folders of earlier
+/// (sharded) runs.
+fn merged(
+    a: &EvalArgs,
+    data: &[(u64, std::sync::Arc<Data>)],
+    jobs: &[(usize, usize)],
+) -> Vec<(usize, usize, std::result::Result<RunResult, String>)> {
+    jobs.iter()
+        .map(|&(v, d)| (v, d, read_results(&a.merge, data[d].1.name())))
+        .collect()
 }
 
 /// The report (`--report DIR`): our runs, and the `--compare` trackers' result folders scored
@@ -386,10 +387,101 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
                 .unwrap_or(1)
         })
         .max(1);
-    let pb = progress_bar("eval", jobs.len(), "runs", a.quiet);
-    let results = execute(&a, &variants, &data, &jobs, threads, &pb)?;
-    pb.finish_and_clear();
-    let mut results = results;
+    // the results' file names: <sequence>[.<variant>.seed<N>]
+    let stem = |(v, d): (usize, usize)| {
+        let name = data[d].1.name();
+        if a.seed.len() > 1 || variants.len() > 1 {
+            format!(
+                "{}.{}.seed{}",
+                name,
+                variants[v].name.replace('/', "-"),
+                data[d].0
+            )
+        } else {
+            name.to_string()
+        }
+    };
+    let record = |(v, d): (usize, usize)| Record {
+        sequence: data[d].1.name().to_string(),
+        variant: variants[v].name.clone(),
+        seed: data[d].0,
+    };
+    let outcomes: Vec<(usize, usize, std::result::Result<RunResult, String>)> =
+        if !a.merge.is_empty() {
+            merged(&a, &data, &jobs)
+        } else {
+            // --resume: the runs whose record is in --results are not tracked again
+            let mut kept: Vec<Option<RunResult>> = vec![None; jobs.len()];
+            if a.resume {
+                let dir = a.results.as_deref().expect("checked by plan");
+                for (k, &j) in jobs.iter().enumerate() {
+                    kept[k] = resume::read(dir, &stem(j), &record(j))?;
+                }
+                if !a.quiet {
+                    eprintln!(
+                        "llnf-track: --resume: {} of {} runs complete in {}, {} to track",
+                        kept.iter().flatten().count(),
+                        jobs.len(),
+                        dir.display(),
+                        kept.iter().filter(|r| r.is_none()).count()
+                    );
+                }
+            }
+            let todo: Vec<usize> = (0..jobs.len()).filter(|&k| kept[k].is_none()).collect();
+            let pb = progress_bar("eval", jobs.len(), "runs", a.quiet);
+            pb.set_position((jobs.len() - todo.len()) as u64);
+            let write_errors = std::sync::Mutex::new(Vec::new());
+            let done = |k: usize, r: &llnf_track::Result<RunResult>| {
+                pb.inc(1);
+                if let (Some(dir), Ok(res)) = (&a.results, r) {
+                    if let Err(e) = resume::write(dir, &stem(jobs[k]), &record(jobs[k]), res) {
+                        write_errors
+                            .lock()
+                            .expect("no panics")
+                            .push(format!("{e:#}"));
+                    }
+                }
+            };
+            let sigint = resume::on_sigint(a.results.as_deref());
+            let ran = execute(&a, &variants, &data, &jobs, &todo, threads, &done);
+            pb.finish_and_clear();
+            errors.extend(write_errors.into_inner().expect("no panics"));
+            let interrupted = runner::cancelled()
+                || matches!(
+                    ran.as_ref().err().and_then(|e| e.downcast_ref()),
+                    Some(llnf_track::Error::Interrupted)
+                );
+            if interrupted {
+                drop(json_file);
+                if let Some(p) = &a.json {
+                    let _ = std::fs::remove_file(p);
+                }
+                return Ok(resume::interrupted(&a, sigint));
+            }
+            let mut all: Vec<Done> = ran?;
+            all.extend(
+                kept.into_iter()
+                    .enumerate()
+                    .filter_map(|(k, r)| r.map(|r| (k, Ok(r)))),
+            );
+            all.into_iter()
+                .map(|(k, r)| {
+                    let (v, d) = jobs[k];
+                    (v, d, r.map_err(|e| format!("{}: {e}", data[d].1.name())))
+                })
+                .collect()
+        };
+    let mut results: Vec<JobResult> = outcomes
+        .into_iter()
+        .map(|(v, d, r)| {
+            let seq = &data[d].1;
+            let r = r.map(|res| {
+                let s = score(seq.groundtruth(), &res.reported(), &res.boxes());
+                (res, s)
+            });
+            (v, d, r)
+        })
+        .collect();
     results.sort_by_key(|r| (r.0, r.1));
     // report
     let mut seq_json = Vec::new();
@@ -456,21 +548,6 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
                                 res,
                                 data[*d].1.groundtruth(),
                             )?;
-                        }
-                        if let Some(dir) = &a.results {
-                            let stem = if a.seed.len() > 1 || variants.len() > 1 {
-                                format!(
-                                    "{}.{}.seed{}",
-                                    name,
-                                    var.name.replace('/', "-"),
-                                    data[*d].0
-                                )
-                            } else {
-                                name.clone()
-                            };
-                            let mut bf = create(&dir.join(format!("{stem}.txt")))?;
-                            let mut sf = create(&dir.join(format!("{stem}.scores.csv")))?;
-                            write_tracks(&mut bf, Some(&mut sf), res)?;
                         }
                         seq_json.push(json!({
                             "name": name, "variant": var.name, "seed": data[*d].0, "frames": res.tracks.len(),

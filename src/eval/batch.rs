@@ -8,7 +8,7 @@
 
 use crate::TrackerConfig;
 use crate::error::{Error, Result};
-use crate::eval::runner::{FrameSource, RunResult, start};
+use crate::eval::runner::{FrameSource, RunResult, cancelled, start};
 use crate::evaluator::cpu::CpuEvaluator;
 use crate::evaluator::gpu::{BatchItem, GpuContext};
 use crate::frame::Frame;
@@ -77,6 +77,9 @@ pub fn run_batch<'a>(
     let mut active: Vec<usize> = Vec::with_capacity(live.len());
     let mut steps = 0usize;
     loop {
+        if cancelled() {
+            return Err(Error::Interrupted);
+        }
         // decode and prepare every live tracker
         active.clear();
         for (i, l) in live.iter_mut().enumerate() {
@@ -156,18 +159,22 @@ pub fn run_batch<'a>(
 
 /// [`run_batch`] over `n` jobs in batches of at most `batch_size`, each job made by `job(k)`
 /// when its batch starts (a disk source decodes only then; a job that cannot be made is
-/// that job's error), `progress(done)` after each
-/// batch. The outer `Result` is a GPU failure; the results come in job order.
+/// that job's error), `done(k, result)` for each job of a batch as the batch completes.
+/// The outer `Result` is a GPU failure, or [`Error::Interrupted`] after [`cancel`](crate::eval::runner::cancel)
+/// (the batches completed before it have had their `done`); the results come in job order.
 pub fn run_batches<'a>(
     n: usize,
     batch_size: usize,
     ctx: &mut GpuContext,
     job: impl Fn(usize) -> Result<BatchJob<'a>>,
-    mut progress: impl FnMut(usize),
+    mut done: impl FnMut(usize, &Result<RunResult>),
 ) -> Result<Vec<Result<RunResult>>> {
-    let mut all = Vec::with_capacity(n);
+    let mut all: Vec<Result<RunResult>> = Vec::with_capacity(n);
     let ks: Vec<usize> = (0..n).collect();
     for chunk in ks.chunks(batch_size.max(1)) {
+        if cancelled() {
+            return Err(Error::Interrupted);
+        }
         // a job that cannot be made is its own error; the others run in the batch
         let made: Vec<Result<BatchJob>> = chunk.iter().map(|&k| job(k)).collect();
         let mut batch = Vec::new();
@@ -182,12 +189,11 @@ pub fn run_batches<'a>(
             }
         }
         let mut ran = run_batch(batch, ctx, |_| {})?.into_iter();
-        all.extend(
-            slots
-                .into_iter()
-                .map(|s| s.unwrap_or_else(|| ran.next().expect("one result per job run"))),
-        );
-        progress(all.len());
+        for s in slots {
+            let r = s.unwrap_or_else(|| ran.next().expect("one result per job run"));
+            done(all.len(), &r);
+            all.push(r);
+        }
     }
     Ok(all)
 }

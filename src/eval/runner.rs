@@ -200,7 +200,7 @@ impl<'a> FrameSource<'a> {
 }
 
 /// What a run over one sequence produced.
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct RunResult {
     /// One per frame; frame 0 is the init box.
     pub tracks: Vec<Track>,
@@ -288,6 +288,21 @@ impl RunResult {
     }
 }
 
+/// Set by [`cancel`]: runs stop at their next frame with [`Error::Interrupted`], and the
+/// executors start no further job. One per process, as the signals that set it are.
+static CANCELLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Stop every run of this process at its next frame (e.g. from a SIGINT handler; safe to
+/// call from any thread). A result already complete is kept; [`cancelled`] tells.
+pub fn cancel() {
+    CANCELLED.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// Whether [`cancel`] was called.
+pub fn cancelled() -> bool {
+    CANCELLED.load(std::sync::atomic::Ordering::SeqCst)
+}
+
 /// Options of a run.
 #[derive(Debug, Clone, Copy)]
 pub struct RunOptions {
@@ -342,6 +357,10 @@ pub fn run_partial(
     };
     progress(1);
     while let Some(d) = source.next_frame() {
+        if cancelled() {
+            res.wall_secs = wall.elapsed().as_secs_f64();
+            return (res, Some(Error::Interrupted));
+        }
         res.decode_secs += d.decode_secs;
         let index = d.index;
         match d.into_parts(size) {
@@ -378,19 +397,20 @@ pub struct Job<'a> {
 
 /// Run `n` jobs on `threads` worker threads (scoped: all joined before this returns), each
 /// job made by `job(k)` on the thread that runs it (so a disk source starts decoding only
-/// when its run starts; a job that cannot be made is that job's error), `progress(done)`
-/// after each. The results come in job order.
+/// when its run starts; a job that cannot be made is that job's error), `done(k, result)`
+/// on the worker thread as each job `k` completes (e.g. to write its files at once, so
+/// that a run killed later keeps them). The results come in job order. After [`cancel`]
+/// no job starts and the unstarted ones are [`Error::Interrupted`].
 pub fn run_parallel<'a>(
     n: usize,
     threads: usize,
     opts: RunOptions,
     job: impl Fn(usize) -> Result<Job<'a>> + Sync,
-    progress: impl Fn(usize) + Sync,
+    done: impl Fn(usize, &Result<RunResult>) + Sync,
 ) -> Vec<Result<RunResult>> {
     use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
     let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, Result<RunResult>)>> = Mutex::new(Vec::with_capacity(n));
     std::thread::scope(|sc| {
         for _ in 0..threads.clamp(1, n.max(1)) {
@@ -400,10 +420,14 @@ pub fn run_parallel<'a>(
                     if k >= n {
                         break;
                     }
-                    let r = job(k).and_then(|Job { cfg, init, source }| {
-                        run(&cfg, init, source, opts, |_| {})
-                    });
-                    progress(done.fetch_add(1, Ordering::SeqCst) + 1);
+                    let r = if cancelled() {
+                        Err(Error::Interrupted)
+                    } else {
+                        job(k).and_then(|Job { cfg, init, source }| {
+                            run(&cfg, init, source, opts, |_| {})
+                        })
+                    };
+                    done(k, &r);
                     results.lock().expect("no panics while held").push((k, r));
                 }
             });

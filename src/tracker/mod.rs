@@ -59,7 +59,7 @@ mod refresh;
 mod search;
 
 /// The result of one `update`: "not found" is a result, not an error.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Track {
     /// The box (held at the last estimate while the target is lost).
     pub bbox: BBox,

@@ -1,0 +1,221 @@
+//! Runs that survive being killed: `eval --results DIR` writes each run's files atomically
+//! as the run ends, and `eval --resume` continues a run killed with SIGKILL (or stopped with
+//! SIGINT) to the same JSON as one uninterrupted run (timings aside).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const SEQS: usize = 6;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_llnf-track"));
+    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    c
+}
+
+/// A corpus folder of `SEQS` small OTB sequences.
+fn corpus(root: &Path) -> PathBuf {
+    let c = root.join("corpus");
+    for k in 0..SEQS {
+        let d = root.join(format!("tmp{k}"));
+        let s = common::write_seq(&d, 30);
+        std::fs::create_dir_all(&c).unwrap();
+        std::fs::rename(s, c.join(format!("seq{k}"))).unwrap();
+    }
+    c
+}
+
+fn eval(corpus: &Path, results: &Path, json: &Path, resume: bool) -> Command {
+    let mut c = bin();
+    c.arg("eval")
+        .arg(corpus)
+        .args(["--backend", "cpu", "--jobs", "1", "-q", "--seed", "0,1"])
+        .arg("--results")
+        .arg(results)
+        .arg("--json")
+        .arg(json);
+    if resume {
+        c.arg("--resume");
+    }
+    c
+}
+
+fn records(dir: &Path) -> usize {
+    std::fs::read_dir(dir).map_or(0, |r| {
+        r.filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .ends_with(".run.json")
+        })
+        .count()
+    })
+}
+
+/// Every run of the folder whose record is there has its complete boxes and scores, and no
+/// file is half written under a final name.
+fn check_complete(dir: &Path) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        if let Some(stem) = name.strip_suffix(".run.json") {
+            let boxes = std::fs::read_to_string(dir.join(format!("{stem}.txt"))).unwrap();
+            assert_eq!(boxes.lines().count(), 30, "{stem}.txt");
+            let scores = std::fs::read_to_string(dir.join(format!("{stem}.scores.csv"))).unwrap();
+            assert_eq!(scores.lines().count(), 31, "{stem}.scores.csv");
+            let v: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(dir.join(&name)).unwrap()).unwrap();
+            assert_eq!(v["result"]["tracks"].as_array().unwrap().len(), 30);
+        }
+    }
+}
+
+/// The JSON without what differs between two runs of the same work: the timings.
+fn without_timings(p: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("seconds");
+    for s in v["sequences"].as_array_mut().unwrap() {
+        for k in ["tracker_fps", "e2e_fps", "init_ms"] {
+            s.as_object_mut().unwrap().remove(k).expect(k);
+        }
+    }
+    v["mean"].as_object_mut().unwrap().remove("tracker_fps");
+    for m in v["variants"].as_array_mut().unwrap() {
+        m["mean"].as_object_mut().unwrap().remove("tracker_fps");
+    }
+    v
+}
+
+/// Start `cmd`, wait until `dir` holds at least `n` records, then `stop` it; its exit status.
+fn stop_after(
+    mut cmd: Command,
+    dir: &Path,
+    n: usize,
+    stop: impl Fn(&mut std::process::Child),
+) -> std::process::Output {
+    let mut child = cmd
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while records(dir) < n && t.elapsed() < Duration::from_secs(120) {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    stop(&mut child);
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn killed_runs_resume_to_the_same_json() {
+    let d = tempfile::tempdir().unwrap();
+    let corpus = corpus(d.path());
+    let total = 2 * SEQS;
+    // the uninterrupted run
+    let (whole, whole_json) = (d.path().join("whole"), d.path().join("whole.json"));
+    let o = eval(&corpus, &whole, &whole_json, false).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(records(&whole), total);
+    // killed (SIGKILL) twice mid-way, resumed each time
+    let (res, json) = (d.path().join("res"), d.path().join("res.json"));
+    let o = stop_after(eval(&corpus, &res, &json, false), &res, 1, |c| {
+        c.kill().unwrap()
+    });
+    assert_eq!(o.status.code(), None, "killed by a signal, not finished");
+    let first = records(&res);
+    assert!(
+        (1..total).contains(&first),
+        "killed mid-way: {first} of {total}"
+    );
+    check_complete(&res);
+    let o = stop_after(eval(&corpus, &res, &json, true), &res, first + 2, |c| {
+        c.kill().unwrap()
+    });
+    assert_eq!(o.status.code(), None);
+    let second = records(&res);
+    assert!(second >= first, "{second} < {first}");
+    check_complete(&res);
+    let o = eval(&corpus, &res, &json, true).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(records(&res), total);
+    check_complete(&res);
+    assert_eq!(without_timings(&json), without_timings(&whole_json));
+    // the boxes files are the uninterrupted run's, byte for byte
+    for k in 0..SEQS {
+        let f = format!("seq{k}.default-kmeans-plain.seed1.txt");
+        assert_eq!(
+            std::fs::read(res.join(&f)).unwrap(),
+            std::fs::read(whole.join(&f)).unwrap(),
+            "{f}"
+        );
+    }
+    // a record of another run under the same name (one seed and variant: the files are
+    // named by sequence alone) is refused before anything is tracked, not mixed in
+    let other = d.path().join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    let rec = std::fs::read(res.join("seq0.default-kmeans-plain.seed1.run.json")).unwrap();
+    std::fs::write(other.join("seq0.run.json"), rec).unwrap();
+    let o = bin()
+        .arg("eval")
+        .arg(&corpus)
+        .args(["--backend", "cpu", "--seed", "0", "--resume", "--results"])
+        .arg(&other)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("seq0.run.json") && err.contains("seed 1"),
+        "{err}"
+    );
+    assert_eq!(records(&other), 1, "nothing tracked");
+}
+
+#[cfg(unix)]
+#[test]
+fn sigint_keeps_the_complete_runs_and_says_how_to_resume() {
+    let d = tempfile::tempdir().unwrap();
+    let corpus = corpus(d.path());
+    let (res, json) = (d.path().join("res"), d.path().join("res.json"));
+    let o = stop_after(eval(&corpus, &res, &json, false), &res, 1, |c| {
+        let ok = Command::new("kill")
+            .args(["-INT", &c.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(ok.success());
+    });
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted") && err.contains("--resume"),
+        "{err}"
+    );
+    assert!(!json.exists(), "no half JSON left behind");
+    check_complete(&res);
+    let leftovers: Vec<_> = std::fs::read_dir(&res)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let o = eval(&corpus, &res, &json, true).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(records(&res), 2 * SEQS);
+}
+
+#[test]
+fn resume_needs_results() {
+    let o = bin()
+        .args(["eval", "--synth", "--resume"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--results"));
+}
