@@ -71,6 +71,40 @@ proptest! {
     }
 
     #[test]
+    fn targets_files_never_panic(text in "\\PC{0,200}") {
+        let _ = llnf_track::multi::parse_targets(&text);
+    }
+
+    #[test]
+    fn targets_lines_give_usable_targets_or_a_line_number(
+        lines in prop::collection::vec(
+            prop::collection::vec(prop_oneof![
+                any::<u32>().prop_map(|v| v.to_string()),
+                any::<f32>().prop_map(|f| f.to_string()),
+                "[-0-9.eEinfaN#]{0,6}",
+            ], 0..8).prop_map(|v| v.join(",")),
+            0..6),
+    ) {
+        let text = lines.join("\n");
+        match llnf_track::multi::parse_targets(&text) {
+            Ok(ts) => {
+                for t in &ts {
+                    prop_assert!(t.bbox.w > 0.0 && t.bbox.h > 0.0 && t.bbox.x.is_finite());
+                    prop_assert!(t.line >= 1 && t.line <= lines.len());
+                }
+                let mut ids: Vec<u32> = ts.iter().map(|t| t.id).collect();
+                ids.sort_unstable();
+                ids.dedup();
+                prop_assert_eq!(ids.len(), ts.len());
+            }
+            Err((line, msg)) => {
+                prop_assert!(line <= lines.len());
+                prop_assert!(!msg.is_empty());
+            }
+        }
+    }
+
+    #[test]
     fn set_never_panics_and_leaves_a_valid_config(
         name in prop_oneof![
             Just("radius".to_string()), Just("clusters".to_string()), Just("cf_merge".to_string()),
