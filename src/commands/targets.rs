@@ -6,7 +6,6 @@ use super::track::open_input;
 use super::{create, progress_printer, scores_path};
 use crate::cli::TrackArgs;
 use anyhow::{Context, Result};
-use llnf_track::eval::runner::{self, FrameSource};
 use llnf_track::evaluator::Backend;
 use llnf_track::evaluator::gpu::{AdapterChoice, GpuContext};
 use llnf_track::multi::{MultiBackend, MultiTracker, TargetTrack, parse_targets};
@@ -44,7 +43,7 @@ pub(super) fn track_targets(a: TrackArgs) -> Result<i32> {
         Err((0, e)) => crate::usage!("--targets {}: {e}", path.display()),
         Err((line, e)) => crate::usage!("--targets {} line {line}: {e}", path.display()),
     };
-    let (seq, stream) = open_input(&a)?;
+    let (seq, mut source) = open_input(&a)?;
     let n_frames = seq.frames.len();
     let mut out_file = a.output.as_deref().map(create).transpose()?;
     let regular = |p: &Path| std::fs::metadata(p).map_or(true, |m| m.is_file());
@@ -85,13 +84,6 @@ pub(super) fn track_targets(a: TrackArgs) -> Result<i32> {
             mt.adapter().map(|a| format!(" ({a})")).unwrap_or_default()
         );
     }
-    let mut source = match stream {
-        Some(s) => s,
-        None => FrameSource::disk(
-            seq.frames.clone(),
-            runner::ahead_of(seq.frames.first().map(|p| p.as_path())),
-        ),
-    };
     let stdout = std::io::stdout();
     let mut lock = stdout.lock();
     let rows: &mut dyn Write = match out_file.as_mut() {

@@ -5,7 +5,7 @@ use super::{create, progress_printer, scores_path, write_tracks};
 use crate::cli::{TrackArgs, parse_init};
 use anyhow::{Context, Result, bail};
 use llnf_track::config::TrackerConfig;
-use llnf_track::eval::formats::{Sequence, open_sequence};
+use llnf_track::eval::formats::Sequence;
 use llnf_track::eval::metrics::score;
 use llnf_track::eval::runner::{self, FrameSource, RunOptions, RunResult};
 use llnf_track::frame::Frame;
@@ -23,7 +23,7 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
     }
     // every flag checked before any input is read
     let cfg = a.tracker.config(a.seed)?;
-    let (seq, y4m_source) = open_input(&a)?;
+    let (seq, source) = open_input(&a)?;
     let init = match &a.init {
         Some(s) => parse_init(s)?,
         None => match seq.groundtruth.first() {
@@ -53,13 +53,6 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
         backend: a.tracker.backend,
         strict: a.strict,
         quiet: a.tracker.quiet,
-    };
-    let source = match y4m_source {
-        Some(s) => s,
-        None => FrameSource::disk(
-            seq.frames.clone(),
-            runner::ahead_of(seq.frames.first().map(|p| p.as_path())),
-        ),
     };
     let (res, failed) = runner::run_partial(
         &cfg,
@@ -161,60 +154,14 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
     Ok(0)
 }
 
-/// The sequence of `track`'s input (a folder, a Y4M file or stream, a video file) and, for
-/// a stream or a video, its frame source (a folder's frames are read from `seq.frames`).
-pub(super) fn open_input(a: &TrackArgs) -> Result<(Sequence, Option<FrameSource<'static>>)> {
-    let stdin = a.seq_dir.as_os_str() == "-";
-    let is_y4m = stdin
-        || a.seq_dir
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("y4m"));
-    Ok(if !is_y4m && a.seq_dir.is_file() {
-        // any other file is a video: ffmpeg decodes it to a Y4M pipe
-        let seq = Sequence {
-            name: file_stem(&a.seq_dir),
-            dir: a.seq_dir.clone(),
-            frames: Vec::new(),
-            groundtruth: Vec::new(),
-        };
-        (seq, Some(FrameSource::video(&a.seq_dir)?))
-    } else if is_y4m {
-        let name = if stdin {
-            "stdin".to_string()
-        } else {
-            a.seq_dir.display().to_string()
-        };
-        let reader: Box<dyn std::io::BufRead + Send> = if stdin {
-            Box::new(std::io::BufReader::new(std::io::stdin()))
-        } else {
-            Box::new(std::io::BufReader::new(
-                std::fs::File::open(&a.seq_dir)
-                    .with_context(|| format!("{}: cannot open", a.seq_dir.display()))?,
-            ))
-        };
-        let r = llnf_track::frame::Y4mReader::new(reader, &name)?;
-        let seq = Sequence {
-            name: file_stem(&a.seq_dir),
-            dir: a.seq_dir.clone(),
-            frames: Vec::new(),
-            groundtruth: Vec::new(),
-        };
-        let depth = runner::ahead(r.width, r.height);
-        (seq, Some(FrameSource::y4m(r, name, depth, !stdin)))
-    } else {
-        let seq = open_sequence(&a.seq_dir, a.format)?;
-        if let Some(w) = llnf_track::eval::formats::groundtruth_shortfall(&seq) {
-            eprintln!("llnf-track: warning: {w}");
-        }
-        (seq, None)
-    })
-}
-
-/// A file's name without its extension (`stdin` for `-`).
-fn file_stem(p: &Path) -> String {
-    p.file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "stdin".into())
+/// The sequence of `track`'s input (a folder, a Y4M file or stream, a video file) and its
+/// frame source ([`runner::open_input`]), with the ground truth's shortfall warned about.
+pub(super) fn open_input(a: &TrackArgs) -> Result<(Sequence, FrameSource<'static>)> {
+    let (seq, source) = runner::open_input(&a.seq_dir, a.format)?;
+    if let Some(w) = llnf_track::eval::formats::groundtruth_shortfall(&seq) {
+        eprintln!("llnf-track: warning: {w}");
+    }
+    Ok((seq, source))
 }
 
 /// Peak resident memory of this process (Linux: VmHWM), in MiB; `None` elsewhere.

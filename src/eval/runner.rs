@@ -199,6 +199,59 @@ impl<'a> FrameSource<'a> {
     }
 }
 
+/// A sequence to track and its frames, from a path as a user gives it: a sequence folder
+/// (OTB, GOT-10k or BoBoT, `format` or detected; its ground truth read), a `.y4m` file, `-`
+/// for a Y4M stream on stdin, or any other file as a video decoded by ffmpeg. Frames are
+/// decoded ahead on a thread.
+pub fn open_input(
+    path: &std::path::Path,
+    format: Option<crate::eval::formats::Format>,
+) -> Result<(crate::eval::formats::Sequence, FrameSource<'static>)> {
+    use crate::eval::formats::{Sequence, open_sequence};
+    let stdin = path.as_os_str() == "-";
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "stdin".into());
+    let bare = || Sequence {
+        name: stem.clone(),
+        dir: path.to_path_buf(),
+        frames: Vec::new(),
+        groundtruth: Vec::new(),
+    };
+    let is_y4m = stdin
+        || path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("y4m"));
+    if !is_y4m && path.is_file() {
+        // any other file is a video: ffmpeg decodes it to a Y4M pipe
+        return Ok((bare(), FrameSource::video(path)?));
+    }
+    if is_y4m {
+        let name = if stdin {
+            "stdin".to_string()
+        } else {
+            path.display().to_string()
+        };
+        let reader: Box<dyn std::io::BufRead + Send> = if stdin {
+            Box::new(std::io::BufReader::new(std::io::stdin()))
+        } else {
+            Box::new(std::io::BufReader::new(
+                std::fs::File::open(path).map_err(|e| Error::io(path, e))?,
+            ))
+        };
+        let r = crate::frame::Y4mReader::new(reader, &name)?;
+        let depth = ahead(r.width, r.height);
+        return Ok((bare(), FrameSource::y4m(r, name, depth, !stdin)));
+    }
+    let seq = open_sequence(path, format)?;
+    let source = FrameSource::disk(
+        seq.frames.clone(),
+        ahead_of(seq.frames.first().map(|p| p.as_path())),
+    );
+    Ok((seq, source))
+}
+
 /// What a run over one sequence produced.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct RunResult {

@@ -57,7 +57,7 @@ impl std::fmt::Display for Backend {
 
 /// The hot path. One evaluator serves one tracker; `set_model` is called once after the
 /// model is learnt (the GPU uploads it once), `evaluate` every frame.
-pub trait Evaluator: Send {
+pub trait Evaluator: Send + Sync {
     /// `"cpu"` or `"gpu"`.
     fn backend_name(&self) -> &'static str;
     /// The adapter's name, for the GPU.

@@ -1,0 +1,51 @@
+"""The got10k toolkit's own ExperimentOTB (its code, not ours) runs LLNFTracker on a folder
+holding only Crossing, and its report's success score is the one `llnf-track eval` gives."""
+
+import os
+
+import pytest
+
+# SKIP without the toolkit, except in CI (LLNF_REQUIRE_GOT10K=1), where it must be there
+if os.environ.get("LLNF_REQUIRE_GOT10K") == "1":
+    import got10k  # noqa: F401
+else:
+    pytest.importorskip("got10k")
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+def test_experiment_otb_scores_as_eval(crossing, cli, tmp_path, monkeypatch):
+    import got10k.experiments.otb as exp_otb
+    from got10k.datasets import OTB
+    from llnf_track.got10k import LLNFTracker
+
+    from conftest import cli_run
+
+    root = tmp_path / "OTB"
+    root.mkdir()
+    (root / "Crossing").symlink_to(crossing, target_is_directory=True)
+    # ExperimentOTB always asks for the download of the whole of OTB: not here
+    monkeypatch.setattr(exp_otb, "OTB", lambda root_dir, version, download=True: OTB(root_dir, version, download=False))
+    e = exp_otb.ExperimentOTB(str(root), version=2015, result_dir=str(tmp_path / "results"),
+                              report_dir=str(tmp_path / "reports"))
+    assert e.dataset.seq_names == ["Crossing"]
+    tracker = LLNFTracker(backend="cpu")
+    e.run(tracker)
+    perf = e.report([tracker.name])
+    ours = perf[tracker.name]["overall"]["success_score"]
+    _, ev = cli_run(cli, crossing, tmp_path)
+    auc = ev["sequences"][0]["auc"]
+    print(f"got10k success score {ours:.4f}, llnf-track eval AUC {auc:.4f}")
+    assert abs(ours - auc) <= 0.01, (ours, auc)
+    # the toolkit's boxes are the tracker's, in the annotation's 1-based convention
+    import numpy as np
+
+    rec = np.loadtxt(tmp_path / "results" / "OTB2015" / tracker.name / "Crossing.txt", delimiter=",")
+    cli_boxes = np.loadtxt(tmp_path / "res" / "Crossing.txt", delimiter=",")
+    assert np.abs(rec - cli_boxes).max() <= 0.0051
+    # PIL's pixels: the same toolkit run, another decoder (a finding, printed, not a floor)
+    pil = LLNFTracker(name="LLNF-track-pil", backend="cpu", decoder="pil")
+    e.run(pil)
+    p = e.report([pil.name])[pil.name]["overall"]["success_score"]
+    print(f"with PIL's pixels: success score {p:.4f}")
+    assert 0.0 < p <= 1.0
