@@ -104,6 +104,10 @@ pub struct MultiTiming {
     /// Of `step_secs`, the part spent on features + LLNF outputs: the GPU dispatch's wall
     /// time, or on the CPU the threads' evaluator time scaled to the wall clock.
     pub evaluate_secs: f64,
+    /// GPU dispatches (one per frame with a target to update).
+    pub gpu_dispatches: usize,
+    /// 32-bit words uploaded to the GPU's pixel buffer, summed over the dispatches.
+    pub gpu_pixel_words: usize,
 }
 
 enum State {
@@ -299,6 +303,8 @@ impl MultiTracker {
                     .collect();
                 if !items.is_empty() {
                     ctx.evaluate_batch(&items, &mut self.ys)?;
+                    self.timing.gpu_dispatches += 1;
+                    self.timing.gpu_pixel_words += ctx.last_upload_words();
                 }
                 drop(items);
                 eval_wall = t.elapsed().as_secs_f64();

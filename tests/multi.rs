@@ -159,6 +159,17 @@ fn gpu_targets_equal_their_single_runs_in_one_dispatch_per_frame() {
     let (multi, mt) = run_multi(&frames, all.clone(), backend);
     check_failure(&mt);
     assert_eq!(mt.backend_name(), "gpu");
+    // one dispatch per frame after the first, the frame uploaded once: never more words
+    // than the frame's pixels plus a 192-word colour table per target
+    let tm = mt.timing();
+    assert_eq!(tm.gpu_dispatches, FRAMES - 1);
+    let (w, h) = (frames[0].width as usize, frames[0].height as usize);
+    assert!(
+        tm.gpu_pixel_words <= (FRAMES - 1) * (w * h + 3 * 192),
+        "{} words for {} frames of {w}x{h}",
+        tm.gpu_pixel_words,
+        FRAMES - 1
+    );
     for s in all.iter().filter(|s| s.id != 7) {
         // the parity tests' tolerance (measured 0 on these frames)
         let d = max_px(&multi[&s.id], &run_single(&frames, s));
@@ -175,6 +186,51 @@ fn gpu_targets_equal_their_single_runs_in_one_dispatch_per_frame() {
         },
     );
     assert_eq!(alone[&2], multi[&2]);
+}
+
+#[test]
+fn targets_on_one_frame_share_its_upload() {
+    let Ok(mut ctx) = GpuContext::new(AdapterChoice::Any) else {
+        common::gpu("targets_on_one_frame_share_its_upload");
+        return;
+    };
+    use llnf_track::evaluator::gpu::BatchItem;
+    use llnf_track::features::FeatureParams;
+    use llnf_track::model::llnf::Llnf;
+    let (frames, _) = frames();
+    let f = &frames[0];
+    let copy = f.clone();
+    // two overlapping point sets: 20x20 and 30x30 windows' worth, radius 2
+    let a: Vec<[u32; 2]> = (10..30)
+        .flat_map(|y| (10..30).map(move |x| [x, y]))
+        .collect();
+    let b: Vec<[u32; 2]> = (20..50)
+        .flat_map(|y| (20..50).map(move |x| [x, y]))
+        .collect();
+    let params = FeatureParams {
+        radius: 2,
+        ..FeatureParams::default()
+    };
+    let model = Llnf::default();
+    let item = |frame, points| BatchItem {
+        frame,
+        points,
+        params,
+        model: &model,
+    };
+    let mut out = Vec::new();
+    ctx.features_batch(&[item(f, &a), item(f, &b)], &mut out)
+        .unwrap();
+    let shared = ctx.last_upload_words();
+    let shared_out = out.clone();
+    // the same pixels as two frames: two crops
+    ctx.features_batch(&[item(f, &a), item(&copy, &b)], &mut out)
+        .unwrap();
+    let separate = ctx.last_upload_words();
+    assert_eq!(out, shared_out, "the same features either way");
+    // union of the windows (8..=51)^2 = 44^2 once, against 24^2 + 34^2
+    assert_eq!(shared, 44 * 44);
+    assert_eq!(separate, 24 * 24 + 34 * 34);
 }
 
 #[test]

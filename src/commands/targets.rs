@@ -202,6 +202,7 @@ pub(super) fn track_targets(a: TrackArgs) -> Result<i32> {
             "backend": mt.backend_name(),
             "adapter": mt.adapter(),
             "threads": threads,
+            "gpu_dispatches": tm.gpu_dispatches,
             "preset": cfg.preset,
             "seed": cfg.seed,
             "bad_frames": bad_frames,

@@ -253,6 +253,12 @@ impl GpuContext {
         format!("{} ({:?})", self.info.name, self.info.backend)
     }
 
+    /// The 32-bit words the last call uploaded to the pixel buffer: the crops (one per
+    /// distinct frame of the batch) and the colour tables.
+    pub fn last_upload_words(&self) -> usize {
+        self.pixel_data.len()
+    }
+
     /// How many buffers, bind groups and pipelines this context has created so far.
     pub fn creations(&self) -> usize {
         self.creations
