@@ -322,7 +322,7 @@ fn assert_real_floor(name: &str, floor: f64) {
 /// The walker shrinks with perspective and casts a shadow; cars pass in front.
 #[test]
 fn real_sequence_crossing() {
-    assert_real_floor("Crossing", 75.0);
+    assert_real_floor("Crossing", 78.0);
 }
 
 /// A hand-held camera, a walker whose size shrinks, passers-by crossing in front.

@@ -16,7 +16,9 @@ pub struct KMeans {
 
 impl Default for KMeans {
     fn default() -> Self {
-        KMeans { max_iterations: 30 }
+        KMeans {
+            max_iterations: 100,
+        }
     }
 }
 
