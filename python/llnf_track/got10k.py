@@ -15,7 +15,7 @@ Pixels: got10k opens every frame with ``PIL.Image.open``, which decodes lazily. 
 from that file by llnf-track's own decoder, so the toolkit sees the boxes — and the scores —
 of ``llnf-track eval`` on the same folder; ``decoder="pil"`` takes PIL's pixels. The two
 decoders differ by a few grey levels on some pixels (libjpeg's IDCT against the Rust
-decoder's), enough to move a tracker's boxes on a hard sequence as a change of seed does.
+decoder's): on Crossing a success score of 0.793 with PIL's pixels against 0.795.
 """
 
 from __future__ import annotations
