@@ -23,6 +23,12 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Config(a) => config::config_cmd(a),
     }
 }
+/// Worker threads: `--jobs N`, or the number of cores.
+fn threads(jobs: Option<usize>) -> usize {
+    jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1)
+}
+
 /// Create (truncate) a file for writing, failing early with the path in the message.
 /// Missing parent folders are created (as `--render` and `--report` create theirs).
 fn create(path: &Path) -> Result<std::fs::File> {

@@ -28,14 +28,7 @@ pub fn mot_row(t: &TargetTrack) -> String {
 pub(super) fn track_targets(a: TrackArgs) -> Result<i32> {
     let path = a.targets.clone().expect("called with --targets");
     let cfg = a.tracker.config(a.seed)?;
-    let threads = a
-        .jobs
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .max(1);
+    let threads = super::threads(a.jobs);
     let text = std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))?;
     let text = String::from_utf8_lossy(&text);
     let specs = match parse_targets(&text) {

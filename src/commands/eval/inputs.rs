@@ -122,3 +122,86 @@ impl Data {
         }
     }
 }
+
+/// The data of an eval: every (seed, sequence) run's data, and what could not be read.
+pub(super) struct Loaded {
+    pub(super) data: Vec<(u64, std::sync::Arc<Data>)>,
+    pub(super) errors: Vec<String>,
+    pub(super) warnings: Vec<String>,
+}
+
+/// The sequences under `a.inputs` (folders, annotated videos) and the synthetic set, per
+/// seed (the synthetic set depends on the seed; disk sequences do not). A sequence that
+/// cannot be read is an error of its own; the others go on.
+pub(super) fn load(a: &crate::cli::EvalArgs) -> Result<Loaded> {
+    use llnf_track::eval::formats::open_sequence;
+    use llnf_track::eval::synth::{self, SCENARIOS};
+    let mut errors = Vec::new();
+    let mut disk = Vec::new();
+    let mut videos = Vec::new();
+    let mut warnings: Vec<String> = Vec::new();
+    for p in collect_sequences(&a.inputs)? {
+        if llnf_track::eval::video::is_video(&p) {
+            // a video file and its annotation <name>.txt beside it (OTB boxes, 1-based)
+            let ann = p.with_extension("txt");
+            match llnf_track::eval::formats::read_otb_boxes(&ann) {
+                Ok(gt) if gt.first().copied().flatten().is_some() => videos.push(Sequence {
+                    name: p
+                        .file_stem()
+                        .map(|s| s.to_string_lossy().into_owned())
+                        .unwrap_or_default(),
+                    dir: p.clone(),
+                    frames: Vec::new(),
+                    groundtruth: gt,
+                }),
+                Ok(_) => errors.push(format!(
+                    "{}: no visible first ground-truth box",
+                    ann.display()
+                )),
+                Err(e) => errors.push(e.to_string()),
+            }
+            continue;
+        }
+        match open_sequence(&p, a.format) {
+            Ok(s) if s.groundtruth.first().copied().flatten().is_some() => {
+                if let Some(w) = llnf_track::eval::formats::groundtruth_shortfall(&s) {
+                    eprintln!("llnf-track: warning: {w}");
+                    warnings.push(w);
+                }
+                disk.push(s)
+            }
+            Ok(s) => errors.push(format!(
+                "{}: no visible first ground-truth box",
+                s.dir.display()
+            )),
+            Err(e) => errors.push(e.to_string()),
+        }
+    }
+    let mut data: Vec<(u64, std::sync::Arc<Data>)> = Vec::new();
+    for &seed in &a.seed {
+        for s in &disk {
+            data.push((seed, std::sync::Arc::new(Data::Disk(s.clone()))));
+        }
+        for s in &videos {
+            data.push((seed, std::sync::Arc::new(Data::Video(s.clone()))));
+        }
+        if a.synth {
+            for name in SCENARIOS {
+                let s = synth::generate(name, seed).expect("known");
+                data.push((
+                    seed,
+                    std::sync::Arc::new(Data::Memory(
+                        format!("synth-{name}"),
+                        s.frames,
+                        s.groundtruth,
+                    )),
+                ));
+            }
+        }
+    }
+    Ok(Loaded {
+        data,
+        errors,
+        warnings,
+    })
+}
