@@ -73,6 +73,40 @@ pub enum MultiBackend {
     },
 }
 
+impl MultiBackend {
+    /// The backend a choice selects, as [`crate::evaluator::create`] does for one tracker:
+    /// `Auto` takes a hardware GPU if there is one (saying so on stderr unless `quiet`),
+    /// else the CPU; `Gpu` any adapter, lavapipe included, or an error.
+    pub fn create(choice: crate::Backend, threads: usize, quiet: bool) -> Result<MultiBackend> {
+        use crate::evaluator::gpu::AdapterChoice;
+        let gpu = |ctx| MultiBackend::Gpu {
+            ctx: Box::new(ctx),
+            threads,
+        };
+        Ok(match choice {
+            crate::Backend::Cpu => MultiBackend::Cpu { threads },
+            crate::Backend::Gpu => gpu(GpuContext::new(AdapterChoice::Any)?),
+            crate::Backend::Auto => match GpuContext::new(AdapterChoice::HardwareOnly) {
+                Ok(ctx) => {
+                    if !quiet {
+                        eprintln!(
+                            "llnf-track: backend auto: using GPU adapter {}",
+                            ctx.adapter_name()
+                        );
+                    }
+                    gpu(ctx)
+                }
+                Err(e) => {
+                    if !quiet {
+                        eprintln!("llnf-track: backend auto: using the CPU ({e})");
+                    }
+                    MultiBackend::Cpu { threads }
+                }
+            },
+        })
+    }
+}
+
 /// A target's result on one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TargetTrack {

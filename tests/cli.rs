@@ -3,15 +3,9 @@
 
 mod common;
 
-use common::write_seq;
+use common::{bin, write_seq};
 use std::path::Path;
 use std::process::{Command, Output};
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_llnf-track"));
-    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
-    c
-}
 
 fn run(args: &[&str]) -> Output {
     bin().args(args).output().unwrap()

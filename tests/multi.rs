@@ -5,11 +5,13 @@
 
 mod common;
 
+use common::bin;
 use llnf_track::eval::synth;
 use llnf_track::evaluator::gpu::{AdapterChoice, GpuContext};
 use llnf_track::multi::{MultiBackend, MultiTracker, TargetSpec, derive_seed};
 use llnf_track::{BBox, Frame, Track, Tracker, TrackerConfig};
 use std::collections::BTreeMap;
+use std::path::Path;
 
 const FRAMES: usize = 36;
 
@@ -145,9 +147,9 @@ fn cpu_targets_equal_their_single_runs_and_ignore_each_other() {
 
 #[test]
 fn gpu_targets_equal_their_single_runs_in_one_dispatch_per_frame() {
-    let Ok(ctx) = GpuContext::new(AdapterChoice::Any) else {
-        // gated like every GPU test (fails under LLNF_REQUIRE_GPU=1)
-        common::gpu("gpu_targets_equal_their_single_runs_in_one_dispatch_per_frame");
+    let Some(ctx) =
+        common::gpu_context("gpu_targets_equal_their_single_runs_in_one_dispatch_per_frame")
+    else {
         return;
     };
     let (frames, gt) = frames();
@@ -190,8 +192,7 @@ fn gpu_targets_equal_their_single_runs_in_one_dispatch_per_frame() {
 
 #[test]
 fn targets_on_one_frame_share_its_upload() {
-    let Ok(mut ctx) = GpuContext::new(AdapterChoice::Any) else {
-        common::gpu("targets_on_one_frame_share_its_upload");
+    let Some(mut ctx) = common::gpu_context("targets_on_one_frame_share_its_upload") else {
         return;
     };
     use llnf_track::evaluator::gpu::BatchItem;
@@ -251,12 +252,6 @@ fn duplicate_ids_are_refused_naming_both_lines() {
     );
 }
 
-fn bin() -> std::process::Command {
-    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_llnf-track"));
-    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
-    c
-}
-
 #[test]
 fn track_targets_writes_mot_rows_and_names_the_bad_line() {
     let d = tempfile::tempdir().unwrap();
@@ -272,21 +267,18 @@ fn track_targets_writes_mot_rows_and_names_the_bad_line() {
     .unwrap();
     let out = d.path().join("mot.csv");
     let stats = d.path().join("stats.json");
-    let o = bin()
-        .args([
+    let run = |more: &[&Path]| {
+        let mut c = bin();
+        c.args([
             "track",
             seq.to_str().unwrap(),
             "--backend",
             "cpu",
             "--targets",
-        ])
-        .arg(&targets)
-        .arg("-o")
-        .arg(&out)
-        .arg("--stats")
-        .arg(&stats)
-        .output()
-        .unwrap();
+        ]);
+        c.arg(&targets).args(more).output().unwrap()
+    };
+    let o = run(&[Path::new("-o"), &out, Path::new("--stats"), &stats]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
@@ -352,17 +344,7 @@ fn track_targets_writes_mot_rows_and_names_the_bad_line() {
     assert_eq!(sc.lines().count(), 1 + 21);
     // a malformed line is a usage error naming the file and line, before any tracking
     std::fs::write(&targets, "1,1,10,10,5,5\n2,1,10,10\n").unwrap();
-    let o = bin()
-        .args([
-            "track",
-            seq.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--targets",
-        ])
-        .arg(&targets)
-        .output()
-        .unwrap();
+    let o = run(&[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
@@ -370,4 +352,32 @@ fn track_targets_writes_mot_rows_and_names_the_bad_line() {
         "{err}"
     );
     assert!(o.stdout.is_empty());
+}
+
+#[test]
+fn track_targets_leaves_no_empty_files_when_nothing_is_tracked() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = common::write_seq(d.path(), 3);
+    std::fs::write(seq.join("img").join("0001.png"), b"not a png").unwrap();
+    let targets = d.path().join("t.txt");
+    std::fs::write(&targets, "1,1,10,10,20,20\n").unwrap();
+    let out = d.path().join("out").join("mot.csv");
+    let o = bin()
+        .args([
+            "track",
+            seq.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "-q",
+            "--targets",
+        ])
+        .arg(&targets)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("0001.png"), "{err}");
+    assert!(!out.exists() && !out.with_file_name("mot.scores.csv").exists());
 }

@@ -4,17 +4,12 @@
 
 mod common;
 
+use common::bin;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 const SEQS: usize = 6;
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_llnf-track"));
-    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
-    c
-}
 
 /// A corpus folder of `SEQS` small OTB sequences.
 fn corpus(root: &Path) -> PathBuf {

@@ -10,7 +10,6 @@
 use llnf_track::colour::ColourStats;
 use llnf_track::config::{Preset, TrackerConfig, fields::FIELDS};
 use llnf_track::eval::runner::{self, RunOptions};
-use llnf_track::evaluator::gpu::{AdapterChoice, GpuContext};
 use llnf_track::evaluator::{self, Backend};
 use llnf_track::multi::{self, MultiBackend, TargetSpec};
 use llnf_track::{BBox, Error, Frame, Track};
@@ -420,20 +419,7 @@ impl MultiTracker {
                 line: i + 1,
             });
         }
-        let be = match self::backend(backend)? {
-            Backend::Cpu => MultiBackend::Cpu { threads },
-            Backend::Gpu => MultiBackend::Gpu {
-                ctx: Box::new(GpuContext::new(AdapterChoice::Any).map_err(py_err)?),
-                threads,
-            },
-            Backend::Auto => match GpuContext::new(AdapterChoice::HardwareOnly) {
-                Ok(ctx) => MultiBackend::Gpu {
-                    ctx: Box::new(ctx),
-                    threads,
-                },
-                Err(_) => MultiBackend::Cpu { threads },
-            },
-        };
+        let be = MultiBackend::create(self::backend(backend)?, threads, true).map_err(py_err)?;
         Ok(MultiTracker {
             inner: llnf_track::MultiTracker::new(cfg, specs, be).map_err(py_err)?,
             order: order(channel_order)?,

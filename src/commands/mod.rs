@@ -39,6 +39,47 @@ fn create(path: &Path) -> Result<std::fs::File> {
     std::fs::File::create(path).with_context(|| format!("{}: cannot write", path.display()))
 }
 
+/// The output files of `track`: boxes (`-o`, else stdout), scores (`--scores`, else next to
+/// a regular `-o` file — not `/dev/null.scores.csv`), stats (`--stats`), all opened (and so
+/// checked) before anything is tracked.
+struct Outputs {
+    boxes: Option<std::fs::File>,
+    scores: Option<std::fs::File>,
+    stats: Option<std::fs::File>,
+    paths: Vec<PathBuf>,
+}
+
+impl Outputs {
+    fn open(a: &crate::cli::TrackArgs) -> Result<Outputs> {
+        let regular = |p: &Path| std::fs::metadata(p).map_or(true, |m| m.is_file());
+        let scores_p = a
+            .scores
+            .clone()
+            .or_else(|| a.output.as_deref().filter(|p| regular(p)).map(scores_path));
+        let paths = [a.output.clone(), scores_p.clone(), a.stats.clone()]
+            .into_iter()
+            .flatten()
+            .filter(|p| regular(p))
+            .collect();
+        Ok(Outputs {
+            boxes: a.output.as_deref().map(create).transpose()?,
+            scores: scores_p.as_deref().map(create).transpose()?,
+            stats: a.stats.as_deref().map(create).transpose()?,
+            paths,
+        })
+    }
+
+    /// Nothing was tracked (no GPU, an unusable first frame or box): remove the files again,
+    /// so no empty output is left behind.
+    fn discard(self) {
+        let paths = self.paths;
+        drop((self.boxes, self.scores, self.stats));
+        for p in paths {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
 fn scores_path(output: &Path) -> PathBuf {
     let stem = output
         .file_stem()

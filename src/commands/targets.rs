@@ -3,15 +3,12 @@
 //! targets), MOTChallenge CSV out.
 
 use super::track::open_input;
-use super::{create, progress_printer, scores_path};
+use super::{Outputs, progress_printer};
 use crate::cli::TrackArgs;
 use anyhow::{Context, Result};
-use llnf_track::evaluator::Backend;
-use llnf_track::evaluator::gpu::{AdapterChoice, GpuContext};
 use llnf_track::multi::{MultiBackend, MultiTracker, TargetTrack, parse_targets};
 use serde_json::json;
 use std::io::Write;
-use std::path::Path;
 use std::time::Instant;
 
 /// One MOTChallenge row: `frame,id,x,y,w,h,conf,-1,-1,-1` (frame and box 1-based).
@@ -38,34 +35,8 @@ pub(super) fn track_targets(a: TrackArgs) -> Result<i32> {
     };
     let (seq, mut source) = open_input(&a)?;
     let n_frames = seq.frames.len();
-    let mut out_file = a.output.as_deref().map(create).transpose()?;
-    let regular = |p: &Path| std::fs::metadata(p).map_or(true, |m| m.is_file());
-    let scores_p = a
-        .scores
-        .clone()
-        .or_else(|| a.output.as_deref().filter(|p| regular(p)).map(scores_path));
-    let mut scores_file = scores_p.as_deref().map(create).transpose()?;
-    let mut stats_file = a.stats.as_deref().map(create).transpose()?;
     let quiet = a.tracker.quiet;
-    let backend = match a.tracker.backend {
-        Backend::Cpu => MultiBackend::Cpu { threads },
-        Backend::Gpu => MultiBackend::Gpu {
-            ctx: Box::new(GpuContext::new(AdapterChoice::Any)?),
-            threads,
-        },
-        Backend::Auto => match GpuContext::new(AdapterChoice::HardwareOnly) {
-            Ok(ctx) => MultiBackend::Gpu {
-                ctx: Box::new(ctx),
-                threads,
-            },
-            Err(e) => {
-                if !quiet {
-                    eprintln!("llnf-track: backend auto: using the CPU ({e})");
-                }
-                MultiBackend::Cpu { threads }
-            }
-        },
-    };
+    let backend = MultiBackend::create(a.tracker.backend, threads, quiet)?;
     let n_targets = specs.len();
     let mut mt = MultiTracker::new(cfg.clone(), specs, backend)
         .map_err(|e| anyhow::anyhow!("--targets {}: {e}", path.display()))?;
@@ -77,14 +48,16 @@ pub(super) fn track_targets(a: TrackArgs) -> Result<i32> {
             mt.adapter().map(|a| format!(" ({a})")).unwrap_or_default()
         );
     }
+    // every output opened before the run, so an unwritable path fails at once
+    let mut outs = Outputs::open(&a)?;
     let stdout = std::io::stdout();
     let mut lock = stdout.lock();
-    let rows: &mut dyn Write = match out_file.as_mut() {
+    let rows: &mut dyn Write = match outs.boxes.as_mut() {
         Some(f) => f,
         None => &mut lock,
     };
     let mut rows = std::io::BufWriter::new(rows);
-    if let Some(f) = scores_file.as_mut() {
+    if let Some(f) = outs.scores.as_mut() {
         writeln!(f, "frame,id,found,score")?;
     }
     let wall = Instant::now();
@@ -106,7 +79,13 @@ pub(super) fn track_targets(a: TrackArgs) -> Result<i32> {
                 size.get_or_insert((f.width, f.height));
                 mt.step(&f, stats)?.to_vec()
             }
-            Err(e) if mt.frame_index() == 0 || a.strict => {
+            Err(e) if mt.frame_index() == 0 => {
+                // nothing was tracked: no empty output files left behind
+                drop(rows);
+                outs.discard();
+                return Err(e.into());
+            }
+            Err(e) if a.strict => {
                 return Err(anyhow::Error::new(e).context(format!(
                     "stopped after {} frame(s); their rows were written",
                     mt.frame_index()
@@ -142,7 +121,7 @@ pub(super) fn track_targets(a: TrackArgs) -> Result<i32> {
         reported = mt.failures().len();
         for t in &tracks {
             writeln!(rows, "{}", mot_row(t)).context("writing the rows")?;
-            if let Some(f) = scores_file.as_mut() {
+            if let Some(f) = outs.scores.as_mut() {
                 writeln!(
                     f,
                     "{},{},{},{:.4}",
@@ -177,7 +156,7 @@ pub(super) fn track_targets(a: TrackArgs) -> Result<i32> {
     } else {
         0.0
     };
-    if let Some(f) = stats_file.as_mut() {
+    if let Some(f) = outs.stats.as_mut() {
         let failed: Vec<_> = mt
             .failures()
             .iter()

@@ -1,7 +1,7 @@
 //! `llnf-track track`: one sequence (a folder, a Y4M file or stream), boxes, scores, stats
 //! and renders.
 
-use super::{create, progress_printer, scores_path, write_tracks};
+use super::{Outputs, progress_printer, write_tracks};
 use crate::cli::{TrackArgs, parse_init};
 use anyhow::{Context, Result, bail};
 use llnf_track::config::TrackerConfig;
@@ -39,15 +39,7 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
         },
     };
     // open every output before the run, so an unwritable path fails at once
-    let mut out_file = a.output.as_deref().map(create).transpose()?;
-    // the scores file goes next to a regular output file only (not `/dev/null.scores.csv`)
-    let regular = |p: &Path| std::fs::metadata(p).map_or(true, |m| m.is_file());
-    let scores_p = a
-        .scores
-        .clone()
-        .or_else(|| a.output.as_deref().filter(|p| regular(p)).map(scores_path));
-    let mut scores_file = scores_p.as_deref().map(create).transpose()?;
-    let mut stats_file = a.stats.as_deref().map(create).transpose()?;
+    let mut outs = Outputs::open(&a)?;
     let n = seq.frames.len();
     let opts = RunOptions {
         backend: a.tracker.backend,
@@ -62,15 +54,7 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
         progress_printer(seq.name.clone(), n, a.tracker.quiet),
     );
     if let Some(e) = failed.as_ref().filter(|_| res.tracks.is_empty()) {
-        // nothing was tracked (no GPU, an unusable first frame or box): leave no empty
-        // output files behind
-        for p in [a.output.as_deref(), scores_p.as_deref(), a.stats.as_deref()]
-            .into_iter()
-            .flatten()
-            .filter(|p| regular(p))
-        {
-            let _ = std::fs::remove_file(p);
-        }
+        outs.discard();
         if let (llnf_track::Error::InitBox { reason, .. }, Some(init)) = (e, &a.init) {
             bail!("--init {init}: {reason}");
         }
@@ -78,13 +62,13 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
     }
     let stdout = std::io::stdout();
     let mut lock = stdout.lock();
-    let boxes: &mut dyn Write = match out_file.as_mut() {
+    let boxes: &mut dyn Write = match outs.boxes.as_mut() {
         Some(f) => f,
         None => &mut lock,
     };
     write_tracks(
         boxes,
-        scores_file.as_mut().map(|f| f as &mut dyn Write),
+        outs.scores.as_mut().map(|f| f as &mut dyn Write),
         &res,
     )
     .context("writing the results")?;
@@ -105,7 +89,7 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
     }
     let gt_scores = (!seq.groundtruth.is_empty())
         .then(|| score(&seq.groundtruth, &res.reported(), &res.boxes()));
-    if let Some(f) = stats_file.as_mut() {
+    if let Some(f) = outs.stats.as_mut() {
         let mut v = stats_json(&res, &cfg);
         if let Some(s) = gt_scores {
             v["mean_iou"] = json!(s.mean_iou);

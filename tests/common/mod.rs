@@ -9,10 +9,30 @@ fn required(var: &str) -> bool {
     std::env::var(var).map(|v| v == "1").unwrap_or(false)
 }
 
+/// The `llnf-track` binary of this build, with `XDG_RUNTIME_DIR` set (the Vulkan loader's
+/// warning would fill the logs).
+pub fn bin() -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_llnf-track"));
+    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    c
+}
+
 /// A GPU evaluator on any adapter (lavapipe included), or `None` after printing SKIP.
 pub fn gpu(test: &str) -> Option<GpuEvaluator> {
     match GpuEvaluator::new(AdapterChoice::Any) {
         Ok(g) => Some(g),
+        Err(e) if required("LLNF_REQUIRE_GPU") => panic!("LLNF_REQUIRE_GPU=1 but no GPU: {e}"),
+        Err(e) => {
+            eprintln!("SKIP {test}: no GPU adapter ({e})");
+            None
+        }
+    }
+}
+
+/// A GPU context on any adapter (for batches, `MultiTracker`), gated as [`gpu`].
+pub fn gpu_context(test: &str) -> Option<llnf_track::evaluator::gpu::GpuContext> {
+    match llnf_track::evaluator::gpu::GpuContext::new(AdapterChoice::Any) {
+        Ok(c) => Some(c),
         Err(e) if required("LLNF_REQUIRE_GPU") => panic!("LLNF_REQUIRE_GPU=1 but no GPU: {e}"),
         Err(e) => {
             eprintln!("SKIP {test}: no GPU adapter ({e})");
