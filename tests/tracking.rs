@@ -328,7 +328,7 @@ fn real_sequence_crossing() {
 /// A hand-held camera, a walker whose size shrinks, passers-by crossing in front.
 #[test]
 fn real_sequence_bobot_ped_a() {
-    assert_real_floor("BoBoT-ped-a", 91.0);
+    assert_real_floor("BoBoT-ped-a", 92.0);
 }
 
 /// Around frame 230 of BoBoT-ped-a a passer-by in the same blue jeans crosses in front of

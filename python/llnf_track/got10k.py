@@ -10,12 +10,12 @@ and scores the returned boxes against it, so the boxes stay in the dataset's con
 ``one_based=True`` (the default) for OTB's 1-based annotations — the box is moved to 0-based
 pixels for the tracker and back — and ``one_based=False`` for 0-based datasets.
 
-Pixels: got10k opens every frame with ``PIL.Image.open``, which decodes lazily. With
-``decoder="llnf"`` (the default) a frame that comes straight from a JPEG/PNG file is decoded
-from that file by llnf-track's own decoder, so the toolkit sees the boxes — and the scores —
-of ``llnf-track eval`` on the same folder; ``decoder="pil"`` takes PIL's pixels. The two
-decoders differ by a few grey levels on some pixels (libjpeg's IDCT against the Rust
-decoder's): on Crossing a success score of 0.793 with PIL's pixels against 0.795.
+Pixels: the tracker tracks the PIL images got10k hands over (``decoder="pil"``, the
+default). PIL's JPEG decoder (libjpeg) and llnf-track's differ by a few grey levels on some
+pixels, so the boxes differ slightly from ``llnf-track eval``'s on the same folder (Crossing:
+success 0.793 against 0.795). ``decoder="llnf"`` decodes a frame that comes straight from a
+JPEG/PNG file (PIL opens lazily, so nothing is decoded twice) with llnf-track's decoder
+instead, for the command line's boxes exactly.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ class LLNFTracker(_Got10kTracker):
         backend: str = "auto",
         seed: int = 0,
         one_based: bool = True,
-        decoder: str = "llnf",
+        decoder: str = "pil",
         **overrides,
     ):
         if decoder not in ("llnf", "pil"):

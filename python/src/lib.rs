@@ -7,7 +7,6 @@
 //! dtype, shape, size or layout, a box outside the frame, an unknown or out-of-range
 //! field), `RuntimeError` for a GPU failure or a call out of order.
 
-use llnf_track::colour::ColourStats;
 use llnf_track::config::{Preset, TrackerConfig, fields::FIELDS};
 use llnf_track::eval::runner::{self, RunOptions};
 use llnf_track::evaluator::{self, Backend};
@@ -444,8 +443,8 @@ impl MultiTracker {
         let (buf, mt) = (&mut self.frame, &mut self.inner);
         let r = py.detach(|| {
             v.write_into(ord, buf);
-            let stats = Some(ColourStats::of(buf));
-            mt.step(buf, stats).map(|t| {
+            // the colour statistics are computed by step, once, when the preset uses them
+            mt.step(buf, None).map(|t| {
                 t.iter()
                     .map(|t| (t.id, t.track.found, from_bbox(&t.track.bbox), t.track.score))
                     .collect()

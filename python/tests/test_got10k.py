@@ -29,23 +29,21 @@ def test_experiment_otb_scores_as_eval(crossing, cli, tmp_path, monkeypatch):
     e = exp_otb.ExperimentOTB(str(root), version=2015, result_dir=str(tmp_path / "results"),
                               report_dir=str(tmp_path / "reports"))
     assert e.dataset.seq_names == ["Crossing"]
-    tracker = LLNFTracker(backend="cpu")
-    e.run(tracker)
-    perf = e.report([tracker.name])
-    ours = perf[tracker.name]["overall"]["success_score"]
     _, ev = cli_run(cli, crossing, tmp_path)
     auc = ev["sequences"][0]["auc"]
-    print(f"got10k success score {ours:.4f}, llnf-track eval AUC {auc:.4f}")
+    # the toolkit's pixels (PIL's decoder): within 0.01 of llnf-track eval
+    tracker = LLNFTracker(backend="cpu")
+    e.run(tracker)
+    ours = e.report([tracker.name])[tracker.name]["overall"]["success_score"]
+    print(f"got10k success score {ours:.4f} (PIL's pixels), llnf-track eval AUC {auc:.4f}")
     assert abs(ours - auc) <= 0.01, (ours, auc)
-    # the toolkit's boxes are the tracker's, in the annotation's 1-based convention
+    # the command line's decoder: its boxes exactly (1-based, as the annotation), its score
+    same = LLNFTracker(name="LLNF-track-llnf-decoder", backend="cpu", decoder="llnf")
+    e.run(same)
+    s = e.report([same.name])[same.name]["overall"]["success_score"]
     import numpy as np
 
-    rec = np.loadtxt(tmp_path / "results" / "OTB2015" / tracker.name / "Crossing.txt", delimiter=",")
+    rec = np.loadtxt(tmp_path / "results" / "OTB2015" / same.name / "Crossing.txt", delimiter=",")
     cli_boxes = np.loadtxt(tmp_path / "res" / "Crossing.txt", delimiter=",")
     assert np.abs(rec - cli_boxes).max() <= 0.0051
-    # PIL's pixels: the same toolkit run, another decoder (a finding, printed, not a floor)
-    pil = LLNFTracker(name="LLNF-track-pil", backend="cpu", decoder="pil")
-    e.run(pil)
-    p = e.report([pil.name])[pil.name]["overall"]["success_score"]
-    print(f"with PIL's pixels: success score {p:.4f}")
-    assert 0.0 < p <= 1.0
+    assert abs(s - auc) < 1e-9, (s, auc)
