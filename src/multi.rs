@@ -155,6 +155,8 @@ struct Slot {
     state: State,
     /// This frame's outcome, between the phases of a step.
     out: Option<Result<Track>>,
+    /// Where this frame's LLNF outputs lie in the GPU batch's.
+    outputs: Option<std::ops::Range<usize>>,
     /// This frame's thread time: the whole target's, and of it the evaluator's.
     cpu_secs: f64,
     eval_secs: f64,
@@ -199,6 +201,7 @@ impl MultiTracker {
                     spec,
                     state: State::Waiting,
                     out: None,
+                    outputs: None,
                     cpu_secs: 0.0,
                     eval_secs: 0.0,
                 })
@@ -343,22 +346,20 @@ impl MultiTracker {
                 drop(items);
                 eval_wall = t.elapsed().as_secs_f64();
                 // every prepared target's outputs, in slot order
-                let mut work: Vec<(&mut Slot, &[f32])> = Vec::new();
                 let mut off = 0;
                 for s in self.slots.iter_mut() {
-                    if s.out.is_some() {
-                        continue;
-                    }
-                    if let State::Live(tr) = &s.state {
+                    s.outputs = None;
+                    if let (None, State::Live(tr)) = (&s.out, &s.state) {
                         let n = tr.points().len();
-                        work.push((s, &self.ys[off..off + n]));
+                        s.outputs = Some(off..off + n);
                         off += n;
                     }
                 }
-                par_each(&mut work, *threads, |(s, ys)| {
+                let ys = &self.ys;
+                par_each(&mut self.slots, *threads, |s| {
                     let t = Instant::now();
-                    if let State::Live(tr) = &mut s.state {
-                        s.out = Some(tr.finish(frame, ys));
+                    if let (Some(r), State::Live(tr)) = (s.outputs.take(), &mut s.state) {
+                        s.out = Some(tr.finish(frame, &ys[r]));
                     }
                     s.cpu_secs += t.elapsed().as_secs_f64();
                 });
