@@ -7,7 +7,10 @@
 
 Boxes are ``(x, y, w, h)`` with the top-left corner in **0-based** pixels (OpenCV's
 convention). The command line and OTB files are 1-based: subtract 1 from x and y of an OTB
-box to pass it here. Frames from ``cv2`` are BGR: ``Tracker(channel_order="bgr")``.
+box to pass it here. Frames from ``cv2`` are BGR: ``Tracker(channel_order="bgr")``;
+``load_frame(path)`` reads a JPEG/PNG frame as the command line does, without Pillow or
+OpenCV. ``MultiTracker``'s start frames are 0-based too (the command line's ``track
+--targets`` frames are 1-based).
 """
 
 from __future__ import annotations

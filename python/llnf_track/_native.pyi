@@ -55,8 +55,13 @@ class Tracker:
         """``update`` calls so far."""
 
 class MultiTracker:
-    """Many targets of one video: ``targets`` = ``[(id, start_frame, (x, y, w, h)), ...]``
-    (0-based frame index and box); each target its own tracker and derived seed."""
+    """Many targets of one video: ``targets`` = ``[(id, start_frame, (x, y, w, h)), ...]``,
+    each target its own tracker and derived seed (``derive_seed(seed, id)``).
+
+    ``start_frame`` is **0-based** (0: the first frame given to ``step``) and the box is in
+    0-based pixels, where the command line's ``track --targets`` file is 1-based in both:
+    its line ``7,11,205,151,17,50`` is ``(7, 10, (204, 150, 17, 50))`` here.
+    ``threads=0`` uses every core."""
 
     def __init__(
         self,
@@ -69,7 +74,8 @@ class MultiTracker:
         **overrides: Any,
     ) -> None: ...
     def step(self, frame: Frame) -> List[Tuple[int, bool, Box, float]]:
-        """``[(id, found, box, score), ...]`` for the targets started so far."""
+        """Track every target into the next frame: ``[(id, found, box, score), ...]`` for
+        the targets started so far (those starting on this frame included), boxes 0-based."""
     @property
     def failures(self) -> List[Tuple[int, int, str]]:
         """``(id, frame, message)`` of the targets that could not start."""
@@ -92,7 +98,8 @@ def config(preset: str = "default", **overrides: Any) -> Dict[str, Dict[str, Any
     """``{name: {"value", "stage", "range", "unit", "origin", "help"}}`` of a preset."""
 
 def load_frame(path: Union[str, os.PathLike[str]]) -> npt.NDArray[np.uint8]:
-    """A JPEG/PNG frame decoded as the command line decodes it (H×W×3 RGB)."""
+    """A JPEG/PNG frame decoded as the command line decodes it: an H×W×3 RGB uint8 array
+    (the same pixels, so the same boxes as ``llnf-track``), without Pillow or OpenCV."""
 
 def derive_seed(seed: int, id: int) -> int:
     """The seed of target ``id`` in a multi-target run with ``seed``."""

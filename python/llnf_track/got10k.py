@@ -3,7 +3,9 @@ into the toolkit's experiments (``ExperimentOTB``, ``ExperimentGOT10k``, ...)::
 
     from got10k.experiments import ExperimentOTB
     from llnf_track.got10k import LLNFTracker
-    ExperimentOTB("data/OTB", version=2015).run(LLNFTracker())
+    ExperimentOTB("data/OTB", version=2015).run(LLNFTracker())   # downloads OTB-2015 when missing
+
+or on frames of any folder: ``LLNFTracker().track(img_files, first_box)`` (docs/python.md).
 
 got10k hands the dataset's annotation over as it is (PIL images, boxes ``[x, y, w, h]``)
 and scores the returned boxes against it, so the boxes stay in the dataset's convention:
@@ -27,7 +29,8 @@ try:
 except ImportError as e:  # pragma: no cover - depends on the environment
     raise ImportError(
         "llnf_track.got10k needs the got10k toolkit: pip install got10k "
-        "(with six, shapely, matplotlib, Pillow, fire, wget), or pip install 'llnf-track[got10k]'"
+        "(with six, shapely, matplotlib, Pillow, fire, wget), or pip install '.[got10k]' "
+        "in the llnf-track checkout"
     ) from e
 
 from ._native import Tracker, load_frame
