@@ -1,55 +1,110 @@
 #!/usr/bin/env bash
-# The LLNF path's ablation table of the README: from the paper's method to the previous
-# round's default, one row per change, on the synthetic set + Crossing, seeds 1,2,3. Each row
-# is the default preset without the correlation filter (--set cf=0: its own ablation is in
-# the README's real-footage section) and with --set overrides that undo the later changes.
-#   usage: scripts/ablation.sh [path/to/Crossing] > ablation.txt
+# The ablation tables of docs/results.md, one row per variant, seeds 1,2,3 (SEEDS=...), CPU.
+#
+#   scripts/ablation.sh cf   [DATA]  > cf.md     the default and its correlation filter, one
+#                                                ingredient per row, on every clip of DATA
+#                                                (default ../shared/data/otb) + the synthetic set
+#   scripts/ablation.sh llnf [CROSSING] > llnf.md  the LLNF path alone (--set cf=0 in every row):
+#                                                from the paper's method to its default, on
+#                                                Crossing + the synthetic set
+#
+# LLNF_BIN picks the binary (default target/release/llnf-track). Each row is
+# `llnf-track eval ... --set ...`; the printed row is the table's: mean IoU % per clip
+# [min-max over seeds], the synthetic mean [min-max], its lowest scene, tracker fps.
 set -euo pipefail
 bin=${LLNF_BIN:-target/release/llnf-track}
-crossing=${1:-../shared/data/otb/Crossing}
 seeds=${SEEDS:-1,2,3}
-# the last two changes, undone for the rows before them
-new="--set colour_norm=off --set recheck_interval=0 --set restart_on_reacquire=0"
-round1="$new --set frame_samples=4096 --hue circular --set clusters=10 --set sampling_factor=3 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18"
-rows=(
-  "paper|--preset paper"
-  "1 dense map + box search (sqrt-area score), k-means, balanced sampling|$round1 --set scale_prior=2 --set area_gamma=0.5 --set reacquire_ratio=0.4"
-  "2 + plain contrast score, log-scale prior 10|$round1 --set scale_prior=10 --set area_gamma=0 --set reacquire_ratio=0.4"
-  "3 + loss hysteresis (lost < 0.4, found > 0.6)|$round1 --set scale_prior=10 --set area_gamma=0"
-  "4 + plain hue mean (1.5x faster)|$new --set frame_samples=4096 --hue plain --set clusters=10 --set sampling_factor=3 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18 --set scale_prior=10"
-  "5 + R = 32 rules, context 5x the box|$new --set frame_samples=4096 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18 --set scale_prior=10"
-  "6 + ring 1.4x, 5 scales 0.95-1.05, prior 1|$new --set frame_samples=4096"
-  "7 + M = 3000 grid points|$new"
-  "8 + colour correction to the first frame's light (affine, dead band 6 / 0.05)|--set recheck_interval=0 --set restart_on_reacquire=0"
-  "9 + whole-frame re-check on probation, predictor restart = the previous round's default|"
-  "default, colour correction without dead band|--set colour_band_mean=0 --set colour_band_gain=0"
-  "default, gain-only colour correction|--set colour_norm=gain"
-  "default, re-check without the predictor restart|--set restart_on_reacquire=0"
-  "default, predictor: eq. 11 only (no mutation)|--set predictor_mutation=0"
-  "default, no motion model (one predictor holding the last box)|--set predictor_count=1 --set predictor_velocity_gain=0 --set predictor_mutation=0"
-  "default + model refresh every 10 frames (option)|--set refresh_interval=10"
-  "default with PSO|--clusterer pso"
-  "default with GA|--clusterer ga"
-)
-for row in "${rows[@]}"; do
-  name=${row%%|*}
-  args=${row#*|}
-  # shellcheck disable=SC2086
-  "$bin" eval "$crossing" --synth --backend cpu -q --seed "$seeds" --set cf=0 $args --json /tmp/ablation_row.json > /dev/null
-  python3 - "$name" <<'PY'
+mode=${1:-cf}
+json=$(mktemp --suffix .json)
+trap 'rm -f "$json"' EXIT
+
+row() { # name, eval args...
+  local name=$1
+  shift
+  "$bin" eval "$@" --synth --backend cpu -q --seed "$seeds" --json "$json" > /dev/null
+  python3 - "$name" "$json" "$mode" <<'PY'
 import json, sys
 from collections import defaultdict
-d = json.load(open('/tmp/ablation_row.json'))
+name, path, mode = sys.argv[1:]
+d = json.load(open(path))
 per = defaultdict(list); seed_means = defaultdict(list)
 for s in d['sequences']:
     per[s['name']].append(100 * s['mean_iou'])
-    if s['name'] != 'Crossing':
+    if s['name'].startswith('synth-'):
         seed_means[s['seed']].append(100 * s['mean_iou'])
 syn = [sum(v) / len(v) for v in seed_means.values()]
 m = sum(syn) / len(syn)
-cells = ' | '.join(f"{sum(per[k]) / len(per[k]):.1f}" for k in sorted(per) if k != 'Crossing')
-cr = per['Crossing']
+mean = lambda v: sum(v) / len(v)
+real = sorted(k for k in per if not k.startswith('synth-'))
+synth = sorted(k for k in per if k.startswith('synth-'))
 fps = d['mean']['tracker_fps']
-print(f"| {sys.argv[1]} | {sum(cr) / len(cr):.1f} [{min(cr):.1f}-{max(cr):.1f}] | {m:.1f} [{min(syn):.1f}-{max(syn):.1f}] | {cells} | {fps:.0f} |", flush=True)
+cells = [f"{mean(per[k]):.1f} [{min(per[k]):.1f}-{max(per[k]):.1f}]" for k in real]
+cells.append(f"{m:.1f} [{min(syn):.1f}-{max(syn):.1f}]")
+if mode == 'cf':
+    low = min(synth, key=lambda k: mean(per[k]))
+    cells.append(f"{mean(per[low]):.1f} {low[len('synth-'):]}")
+else:
+    cells += [f"{mean(per[k]):.1f}" for k in synth]
+cells.append(f"{fps:.0f}")
+print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
 PY
-done
+}
+
+case $mode in
+cf)
+  data=${2:-../shared/data/otb}
+  echo "| variant | $(ls "$data" | paste -sd'|' | sed 's/|/ | /g') | synthetic | lowest synthetic | tracker fps |"
+  echo "|---|$(ls "$data" | sed 's/.*/---:/' | paste -sd'|')|---:|---|---:|"
+  rows=(
+    "LLNF search alone (\`cf=0\`)|--set cf=0"
+    "+ correlation filter alone, fixed size (\`cf_merge=0 cf_scale_steps=1\`)|--set cf_merge=0 --set cf_scale_steps=1"
+    "+ fused with the LLNF contrast (\`cf_scale_steps=1\`)|--set cf_scale_steps=1"
+    "**+ DSST scale filter = default**|"
+    "default, filter alone with its scale filter (\`cf_merge=0\`)|--set cf_merge=0"
+    "default, Staple's merge weight 0.3 (\`cf_merge=0.3\`)|--set cf_merge=0.3"
+    "default, wider window (\`cf_padding=1.5\`)|--set cf_padding=1.5"
+    "default, learning on every found frame (\`cf_update_ratio=0\`)|--set cf_update_ratio=0"
+    "default, 11 scales (\`cf_scale_steps=11\`)|--set cf_scale_steps=11"
+  )
+  for r in "${rows[@]}"; do
+    # shellcheck disable=SC2086
+    row "${r%%|*}" "$data" ${r#*|}
+  done
+  ;;
+llnf)
+  crossing=${2:-../shared/data/otb/Crossing}
+  echo "| variant | Crossing | synthetic | distractor | fast | illumination | noise | occlusion | pan | scale | smooth | tracker fps |"
+  echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+  # the last changes, undone for the rows before them
+  new="--set colour_norm=off --set recheck_interval=0 --set restart_on_reacquire=0"
+  early="$new --set frame_samples=4096 --hue circular --set clusters=10 --set sampling_factor=3 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18"
+  rows=(
+    "paper|--preset paper"
+    "1 dense map + box search (sqrt-area score), k-means, balanced sampling|$early --set scale_prior=2 --set area_gamma=0.5 --set reacquire_ratio=0.4"
+    "2 + plain contrast score, log-scale prior 10|$early --set scale_prior=10 --set area_gamma=0 --set reacquire_ratio=0.4"
+    "3 + loss hysteresis (lost < 0.4, found > 0.6)|$early --set scale_prior=10 --set area_gamma=0"
+    "4 + plain hue mean|$new --set frame_samples=4096 --hue plain --set clusters=10 --set sampling_factor=3 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18 --set scale_prior=10"
+    "5 + R = 32 rules, context 5x the box|$new --set frame_samples=4096 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18 --set scale_prior=10"
+    "6 + ring 1.4x, 5 scales 0.95-1.05, prior 1|$new --set frame_samples=4096"
+    "7 + M = 3000 grid points|$new"
+    "8 + colour correction to the first frame's light|--set recheck_interval=0 --set restart_on_reacquire=0"
+    "**9 + re-check on probation, predictor restart = the LLNF path of the default**|"
+    "LLNF path, colour correction without dead band|--set colour_band_mean=0 --set colour_band_gain=0"
+    "LLNF path, gain-only colour correction|--set colour_norm=gain"
+    "LLNF path, re-check without the predictor restart|--set restart_on_reacquire=0"
+    "LLNF path, predictor: eq. 11 only (no mutation)|--set predictor_mutation=0"
+    "LLNF path, no motion model (one predictor holding the last box)|--set predictor_count=1 --set predictor_velocity_gain=0 --set predictor_mutation=0"
+    "LLNF path + model refresh every 10 frames|--set refresh_interval=10"
+    "LLNF path with PSO|--clusterer pso"
+    "LLNF path with GA|--clusterer ga"
+  )
+  for r in "${rows[@]}"; do
+    # shellcheck disable=SC2086
+    row "${r%%|*}" "$crossing" --set cf=0 ${r#*|}
+  done
+  ;;
+*)
+  echo "usage: scripts/ablation.sh cf|llnf [DATA]" >&2
+  exit 2
+  ;;
+esac
