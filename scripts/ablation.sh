@@ -10,7 +10,9 @@
 #
 # LLNF_BIN picks the binary (default target/release/llnf-track). Each row is
 # `llnf-track eval ... --set ...`; the printed row is the table's: mean IoU % per clip
-# [min-max over seeds], the synthetic mean [min-max], its lowest scene, tracker fps.
+# [min-max over seeds], the synthetic mean [min-max], its lowest scene (cf) or every scene
+# (llnf). Speed is the benches' (cargo bench), not this table's: on a shared machine the
+# evals' fps follow the load.
 set -euo pipefail
 bin=${LLNF_BIN:-target/release/llnf-track}
 seeds=${SEEDS:-1,2,3}
@@ -37,7 +39,6 @@ m = sum(syn) / len(syn)
 mean = lambda v: sum(v) / len(v)
 real = sorted(k for k in per if not k.startswith('synth-'))
 synth = sorted(k for k in per if k.startswith('synth-'))
-fps = d['mean']['tracker_fps']
 cells = [f"{mean(per[k]):.1f} [{min(per[k]):.1f}-{max(per[k]):.1f}]" for k in real]
 cells.append(f"{m:.1f} [{min(syn):.1f}-{max(syn):.1f}]")
 if mode == 'cf':
@@ -45,7 +46,6 @@ if mode == 'cf':
     cells.append(f"{mean(per[low]):.1f} {low[len('synth-'):]}")
 else:
     cells += [f"{mean(per[k]):.1f}" for k in synth]
-cells.append(f"{fps:.0f}")
 print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
 PY
 }
@@ -53,8 +53,8 @@ PY
 case $mode in
 cf)
   data=${2:-../shared/data/otb}
-  echo "| variant | $(ls "$data" | paste -sd'|' | sed 's/|/ | /g') | synthetic | lowest synthetic | tracker fps |"
-  echo "|---|$(ls "$data" | sed 's/.*/---:/' | paste -sd'|')|---:|---|---:|"
+  echo "| variant | $(ls "$data" | paste -sd'|' | sed 's/|/ | /g') | synthetic | lowest synthetic |"
+  echo "|---|$(ls "$data" | sed 's/.*/---:/' | paste -sd'|')|---:|---|"
   rows=(
     "LLNF search alone (\`cf=0\`)|--set cf=0"
     "+ correlation filter alone, fixed size (\`cf_merge=0 cf_scale_steps=1\`)|--set cf_merge=0 --set cf_scale_steps=1"
@@ -73,8 +73,8 @@ cf)
   ;;
 llnf)
   crossing=${2:-../shared/data/otb/Crossing}
-  echo "| variant | Crossing | synthetic | distractor | fast | illumination | noise | occlusion | pan | scale | smooth | tracker fps |"
-  echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+  echo "| variant | Crossing | synthetic | distractor | fast | illumination | noise | occlusion | pan | scale | smooth |"
+  echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
   # the last changes, undone for the rows before them
   new="--set colour_norm=off --set recheck_interval=0 --set restart_on_reacquire=0"
   early="$new --set frame_samples=4096 --hue circular --set clusters=10 --set sampling_factor=3 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18"
