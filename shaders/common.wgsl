@@ -1,6 +1,8 @@
-// Bindings and structs shared by features.wgsl and llnf.wgsl; the host concatenates
-// common.wgsl + features.wgsl + llnf.wgsl into one module (WGSL has no includes).
-// Keep in sync with src/evaluator/gpu.rs (GpuGlobals, GpuTarget, GpuRule).
+// Bindings and structs shared by every kernel; the host puts common.wgsl, then each kernel
+// file of the kernel table (src/evaluator/gpu/kernels.rs: KERNELS), into one module (WGSL
+// has no includes). Each binding here is a row of that file's BINDINGS, and each struct has
+// a Rust twin in src/evaluator/gpu/layout.rs (GpuGlobals, GpuTarget, GpuRule):
+// tests/shaders.rs checks numbers, names, access and sizes. docs/gpu.md: adding a kernel.
 
 const WORKGROUP: u32 = 64u;
 

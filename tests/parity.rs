@@ -1,6 +1,7 @@
 //! CPU vs GPU on the same inputs. Tolerances: features within 1e-5 (hue compared on the
-//! circle, since 0 ≡ 1), LLNF outputs within 1e-4; whole sequences: boxes within 1 px
-//! (max) and 0.25 px (mean). Without an adapter these print SKIP; with
+//! circle, since 0 ≡ 1), LLNF outputs within 1e-4; whole sequences: every box coordinate
+//! within 0.05 px on every frame, and 0.01 px on average over the sequence (docs/gpu.md).
+//! Without an adapter these print SKIP; with
 //! `LLNF_REQUIRE_GPU=1` (CI) they fail instead.
 
 mod common;

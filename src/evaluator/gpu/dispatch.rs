@@ -1,6 +1,7 @@
 //! Per call: grow the buffers when a call needs more, pack the frame crops, points,
 //! targets and rules, dispatch, and read the outputs back (one submit, one readback).
 
+use super::kernels::{self, BINDINGS, KernelId};
 use super::layout::{Buffers, Caps, Crop, GpuGlobals, GpuRule, GpuTarget, NO_LUT};
 use super::{BatchItem, GpuContext, WORKGROUP, gpu_err};
 use crate::error::{Error, Result};
@@ -26,7 +27,8 @@ impl GpuContext {
             })
         };
         let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
-        let out_bytes = c.points * FEAT_DIM as u64 * 4;
+        let widest = kernels::KERNELS.iter().map(|k| k.floats_per_point).max();
+        let out_bytes = c.points * widest.unwrap_or(1) as u64 * 4;
         Buffers {
             globals: buffer(
                 "globals",
@@ -55,7 +57,7 @@ impl GpuContext {
         }
     }
 
-    /// The bind group over `b` (counted).
+    /// The bind group over `b`, one entry per row of [`BINDINGS`] (counted).
     pub(super) fn make_bind_group(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
@@ -63,24 +65,17 @@ impl GpuContext {
         count: &mut usize,
     ) -> wgpu::BindGroup {
         *count += 1;
-        fn e(binding: u32, buf: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-            wgpu::BindGroupEntry {
-                binding,
-                resource: buf.as_entire_binding(),
-            }
-        }
+        let entries: Vec<wgpu::BindGroupEntry> = BINDINGS
+            .iter()
+            .map(|x| wgpu::BindGroupEntry {
+                binding: x.index,
+                resource: b.by_binding(x.index).as_entire_binding(),
+            })
+            .collect();
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("llnf bind group"),
             layout,
-            entries: &[
-                e(0, &b.globals),
-                e(1, &b.pixels),
-                e(2, &b.points),
-                e(3, &b.targets),
-                e(4, &b.rules),
-                e(5, &b.feats),
-                e(6, &b.ys),
-            ],
+            entries: &entries,
         })
     }
 
@@ -109,6 +104,7 @@ impl GpuContext {
                 self.max_storage
             )));
         }
+        log::debug!("GPU buffers grown to {caps:?} (from {:?})", self.caps);
         self.bufs = Self::make_buffers(&self.device, caps, &mut self.creations);
         self.bind_group =
             Self::make_bind_group(&self.device, &self.layout, &self.bufs, &mut self.creations);
@@ -126,7 +122,15 @@ impl GpuContext {
         self.point_data.clear();
         self.target_data.clear();
         self.rule_data.clear();
-        // the frames of the batch (by address) and the union of their items' windows
+        self.plan_crops(items)?;
+        self.pack_crops(items);
+        self.pack_targets(items);
+        Ok(())
+    }
+
+    /// The frames of the batch (by address) and the union of their items' windows: one
+    /// [`Crop`] per frame in `crops`, each item's crop index in `frame_of`.
+    fn plan_crops(&mut self, items: &[BatchItem]) -> Result<()> {
         self.crops.clear();
         let mut frame_of = std::mem::take(&mut self.frame_of);
         frame_of.clear();
@@ -158,6 +162,12 @@ impl GpuContext {
                 c.y1 = c.y1.max((p[1] + d).min(f.height - 1));
             }
         }
+        self.frame_of = frame_of;
+        Ok(())
+    }
+
+    /// Every crop's pixels into `pixel_data`, one `u32` per pixel (r | g << 8 | b << 16).
+    fn pack_crops(&mut self, items: &[BatchItem]) {
         for c in self.crops.iter_mut() {
             if c.x0 > c.x1 || c.y0 > c.y1 {
                 // no points on this frame: a one-pixel crop keeps the indices valid
@@ -174,8 +184,12 @@ impl GpuContext {
                 );
             }
         }
+    }
+
+    /// Each item's colour table (after the crops), rules, target record and points.
+    fn pack_targets(&mut self, items: &[BatchItem]) {
         for (ti, it) in items.iter().enumerate() {
-            let c = &self.crops[frame_of[ti]];
+            let c = &self.crops[self.frame_of[ti]];
             let lut_base = match it.params.colour.lut() {
                 None => NO_LUT,
                 Some(lut) => {
@@ -216,34 +230,10 @@ impl GpuContext {
             self.point_data
                 .extend(it.points.iter().map(|p| [p[0], p[1], ti as u32, 0]));
         }
-        self.frame_of = frame_of;
-        Ok(())
     }
 
-    /// Upload, dispatch `pipeline`, read back `floats_per_point` floats per point.
-    pub(super) fn run(
-        &mut self,
-        items: &[BatchItem],
-        features: bool,
-        out: &mut Vec<f32>,
-    ) -> Result<()> {
-        out.clear();
-        if self.lost.load(Ordering::SeqCst) {
-            return Err(Error::Gpu(
-                "the GPU device was lost; rerun, or use --backend cpu".into(),
-            ));
-        }
-        self.pack(items)?;
-        let n = self.point_data.len() as u64;
-        if n == 0 {
-            return Ok(());
-        }
-        self.ensure(Caps {
-            pixels: self.pixel_data.len() as u64,
-            points: n,
-            targets: self.target_data.len() as u64,
-            rules: self.rule_data.len().max(1) as u64,
-        })?;
+    /// Write the packed data of `n` points to the buffers (queued for the next submit).
+    fn upload(&self, n: u64) {
         let q = &self.queue;
         q.write_buffer(
             &self.bufs.globals,
@@ -263,17 +253,43 @@ impl GpuContext {
         if !self.rule_data.is_empty() {
             q.write_buffer(&self.bufs.rules, 0, bytemuck::cast_slice(&self.rule_data));
         }
+    }
+
+    /// Upload, dispatch `kernel`, read back its output (`floats_per_point` floats per point).
+    pub(super) fn run(
+        &mut self,
+        items: &[BatchItem],
+        kernel: KernelId,
+        out: &mut Vec<f32>,
+    ) -> Result<()> {
+        out.clear();
+        if self.lost.load(Ordering::SeqCst) {
+            return Err(Error::Gpu(
+                "the GPU device was lost; rerun, or use --backend cpu".into(),
+            ));
+        }
+        self.pack(items)?;
+        let n = self.point_data.len() as u64;
+        if n == 0 {
+            return Ok(());
+        }
+        self.ensure(Caps {
+            pixels: self.pixel_data.len() as u64,
+            points: n,
+            targets: self.target_data.len() as u64,
+            rules: self.rule_data.len().max(1) as u64,
+        })?;
+        self.upload(n);
         let groups = (n as u32).div_ceil(WORKGROUP);
         let (gx, gy) = if groups <= 65535 {
             (groups, 1)
         } else {
             (65535, groups.div_ceil(65535))
         };
-        let (pipeline, src, per) = if features {
-            (&self.features_pipeline, &self.bufs.feats, FEAT_DIM as u64)
-        } else {
-            (&self.llnf_pipeline, &self.bufs.ys, 1)
-        };
+        let k = kernel.kernel();
+        let pipeline = &self.pipelines[kernel as usize];
+        let src = self.bufs.by_binding(k.output);
+        let per = k.floats_per_point as u64;
         let bytes = n * per * 4;
         let mut enc = self
             .device
@@ -290,7 +306,12 @@ impl GpuContext {
             pass.dispatch_workgroups(gx, gy, 1);
         }
         enc.copy_buffer_to_buffer(src, 0, &self.bufs.staging, 0, bytes);
-        q.submit(Some(enc.finish()));
+        self.queue.submit(Some(enc.finish()));
+        self.read_back(bytes, out)
+    }
+
+    /// Map the first `bytes` of the staging buffer, wait for the GPU, copy them to `out`.
+    fn read_back(&mut self, bytes: u64, out: &mut Vec<f32>) -> Result<()> {
         let slice = self.bufs.staging.slice(..bytes);
         self.map_state.store(MAP_PENDING, Ordering::SeqCst);
         let state = self.map_state.clone();

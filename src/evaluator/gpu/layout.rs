@@ -1,6 +1,6 @@
 //! The host side of the shaders' storage buffers: the `#[repr(C)]` structs the WGSL
-//! structs mirror (tests/shaders.rs checks their sizes against the shader source), the
-//! buffers and their capacities.
+//! structs mirror (their `size_of` is in the binding table, which tests/shaders.rs checks
+//! against the shader source), the buffers and their capacities.
 
 use bytemuck::{Pod, Zeroable};
 
@@ -53,6 +53,7 @@ impl GpuRule {
     }
 }
 
+/// One buffer per row of [`BINDINGS`](super::kernels::BINDINGS), and the staging buffer.
 pub(super) struct Buffers {
     pub(super) globals: wgpu::Buffer,
     pub(super) pixels: wgpu::Buffer,
@@ -62,6 +63,23 @@ pub(super) struct Buffers {
     pub(super) feats: wgpu::Buffer,
     pub(super) ys: wgpu::Buffer,
     pub(super) staging: wgpu::Buffer,
+}
+
+impl Buffers {
+    /// The buffer bound at `binding`.
+    pub(super) fn by_binding(&self, binding: u32) -> &wgpu::Buffer {
+        use super::kernels::*;
+        match binding {
+            GLOBALS => &self.globals,
+            PIXELS => &self.pixels,
+            POINTS => &self.points,
+            TARGETS => &self.targets,
+            RULES => &self.rules,
+            FEATS_OUT => &self.feats,
+            Y_OUT => &self.ys,
+            _ => unreachable!("binding {binding} is not in BINDINGS"),
+        }
+    }
 }
 
 /// Capacities in elements.
