@@ -42,7 +42,9 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Track the target through one OTB sequence folder (img/ + groundtruth_rect.txt).
+    /// Track the target through one sequence: a sequence folder (OTB, GOT-10k or BoBoT), a
+    /// video file, a .y4m file, or `-` for a Y4M stream on stdin (a folder of sequences is
+    /// for `eval`).
     Track(TrackArgs),
     /// Generate the synthetic set in memory, track every sequence, print the scores.
     Demo(DemoArgs),
@@ -74,7 +76,7 @@ pub struct ConfigArgs {
 #[derive(Args, Debug, Clone)]
 pub struct TrackerArgs {
     /// Evaluator of the hot path: a GPU when there is one (auto), the CPU, or any GPU.
-    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    #[arg(long, value_parser = backend_parser(), default_value_t = Backend::Auto)]
     pub backend: Backend,
     /// Clusterer of the first frame's samples (default: the preset's).
     #[arg(long, value_enum)]
@@ -89,27 +91,34 @@ pub struct TrackerArgs {
     /// `llnf-track config` lists every field with its range and unit.
     #[arg(long = "set", value_name = "FIELD=VALUE")]
     pub set: Vec<String>,
-    /// Quiet: no progress, no backend notes.
+    /// Quiet: no progress, no backend notes (warnings and errors still print).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Verbose: also the library's debug notes (GPU adapter and buffers, batches).
+    #[arg(long, short, conflicts_with = "quiet")]
+    pub verbose: bool,
 }
 
 #[derive(Args, Debug)]
 pub struct TrackArgs {
-    /// Sequence folder: OTB (img/ with .jpg/.png frames sorted by name, groundtruth_rect.txt),
-    /// GOT-10k or BoBoT; or a .y4m file, or `-` for a Y4M stream on stdin.
+    /// The input: a sequence folder (OTB: img/ with .jpg/.png frames sorted by name and
+    /// groundtruth_rect.txt; GOT-10k; BoBoT), a video file (decoded by ffmpeg), a .y4m
+    /// file, or `-` for a Y4M stream on stdin. A folder of sequences is for `eval`.
+    #[arg(value_name = "INPUT")]
     pub seq_dir: PathBuf,
     /// Initial box x,y,w,h (OTB 1-based pixels); default: the first ground-truth line.
     #[arg(long, value_name = "x,y,w,h", allow_hyphen_values = true)]
     pub init: Option<String>,
     /// Write one x,y,w,h line per frame here (default: stdout). Found/score go to
-    /// FILE's stem + ".scores.csv" next to it.
+    /// FILE's stem + ".scores.csv" next to it. Missing folders of the path are created.
     #[arg(long, short)]
     pub output: Option<PathBuf>,
-    /// Write per-frame `frame,found,score` here (default: next to --output).
+    /// Write per-frame `frame,found,score` here (default: next to --output). Missing
+    /// folders of the path are created.
     #[arg(long)]
     pub scores: Option<PathBuf>,
     /// Write run statistics (frames, backend, adapter, init_ms, tracker_fps, decode_fps, e2e_fps) as JSON.
+    /// Missing folders of the path are created.
     #[arg(long)]
     pub stats: Option<PathBuf>,
     /// Seed of every random draw.
@@ -120,7 +129,7 @@ pub struct TrackArgs {
     #[arg(long, value_name = "DIR")]
     pub render: Option<PathBuf>,
     /// Annotation format of the folder (default: detected from its files).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = format_parser())]
     pub format: Option<Format>,
     /// Stop at the first corrupt or mis-sized frame instead of warning and holding the box.
     #[arg(long)]
@@ -183,7 +192,7 @@ pub struct EvalArgs {
     #[arg(long, value_name = "DIR")]
     pub render: Option<PathBuf>,
     /// Annotation format of the sequences (default: detected per folder).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = format_parser())]
     pub format: Option<Format>,
     /// Also evaluate the built-in synthetic set (generated in memory with the run's seed).
     #[arg(long)]
@@ -201,7 +210,7 @@ pub struct EvalArgs {
     #[arg(long, value_delimiter = ',', default_value = "0")]
     pub seed: Vec<u64>,
     /// Evaluator of the hot path.
-    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    #[arg(long, value_parser = backend_parser(), default_value_t = Backend::Auto)]
     pub backend: Backend,
     /// Override one numeric field of every variant, e.g. `--set threshold=0.7` (repeatable).
     #[arg(long = "set", value_name = "FIELD=VALUE")]
@@ -236,9 +245,50 @@ pub struct EvalArgs {
     /// Sequences tracked in parallel on the CPU (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Quiet: no progress, no backend notes.
+    /// Quiet: no progress, no backend notes (warnings and errors still print).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Verbose: also the library's debug notes (GPU adapter and buffers, batches).
+    #[arg(long, short, conflicts_with = "quiet")]
+    pub verbose: bool,
+}
+
+impl Cli {
+    /// The logger's level for this command: `-q` notes off (warnings and errors print),
+    /// `-v` debug notes on, else notes (`info`).
+    pub fn log_level(&self) -> log::LevelFilter {
+        let (quiet, verbose) = match &self.command {
+            Command::Track(a) => (a.tracker.quiet, a.tracker.verbose),
+            Command::Demo(a) => (a.tracker.quiet, a.tracker.verbose),
+            Command::Eval(a) => (a.quiet, a.verbose),
+            Command::Synth(_) | Command::Config(_) => (false, false),
+        };
+        match (quiet, verbose) {
+            (true, _) => log::LevelFilter::Warn,
+            (false, true) => log::LevelFilter::Debug,
+            (false, false) => log::LevelFilter::Info,
+        }
+    }
+}
+
+/// `--backend`: the library's [`Backend`] names (its `FromStr`), with their help.
+fn backend_parser() -> impl clap::builder::TypedValueParser<Value = Backend> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new(Backend::ALL.map(|b| {
+        PossibleValue::new(b.name()).help(match b {
+            Backend::Auto => "A GPU when one is there, else the CPU (says why on stderr)",
+            Backend::Cpu => "The CPU reference evaluator",
+            Backend::Gpu => "Any wgpu adapter (lavapipe included); an error when none exists",
+        })
+    }))
+    .map(|s| s.parse::<Backend>().expect("one of the possible values"))
+}
+
+/// `--format`: the library's [`Format`] names (its `FromStr`).
+fn format_parser() -> impl clap::builder::TypedValueParser<Value = Format> {
+    use clap::builder::{PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new(Format::ALL.map(Format::name))
+        .map(|s| s.parse::<Format>().expect("one of the possible values"))
 }
 
 impl TrackerArgs {
@@ -278,5 +328,35 @@ pub fn parse_init(s: &str) -> anyhow::Result<llnf_track::BBox> {
         Ok(Some(b)) => Ok(b),
         Ok(None) => crate::usage!("--init {s:?}: the box is empty (NaN or zero size)"),
         Err(e) => crate::usage!("--init {s:?}: {e}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn library_names_are_the_flag_values_and_q_v_set_the_level() {
+        let parse = |args: &[&str]| Cli::try_parse_from(args.iter().copied());
+        for b in Backend::ALL {
+            let c = parse(&["llnf-track", "track", "s", "--backend", b.name()]).unwrap();
+            let Command::Track(a) = &c.command else {
+                panic!("track")
+            };
+            assert_eq!(a.tracker.backend, b);
+            assert_eq!(c.log_level(), log::LevelFilter::Info);
+        }
+        for f in Format::ALL {
+            let c = parse(&["llnf-track", "eval", "s", "--format", f.name(), "-v"]).unwrap();
+            let Command::Eval(a) = &c.command else {
+                panic!("eval")
+            };
+            assert_eq!(a.format, Some(f));
+            assert_eq!(c.log_level(), log::LevelFilter::Debug);
+        }
+        let c = parse(&["llnf-track", "track", "s", "-q"]).unwrap();
+        assert_eq!(c.log_level(), log::LevelFilter::Warn);
+        assert!(parse(&["llnf-track", "track", "s", "--backend", "tpu"]).is_err());
+        assert!(parse(&["llnf-track", "track", "s", "-q", "-v"]).is_err());
     }
 }

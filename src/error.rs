@@ -59,7 +59,8 @@ pub enum Error {
     /// `update` was called before `init`.
     #[error("tracker used before init(): call init(frame, box) first")]
     NotInitialised,
-    /// The run was stopped by [`crate::eval::runner::cancel`] (e.g. on SIGINT).
+    /// The run was stopped on request (e.g. on SIGINT) before it completed. Whoever stops
+    /// runs returns this; the error type knows nothing of how a stop is asked for.
     #[error("interrupted")]
     Interrupted,
     /// No GPU adapter, device creation failed, device lost, or a shader/validation error.

@@ -32,11 +32,13 @@ pub mod features;
 pub mod frame;
 pub mod geometry;
 pub mod model;
-pub mod multi;
 pub mod predictor;
 pub mod rng;
 pub mod simd;
 pub mod tracker;
+
+/// [`eval::multi`], at the path `llnf_track::multi` it has always had.
+pub use eval::multi;
 
 pub use config::{Estimator, Preset, TrackerConfig};
 pub use error::{Error, Result};

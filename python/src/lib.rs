@@ -50,15 +50,13 @@ fn order(s: &str) -> PyResult<Order> {
     }
 }
 
+/// A backend by the library's names (any case).
 fn backend(s: &str) -> PyResult<Backend> {
-    match s.to_ascii_lowercase().as_str() {
-        "auto" => Ok(Backend::Auto),
-        "cpu" => Ok(Backend::Cpu),
-        "gpu" => Ok(Backend::Gpu),
-        _ => Err(value_err(format!(
+    s.to_ascii_lowercase().parse().map_err(|_| {
+        value_err(format!(
             "backend={s:?}: expected \"auto\" (a hardware GPU if there is one, else the CPU), \"cpu\" or \"gpu\""
-        ))),
-    }
+        ))
+    })
 }
 
 /// A configuration from a preset name, a seed and `name=value` overrides (any field of
@@ -343,7 +341,7 @@ impl Tracker {
     fn backend(&self) -> String {
         match &self.inner {
             Some(t) => t.backend_name().to_string(),
-            None => format!("{:?}", self.backend).to_lowercase(),
+            None => self.backend.to_string(),
         }
     }
 

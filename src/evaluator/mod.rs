@@ -34,10 +34,13 @@ pub fn check_points(frame: &Frame, points: &[Point]) -> Result<()> {
 }
 
 /// Which evaluator runs the hot path.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+///
+/// Spelled `auto`, `cpu`, `gpu` ([`FromStr`](std::str::FromStr) and [`Display`](std::fmt::Display)
+/// agree; the command line offers the same names).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
-    /// A GPU when one is there, else the CPU (says why on stderr).
+    /// A GPU when one is there, else the CPU (says why in an `info` log record).
     Auto,
     /// The CPU reference evaluator.
     Cpu,
@@ -45,13 +48,34 @@ pub enum Backend {
     Gpu,
 }
 
-impl std::fmt::Display for Backend {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
+impl Backend {
+    /// Every backend, in the order the command line lists them.
+    pub const ALL: [Backend; 3] = [Backend::Auto, Backend::Cpu, Backend::Gpu];
+
+    /// The name `FromStr` reads and `Display` writes.
+    pub fn name(self) -> &'static str {
+        match self {
             Backend::Auto => "auto",
             Backend::Cpu => "cpu",
             Backend::Gpu => "gpu",
-        })
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Backend {
+    type Err = String;
+    /// `auto`, `cpu` or `gpu` (exactly, as the command line spells them).
+    fn from_str(s: &str) -> std::result::Result<Backend, String> {
+        Backend::ALL
+            .into_iter()
+            .find(|b| b.name() == s)
+            .ok_or_else(|| format!("unknown backend {s:?}: expected auto, cpu or gpu"))
     }
 }
 
@@ -87,7 +111,8 @@ pub trait Evaluator: Send + Sync {
 }
 
 /// Make the evaluator for a backend choice. `Auto` takes a GPU only when a real (discrete
-/// or integrated) adapter exists, and says on stderr what it took and why.
+/// or integrated) adapter exists, and says what it took and why in an `info` log record
+/// (unless `quiet`: the caller has said it already).
 pub fn create(backend: Backend, quiet: bool) -> Result<Box<dyn Evaluator>> {
     match backend {
         Backend::Cpu => Ok(Box::new(cpu::CpuEvaluator::default())),
@@ -108,7 +133,7 @@ fn create_auto_cached(quiet: bool) -> Result<Box<dyn Evaluator>> {
         // prints its warnings every time)
         Some(reason) => {
             if !quiet {
-                eprintln!("llnf-track: backend auto: using the CPU ({reason})");
+                log::info!("backend auto: using the CPU ({reason})");
             }
             Ok(Box::new(cpu::CpuEvaluator::default()))
         }
@@ -133,8 +158,8 @@ fn create_auto(quiet: bool) -> Result<Box<dyn Evaluator>> {
     match gpu::GpuEvaluator::new(gpu::AdapterChoice::HardwareOnly) {
         Ok(g) => {
             if !quiet {
-                eprintln!(
-                    "llnf-track: backend auto: using GPU adapter {}",
+                log::info!(
+                    "backend auto: using GPU adapter {}",
                     g.adapter().unwrap_or_default()
                 );
             }
@@ -142,7 +167,7 @@ fn create_auto(quiet: bool) -> Result<Box<dyn Evaluator>> {
         }
         Err(e) => {
             if !quiet {
-                eprintln!("llnf-track: backend auto: using the CPU ({e})");
+                log::info!("backend auto: using the CPU ({e})");
             }
             remember_no_hardware_gpu(e.to_string());
             Ok(Box::new(cpu::CpuEvaluator::default()))
@@ -162,11 +187,23 @@ mod tests {
             .map(|_| std::thread::spawn(|| create(Backend::Auto, true).unwrap().backend_name()))
             .collect();
         let names: Vec<&str> = threads.into_iter().map(|t| t.join().unwrap()).collect();
+        // with a hardware GPU, Auto takes it each time: nothing is cached, nothing to check
         if names.iter().all(|&n| n == "cpu") {
             assert_eq!(create(Backend::Auto, true).unwrap().backend_name(), "cpu");
             assert_eq!(AUTO_PROBES.load(std::sync::atomic::Ordering::SeqCst), 1);
-        } else {
-            eprintln!("a hardware GPU is there: Auto takes it each time (nothing to cache)");
         }
+    }
+
+    #[test]
+    fn backend_names_round_trip() {
+        for b in Backend::ALL {
+            assert_eq!(b.to_string().parse::<Backend>(), Ok(b));
+        }
+        let e = "tpu".parse::<Backend>().unwrap_err();
+        assert!(
+            e.contains("\"tpu\"") && e.contains("auto, cpu or gpu"),
+            "{e}"
+        );
+        assert!("CPU".parse::<Backend>().is_err());
     }
 }

@@ -4,7 +4,8 @@
 //! [`MultiTracker::step`]; the frame's colour statistics are computed once for every
 //! target; on the GPU the points of every target go up in **one dispatch** per frame with
 //! the frame uploaded once ([`GpuContext::evaluate_batch`] shares the crop of items on the
-//! same frame); on the CPU the targets are spread over threads.
+//! same frame, and [`Lockstep`] is the same driver `eval`'s GPU batches use); on the CPU
+//! the targets are spread over threads.
 //!
 //! Targets start on their own frames (`TargetSpec::start`); a target whose start fails (a
 //! box outside the frame) is recorded in [`MultiTracker::failures`] and the others go on.
@@ -30,22 +31,16 @@
 use crate::colour::{ColourNorm, ColourStats};
 use crate::config::TrackerConfig;
 use crate::error::{Error, Result};
+use crate::eval::batch::{Lane, Lockstep, par_each};
 use crate::evaluator::cpu::CpuEvaluator;
 use crate::evaluator::gpu::{BatchItem, GpuContext};
 use crate::frame::Frame;
-use crate::geometry::BBox;
 use crate::tracker::{Track, Tracker};
 use std::time::Instant;
 
-/// One target: its id, the frame it starts on (0-based) and its box there (0-based pixels).
-/// `line` is where it came from (the line of a targets file), for error messages.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TargetSpec {
-    pub id: u32,
-    pub start: usize,
-    pub bbox: BBox,
-    pub line: usize,
-}
+/// The targets file and its specs live with the other formats; here for the paths
+/// `llnf_track::multi::{TargetSpec, parse_targets}`.
+pub use crate::eval::formats::{TargetSpec, parse_targets};
 
 /// The seed of target `id` in a run with seed `seed`: a mix of both (SplitMix64), so every
 /// target draws its own numbers whatever the other targets are. A single-target run with
@@ -75,8 +70,8 @@ pub enum MultiBackend {
 
 impl MultiBackend {
     /// The backend a choice selects, as [`crate::evaluator::create`] does for one tracker:
-    /// `Auto` takes a hardware GPU if there is one (saying so on stderr unless `quiet`),
-    /// else the CPU; `Gpu` any adapter, lavapipe included, or an error.
+    /// `Auto` takes a hardware GPU if there is one (saying so in an `info` log record
+    /// unless `quiet`), else the CPU; `Gpu` any adapter, lavapipe included, or an error.
     pub fn create(choice: crate::Backend, threads: usize, quiet: bool) -> Result<MultiBackend> {
         use crate::evaluator::gpu::AdapterChoice;
         let gpu = |ctx| MultiBackend::Gpu {
@@ -89,16 +84,13 @@ impl MultiBackend {
             crate::Backend::Auto => match GpuContext::new(AdapterChoice::HardwareOnly) {
                 Ok(ctx) => {
                     if !quiet {
-                        eprintln!(
-                            "llnf-track: backend auto: using GPU adapter {}",
-                            ctx.adapter_name()
-                        );
+                        log::info!("backend auto: using GPU adapter {}", ctx.adapter_name());
                     }
                     gpu(ctx)
                 }
                 Err(e) => {
                     if !quiet {
-                        eprintln!("llnf-track: backend auto: using the CPU ({e})");
+                        log::info!("backend auto: using the CPU ({e})");
                     }
                     MultiBackend::Cpu { threads }
                 }
@@ -144,6 +136,14 @@ pub struct MultiTiming {
     pub gpu_pixel_words: usize,
 }
 
+/// The lockstep driver's view of one GPU step's slots: what every slot reads.
+struct StepCx<'f> {
+    cfg: &'f TrackerConfig,
+    k: usize,
+    frame: &'f Frame,
+    stats: Option<ColourStats>,
+}
+
 enum State {
     Waiting,
     Live(Box<Tracker>),
@@ -155,8 +155,6 @@ struct Slot {
     state: State,
     /// This frame's outcome, between the phases of a step.
     out: Option<Result<Track>>,
-    /// Where this frame's LLNF outputs lie in the GPU batch's.
-    outputs: Option<std::ops::Range<usize>>,
     /// This frame's thread time: the whole target's, and of it the evaluator's.
     cpu_secs: f64,
     eval_secs: f64,
@@ -169,7 +167,8 @@ pub struct MultiTracker {
     backend: MultiBackend,
     frame: usize,
     size: Option<(u32, u32)>,
-    ys: Vec<f32>,
+    /// The GPU backend's lockstep driver (its threads the backend's).
+    driver: Lockstep,
     tracks: Vec<TargetTrack>,
     failures: Vec<TargetFailure>,
     timing: MultiTiming,
@@ -193,6 +192,9 @@ impl MultiTracker {
                 w[1].line.min(w[0].line)
             )));
         }
+        let threads = match &backend {
+            MultiBackend::Cpu { threads } | MultiBackend::Gpu { threads, .. } => *threads,
+        };
         Ok(MultiTracker {
             cfg,
             slots: targets
@@ -201,7 +203,6 @@ impl MultiTracker {
                     spec,
                     state: State::Waiting,
                     out: None,
-                    outputs: None,
                     cpu_secs: 0.0,
                     eval_secs: 0.0,
                 })
@@ -209,7 +210,7 @@ impl MultiTracker {
             backend,
             frame: 0,
             size: None,
-            ys: Vec::new(),
+            driver: Lockstep::new(threads),
             tracks: Vec::new(),
             failures: Vec::new(),
             timing: MultiTiming::default(),
@@ -317,55 +318,39 @@ impl MultiTracker {
                     s.cpu_secs = t.elapsed().as_secs_f64();
                 });
             }
-            MultiBackend::Gpu { ctx, threads } => {
-                par_each(&mut self.slots, *threads, |s| {
-                    let t = Instant::now();
-                    s.out = begin(s, cfg, k, frame, stats, false);
-                    s.cpu_secs = t.elapsed().as_secs_f64();
-                });
-                let t = Instant::now();
-                let items: Vec<BatchItem> = self
-                    .slots
-                    .iter()
-                    .filter(|s| s.out.is_none())
-                    .filter_map(|s| match &s.state {
-                        State::Live(tr) => Some(BatchItem {
-                            frame,
-                            points: tr.points(),
-                            params: *tr.feature_params(),
-                            model: tr.model(),
-                        }),
-                        _ => None,
-                    })
-                    .collect();
-                if !items.is_empty() {
-                    ctx.evaluate_batch(&items, &mut self.ys)?;
+            MultiBackend::Gpu { ctx, .. } => {
+                let cx = StepCx {
+                    cfg,
+                    k,
+                    frame,
+                    stats,
+                };
+                let r = self.driver.step(ctx, &mut self.slots, &cx)?;
+                if r.dispatched {
                     self.timing.gpu_dispatches += 1;
-                    self.timing.gpu_pixel_words += ctx.last_upload_words();
+                    self.timing.gpu_pixel_words += r.upload_words;
                 }
-                drop(items);
-                eval_wall = t.elapsed().as_secs_f64();
-                // every prepared target's outputs, in slot order
-                let mut off = 0;
-                for s in self.slots.iter_mut() {
-                    s.outputs = None;
-                    if let (None, State::Live(tr)) = (&s.out, &s.state) {
-                        let n = tr.points().len();
-                        s.outputs = Some(off..off + n);
-                        off += n;
-                    }
-                }
-                let ys = &self.ys;
-                par_each(&mut self.slots, *threads, |s| {
-                    let t = Instant::now();
-                    if let (Some(r), State::Live(tr)) = (s.outputs.take(), &mut s.state) {
-                        s.out = Some(tr.finish(frame, &ys[r]));
-                    }
-                    s.cpu_secs += t.elapsed().as_secs_f64();
-                });
+                eval_wall = r.evaluate_secs;
             }
         }
-        // collect: tracks in id order, failures recorded and their trackers dropped
+        let (cpu, ev) = self.collect(k);
+        let wall = t0.elapsed().as_secs_f64();
+        self.timing.frames += 1;
+        self.timing.step_secs += wall;
+        self.timing.evaluate_secs += match self.backend {
+            MultiBackend::Gpu { .. } => eval_wall,
+            MultiBackend::Cpu { .. } if cpu > 0.0 => wall * ev / cpu,
+            MultiBackend::Cpu { .. } => 0.0,
+        };
+        self.frame += 1;
+        Ok(&self.tracks)
+    }
+}
+
+impl MultiTracker {
+    /// The end of step `k`: the tracks in id order, failures recorded and their trackers
+    /// dropped. Returns the threads' seconds on the frame and, of them, the evaluators'.
+    fn collect(&mut self, k: usize) -> (f64, f64) {
         self.tracks.clear();
         let (mut cpu, mut ev) = (0.0, 0.0);
         for s in self.slots.iter_mut() {
@@ -397,16 +382,36 @@ impl MultiTracker {
                 }
             }
         }
-        let wall = t0.elapsed().as_secs_f64();
-        self.timing.frames += 1;
-        self.timing.step_secs += wall;
-        self.timing.evaluate_secs += match self.backend {
-            MultiBackend::Gpu { .. } => eval_wall,
-            MultiBackend::Cpu { .. } if cpu > 0.0 => wall * ev / cpu,
-            MultiBackend::Cpu { .. } => 0.0,
+        (cpu, ev)
+    }
+}
+
+impl<'f> Lane<StepCx<'f>> for Slot {
+    fn prepare(&mut self, cx: &StepCx<'f>) -> bool {
+        let t = Instant::now();
+        self.out = begin(self, cx.cfg, cx.k, cx.frame, cx.stats, false);
+        self.cpu_secs = t.elapsed().as_secs_f64();
+        self.out.is_none() && matches!(self.state, State::Live(_))
+    }
+
+    fn item<'a>(&'a self, cx: &'a StepCx<'f>) -> BatchItem<'a> {
+        let State::Live(tr) = &self.state else {
+            unreachable!("only a live slot is prepared")
         };
-        self.frame += 1;
-        Ok(&self.tracks)
+        BatchItem {
+            frame: cx.frame,
+            points: tr.points(),
+            params: *tr.feature_params(),
+            model: tr.model(),
+        }
+    }
+
+    fn finish(&mut self, cx: &StepCx<'f>, ys: &[f32]) {
+        let t = Instant::now();
+        if let State::Live(tr) = &mut self.state {
+            self.out = Some(tr.finish(cx.frame, ys));
+        }
+        self.cpu_secs += t.elapsed().as_secs_f64();
     }
 }
 
@@ -458,121 +463,9 @@ fn begin(
     }
 }
 
-/// `f` on every item, the items split into `threads` contiguous runs on scoped threads.
-fn par_each<T: Send>(items: &mut [T], threads: usize, f: impl Fn(&mut T) + Sync) {
-    if threads <= 1 || items.len() <= 1 {
-        items.iter_mut().for_each(f);
-        return;
-    }
-    let chunk = items.len().div_ceil(threads);
-    std::thread::scope(|sc| {
-        for c in items.chunks_mut(chunk) {
-            let f = &f;
-            sc.spawn(move || c.iter_mut().for_each(f));
-        }
-    });
-}
-
-/// Parse a targets file: one target per line, `id,frame,x,y,w,h` (frame 1-based, the box
-/// in OTB 1-based pixels; commas, tabs or spaces between the fields), `#` starts a comment,
-/// blank lines are skipped. An error names the line (1-based) and what was wrong with it.
-pub fn parse_targets(text: &str) -> std::result::Result<Vec<TargetSpec>, (usize, String)> {
-    let mut out: Vec<TargetSpec> = Vec::new();
-    for (i, raw) in text.lines().enumerate() {
-        let line = i + 1;
-        let body = raw.split('#').next().unwrap_or("").trim();
-        if body.is_empty() {
-            continue;
-        }
-        let fields: Vec<&str> = body
-            .split([',', '\t', ' ', ';'])
-            .filter(|s| !s.is_empty())
-            .collect();
-        if fields.len() != 6 {
-            return Err((
-                line,
-                format!(
-                    "expected id,frame,x,y,w,h (6 fields), found {} in {body:?}",
-                    fields.len()
-                ),
-            ));
-        }
-        let id: u32 = fields[0].parse().map_err(|_| {
-            (
-                line,
-                format!("id {:?} is not a whole number in 0..=4294967295", fields[0]),
-            )
-        })?;
-        let frame: usize = fields[1].parse().ok().filter(|&f| f >= 1).ok_or_else(|| {
-            (
-                line,
-                format!("frame {:?} is not a frame number (1, 2, ...)", fields[1]),
-            )
-        })?;
-        let mut v = [0f32; 4];
-        for (k, f) in fields[2..].iter().enumerate() {
-            v[k] = f
-                .parse::<f32>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| (line, format!("{f:?} is not a finite number")))?;
-        }
-        if v[2] <= 0.0 || v[3] <= 0.0 {
-            return Err((
-                line,
-                format!("the box's width and height must be positive, got {body:?}"),
-            ));
-        }
-        if let Some(prev) = out.iter().find(|t| t.id == id) {
-            return Err((
-                line,
-                format!("target id {id} is already used on line {}", prev.line),
-            ));
-        }
-        out.push(TargetSpec {
-            id,
-            start: frame - 1,
-            bbox: BBox::new(v[0] - 1.0, v[1] - 1.0, v[2], v[3]),
-            line,
-        });
-    }
-    if out.is_empty() {
-        return Err((
-            0,
-            "no target in the file (one id,frame,x,y,w,h line each)".into(),
-        ));
-    }
-    Ok(out)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn targets_file_lines_and_their_errors() {
-        let t = parse_targets("# id,frame,x,y,w,h\n3,1,11,21,30,40\n\n 7, 5, 1,1,2,2 # late\n")
-            .unwrap();
-        assert_eq!(t.len(), 2);
-        assert_eq!(t[0].id, 3);
-        assert_eq!(t[0].start, 0);
-        assert_eq!(t[0].bbox, BBox::new(10.0, 20.0, 30.0, 40.0));
-        assert_eq!(t[0].line, 2);
-        assert_eq!((t[1].id, t[1].start, t[1].line), (7, 4, 4));
-        for (text, line, what) in [
-            ("1,1,1,1,2\n", 1, "6 fields"),
-            ("a,1,1,1,2,2\n", 1, "id"),
-            ("1,0,1,1,2,2\n", 1, "frame"),
-            ("1,1,1,1,2,2\n2,1,x,1,2,2\n", 2, "finite"),
-            ("1,1,1,1,0,2\n", 1, "positive"),
-            ("1,1,1,1,2,2\n1,3,1,1,2,2\n", 2, "line 1"),
-            ("# nothing\n", 0, "no target"),
-        ] {
-            let (l, e) = parse_targets(text).unwrap_err();
-            assert_eq!(l, line, "{text:?}: {e}");
-            assert!(e.contains(what), "{text:?}: {e}");
-        }
-    }
 
     #[test]
     fn derived_seeds_differ_per_target_and_per_run_seed() {
