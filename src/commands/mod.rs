@@ -7,15 +7,17 @@ mod eval;
 mod targets;
 mod track;
 
-use crate::cli::{Cli, Command};
-use anyhow::{Context, Result};
+use crate::cli::{Cli, Command, TrackArgs};
+use anyhow::{Context, Result, bail};
+use llnf_track::eval::formats::Sequence;
 use llnf_track::eval::metrics::Scores;
-use llnf_track::eval::runner::RunResult;
+use llnf_track::eval::runner::{self, FrameSource, RunResult};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 pub fn run(cli: Cli) -> Result<i32> {
     match cli.command {
+        Command::Track(a) if a.targets.is_some() => targets::track_targets(a),
         Command::Track(a) => track::track(a),
         Command::Demo(a) => demo::demo(a),
         Command::Synth(a) => demo::synth_cmd(a),
@@ -23,6 +25,62 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Config(a) => config::config_cmd(a),
     }
 }
+/// The sequence of `track`'s input (a folder, a Y4M file or stream, a video file) and its
+/// frame source ([`runner::open_input`]), with the ground truth's shortfall warned about.
+/// The first mistakes get an answer that says what to do: a path that is not there (and,
+/// for a video name, that it is read as a video file), a folder of sequences (`eval`).
+fn open_input(a: &TrackArgs) -> Result<(Sequence, FrameSource<'static>)> {
+    check_track_input(&a.seq_dir)?;
+    let (seq, source) = runner::open_input(&a.seq_dir, a.format)?;
+    if let Some(w) = llnf_track::eval::formats::groundtruth_shortfall(&seq) {
+        eprintln!("llnf-track: warning: {w}");
+    }
+    Ok((seq, source))
+}
+
+/// `track`'s input before it is opened: there, and one sequence rather than a folder of them.
+fn check_track_input(p: &Path) -> Result<()> {
+    use llnf_track::eval::formats::detect;
+    use llnf_track::eval::video::VIDEO_EXTENSIONS;
+    if p.as_os_str() == "-" {
+        return Ok(());
+    }
+    if !p.exists() {
+        let ext = p.extension().map(|e| e.to_string_lossy().to_lowercase());
+        let taken = match ext.as_deref() {
+            Some("y4m") => " (a name ending in .y4m is read as a Y4M file)".to_string(),
+            Some(e) if VIDEO_EXTENSIONS.contains(&e) => {
+                format!(" (a name ending in .{e} is taken as a video file, decoded by ffmpeg)")
+            }
+            _ => " (expected a sequence folder, a video file, a .y4m file or `-`)".to_string(),
+        };
+        bail!("no such file or folder: {}{taken}", p.display());
+    }
+    if p.is_dir() && detect(p).is_none() && llnf_track::frame::list_frames(p).is_err() {
+        let mut subs: Vec<String> = std::fs::read_dir(p)
+            .map(|rd| {
+                rd.filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|q| q.is_dir() && detect(q).is_some())
+                    .filter_map(|q| q.file_name().map(|n| n.to_string_lossy().into_owned()))
+                    .collect()
+            })
+            .unwrap_or_default();
+        if !subs.is_empty() {
+            subs.sort();
+            let n = subs.len();
+            let more = if n > 3 { ", …" } else { "" };
+            subs.truncate(3);
+            bail!(
+                "{}: a folder of {n} sequences ({}{more}), not one sequence: `track` follows one target in one sequence; `llnf-track eval {}` runs them all",
+                p.display(),
+                subs.join(", "),
+                p.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Worker threads: `--jobs N`, or the number of cores.
 fn threads(jobs: Option<usize>) -> usize {
     jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))

@@ -1,13 +1,14 @@
-//! `llnf-track track`: one sequence (a folder, a Y4M file or stream), boxes, scores, stats
-//! and renders.
+//! `llnf-track track`: one sequence (a folder, a video or Y4M file, a Y4M stream), boxes,
+//! scores, stats and renders. (`track --targets` is [`super::targets`]; `commands/mod.rs`
+//! chooses, and holds what both use.)
 
-use super::{Outputs, progress_printer, write_tracks};
+use super::{Outputs, open_input, progress_printer, write_tracks};
 use crate::cli::{TrackArgs, parse_init};
 use anyhow::{Context, Result, bail};
 use llnf_track::config::TrackerConfig;
 use llnf_track::eval::formats::Sequence;
-use llnf_track::eval::metrics::score;
-use llnf_track::eval::runner::{self, FrameSource, RunOptions, RunResult};
+use llnf_track::eval::metrics::{Scores, score};
+use llnf_track::eval::runner::{self, RunOptions, RunResult};
 use llnf_track::frame::Frame;
 use llnf_track::geometry::BBox;
 use serde_json::json;
@@ -15,32 +16,15 @@ use std::io::Write;
 use std::path::Path;
 
 pub(super) fn track(a: TrackArgs) -> Result<i32> {
-    if a.targets.is_some() {
-        return super::targets::track_targets(a);
-    }
     if a.jobs.is_some() {
         crate::usage!("--jobs spreads the targets of --targets over threads: give --targets FILE");
     }
     // every flag checked before any input is read
     let cfg = a.tracker.config(a.seed)?;
     let (seq, source) = open_input(&a)?;
-    let init = match &a.init {
-        Some(s) => parse_init(s)?,
-        None => match seq.groundtruth.first() {
-            Some(Some(b)) => *b,
-            Some(None) => bail!(
-                "{}: the first ground-truth line marks the target absent; give --init x,y,w,h",
-                seq.dir.join("groundtruth_rect.txt").display()
-            ),
-            None => bail!(
-                "{}: no groundtruth_rect.txt; give the initial box with --init x,y,w,h",
-                seq.dir.display()
-            ),
-        },
-    };
+    let init = initial_box(&a, &seq)?;
     // open every output before the run, so an unwritable path fails at once
     let mut outs = Outputs::open(&a)?;
-    let n = seq.frames.len();
     let opts = RunOptions {
         backend: a.tracker.backend,
         strict: a.strict,
@@ -51,7 +35,7 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
         init,
         source,
         opts,
-        progress_printer(seq.name.clone(), n, a.tracker.quiet),
+        progress_printer(seq.name.clone(), seq.frames.len(), a.tracker.quiet),
     );
     if let Some(e) = failed.as_ref().filter(|_| res.tracks.is_empty()) {
         outs.discard();
@@ -60,67 +44,7 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
         }
         return Err(failed.expect("checked").into());
     }
-    let stdout = std::io::stdout();
-    let mut lock = stdout.lock();
-    let boxes: &mut dyn Write = match outs.boxes.as_mut() {
-        Some(f) => f,
-        None => &mut lock,
-    };
-    write_tracks(
-        boxes,
-        outs.scores.as_mut().map(|f| f as &mut dyn Write),
-        &res,
-    )
-    .context("writing the results")?;
-    if let Some(dir) = &a.render {
-        if seq.frames.is_empty() {
-            eprintln!(
-                "llnf-track: warning: --render needs an image folder (a Y4M stream is not read twice); skipped"
-            );
-        } else {
-            render_run(
-                &dir.join("contact_sheet.png"),
-                Some(dir),
-                &mut |i| seq.frames.get(i).and_then(|p| Frame::load(p).ok()),
-                &res,
-                &seq.groundtruth,
-            )?;
-        }
-    }
-    let gt_scores = (!seq.groundtruth.is_empty())
-        .then(|| score(&seq.groundtruth, &res.reported(), &res.boxes()));
-    if let Some(f) = outs.stats.as_mut() {
-        let mut v = stats_json(&res, &cfg);
-        if let Some(s) = gt_scores {
-            v["mean_iou"] = json!(s.mean_iou);
-            v["auc"] = json!(s.auc);
-            v["precision_20px"] = json!(s.precision_20px);
-        }
-        serde_json::to_writer_pretty(&mut *f, &v).context("writing --stats")?;
-        writeln!(f)?;
-    }
-    if !a.tracker.quiet {
-        let lost = res.tracks.iter().filter(|t| !t.found).count();
-        let mut line = format!(
-            "{}: {} frames, {} not found, init {:.1} ms, tracker {:.0} fps, e2e {:.0} fps ({})",
-            seq.name,
-            res.tracks.len(),
-            lost,
-            res.init_ms,
-            res.tracker_fps(),
-            res.e2e_fps(),
-            res.backend
-        );
-        if let Some(s) = gt_scores {
-            line += &format!(
-                ", mean IoU {:.1} %, AUC {:.3}, P@20 {:.3}",
-                100.0 * s.mean_iou,
-                s.auc,
-                s.precision_20px
-            );
-        }
-        eprintln!("{line}");
-    }
+    write_outputs(&a, &seq, &cfg, &res, &mut outs)?;
     if let Some(e) = failed {
         // --strict (or a failure mid-run): the boxes up to here are written
         return Err(anyhow::Error::new(e).context(format!(
@@ -138,14 +62,99 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
     Ok(0)
 }
 
-/// The sequence of `track`'s input (a folder, a Y4M file or stream, a video file) and its
-/// frame source ([`runner::open_input`]), with the ground truth's shortfall warned about.
-pub(super) fn open_input(a: &TrackArgs) -> Result<(Sequence, FrameSource<'static>)> {
-    let (seq, source) = runner::open_input(&a.seq_dir, a.format)?;
-    if let Some(w) = llnf_track::eval::formats::groundtruth_shortfall(&seq) {
-        eprintln!("llnf-track: warning: {w}");
+/// `--init`, else the first ground-truth box, else an error saying which to give.
+fn initial_box(a: &TrackArgs, seq: &Sequence) -> Result<BBox> {
+    Ok(match &a.init {
+        Some(s) => parse_init(s)?,
+        None => match seq.groundtruth.first() {
+            Some(Some(b)) => *b,
+            Some(None) => bail!(
+                "{}: the first ground-truth line marks the target absent; give --init x,y,w,h",
+                seq.dir.join("groundtruth_rect.txt").display()
+            ),
+            None => bail!(
+                "{}: no groundtruth_rect.txt; give the initial box with --init x,y,w,h",
+                seq.dir.display()
+            ),
+        },
+    })
+}
+
+/// The boxes and scores (stdout or files), the renders, the stats, and the summary line.
+fn write_outputs(
+    a: &TrackArgs,
+    seq: &Sequence,
+    cfg: &TrackerConfig,
+    res: &RunResult,
+    outs: &mut Outputs,
+) -> Result<()> {
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    let boxes: &mut dyn Write = match outs.boxes.as_mut() {
+        Some(f) => f,
+        None => &mut lock,
+    };
+    write_tracks(
+        boxes,
+        outs.scores.as_mut().map(|f| f as &mut dyn Write),
+        res,
+    )
+    .context("writing the results")?;
+    if let Some(dir) = &a.render {
+        if seq.frames.is_empty() {
+            eprintln!(
+                "llnf-track: warning: --render needs an image folder (a Y4M stream is not read twice); skipped"
+            );
+        } else {
+            render_run(
+                &dir.join("contact_sheet.png"),
+                Some(dir),
+                &mut |i| seq.frames.get(i).and_then(|p| Frame::load(p).ok()),
+                res,
+                &seq.groundtruth,
+            )?;
+        }
     }
-    Ok((seq, source))
+    let gt_scores = (!seq.groundtruth.is_empty())
+        .then(|| score(&seq.groundtruth, &res.reported(), &res.boxes()));
+    if let Some(f) = outs.stats.as_mut() {
+        let mut v = stats_json(res, cfg);
+        if let Some(s) = gt_scores {
+            v["mean_iou"] = json!(s.mean_iou);
+            v["auc"] = json!(s.auc);
+            v["precision_20px"] = json!(s.precision_20px);
+        }
+        serde_json::to_writer_pretty(&mut *f, &v).context("writing --stats")?;
+        writeln!(f)?;
+    }
+    if !a.tracker.quiet {
+        eprintln!("{}", summary_line(&seq.name, res, gt_scores));
+    }
+    Ok(())
+}
+
+/// `NAME: N frames, … fps (backend)[, mean IoU …]`, the line `track` ends with.
+fn summary_line(name: &str, res: &RunResult, gt: Option<Scores>) -> String {
+    let lost = res.tracks.iter().filter(|t| !t.found).count();
+    let mut line = format!(
+        "{}: {} frames, {} not found, init {:.1} ms, tracker {:.0} fps, e2e {:.0} fps ({})",
+        name,
+        res.tracks.len(),
+        lost,
+        res.init_ms,
+        res.tracker_fps(),
+        res.e2e_fps(),
+        res.backend
+    );
+    if let Some(s) = gt {
+        line += &format!(
+            ", mean IoU {:.1} %, AUC {:.3}, P@20 {:.3}",
+            100.0 * s.mean_iou,
+            s.auc,
+            s.precision_20px
+        );
+    }
+    line
 }
 
 /// Peak resident memory of this process (Linux: VmHWM), in MiB; `None` elsewhere.
