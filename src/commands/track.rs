@@ -1,5 +1,5 @@
 //! `llnf-track track`: one sequence (a folder, a video or Y4M file, a Y4M stream), boxes,
-//! scores, stats and renders. (`track --targets` is [`super::targets`]; `commands/mod.rs`
+//! scores, stats and renders. (`track --targets` is `targets.rs`; `commands/mod.rs`
 //! chooses, and holds what both use.)
 
 use super::{Outputs, open_input, progress_printer, write_tracks};
