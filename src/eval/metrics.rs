@@ -11,6 +11,10 @@
 //! - failure detection: `lost_recall`, the share of the visible frames with IoU = 0 that
 //!   are reported not found, and `false_lost`, the share of the visible frames with
 //!   IoU ≥ 0.5 that are (none where a sequence has no such frames).
+//! - confidence AUC ([`confidence_auc`]): how well the per-frame score (`Track::score`)
+//!   predicts IoU ≥ 0.5 — the area under its ROC curve over the visible frames, found and
+//!   lost alike: the probability that a frame with IoU ≥ 0.5 scores higher than one below,
+//!   ties counting ½ (1 a perfect predictor, 0.5 chance, 0 reversed).
 
 use crate::geometry::BBox;
 use serde::Serialize;
@@ -115,9 +119,96 @@ pub fn score(gt: &[Option<BBox>], pred: &[Option<BBox>], pred_box_when_lost: &[B
     }
 }
 
+/// The ROC AUC of `score` as a predictor of `positive`, exactly: the Mann–Whitney rank
+/// statistic `(#{(p, n): s_p > s_n} + ½ #{(p, n): s_p = s_n}) / (P · N)` over all pairs of a
+/// positive `p` and a negative `n`, computed in one sort (ties grouped, counted in integers).
+/// `None` when there is no positive or no negative. Scores are ordered by `f32::total_cmp`
+/// (a NaN is a value of its own, above every number).
+pub fn roc_auc(pairs: &mut [(f32, bool)]) -> Option<f64> {
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (mut neg_below, mut twice_wins) = (0u128, 0u128);
+    let (mut pos_all, mut neg_all) = (0u128, 0u128);
+    let mut i = 0;
+    while i < pairs.len() {
+        // one group of equal scores (total order: -0 and 0 apart, as are NaNs' payloads)
+        let mut j = i;
+        let (mut p, mut n) = (0u128, 0u128);
+        while j < pairs.len() && pairs[j].0.total_cmp(&pairs[i].0).is_eq() {
+            if pairs[j].1 {
+                p += 1;
+            } else {
+                n += 1;
+            }
+            j += 1;
+        }
+        twice_wins += 2 * p * neg_below + p * n;
+        neg_below += n;
+        pos_all += p;
+        neg_all += n;
+        i = j;
+    }
+    (pos_all > 0 && neg_all > 0).then(|| twice_wins as f64 / (2 * pos_all * neg_all) as f64)
+}
+
+/// The frames [`confidence_auc`] counts: `(score, IoU ≥ 0.5)` for every frame with a
+/// visible ground truth (`boxes` as shown, held while lost), appended to `out`.
+pub fn confidence_pairs(
+    gt: &[Option<BBox>],
+    boxes: &[BBox],
+    scores: &[f32],
+    out: &mut Vec<(f32, bool)>,
+) {
+    for ((g, b), &s) in gt.iter().zip(boxes).zip(scores) {
+        if let Some(g) = g {
+            out.push((s, g.iou(b) >= 0.5));
+        }
+    }
+}
+
+/// [`roc_auc`] of the per-frame scores as a predictor of IoU ≥ 0.5 on one run.
+pub fn confidence_auc(gt: &[Option<BBox>], boxes: &[BBox], scores: &[f32]) -> Option<f64> {
+    let mut pairs = Vec::new();
+    confidence_pairs(gt, boxes, scores, &mut pairs);
+    roc_auc(&mut pairs)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Hand-made cases: a perfect predictor, a reversed one, all ties, one tie across.
+    #[test]
+    fn roc_auc_is_the_rank_statistic() {
+        let auc = |v: &[(f32, bool)]| roc_auc(&mut v.to_vec());
+        assert_eq!(
+            auc(&[(0.9, true), (0.8, true), (0.1, false), (0.2, false)]),
+            Some(1.0)
+        );
+        assert_eq!(
+            auc(&[(0.1, true), (0.2, true), (0.9, false), (0.8, false)]),
+            Some(0.0)
+        );
+        assert_eq!(
+            auc(&[(0.5, true), (0.5, false), (0.5, true), (0.5, false)]),
+            Some(0.5)
+        );
+        // positives 0.9, 0.5; negatives 0.5, 0.1: pairs (0.9>0.5) (0.9>0.1) (0.5=0.5: ½)
+        // (0.5>0.1) → 3.5 / 4
+        assert_eq!(
+            auc(&[(0.5, false), (0.9, true), (0.1, false), (0.5, true)]),
+            Some(0.875)
+        );
+        // one class only: undefined
+        assert_eq!(auc(&[(0.5, true), (0.7, true)]), None);
+        assert_eq!(auc(&[]), None);
+        // the frames: visible only, IoU ≥ 0.5 positive (IoU 1 at 0.9; IoU 0 at 0.2)
+        let a = BBox::new(0.0, 0.0, 10.0, 10.0);
+        let far = BBox::new(50.0, 50.0, 10.0, 10.0);
+        let c = confidence_auc(&[Some(a), Some(a), None], &[a, far, far], &[0.9, 0.2, 0.0]);
+        assert_eq!(c, Some(1.0));
+        let c = confidence_auc(&[Some(a), Some(a), None], &[a, far, far], &[0.1, 0.2, 0.0]);
+        assert_eq!(c, Some(0.0));
+    }
 
     #[test]
     fn perfect_disjoint_absent_and_auc() {
