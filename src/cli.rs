@@ -197,9 +197,23 @@ pub struct EvalArgs {
     /// Hue variants to compare, comma-separated (default: each preset's).
     #[arg(long, value_delimiter = ',')]
     pub hue: Vec<HueMode>,
-    /// Seeds, comma-separated: several give mean and spread.
-    #[arg(long, value_delimiter = ',', default_value = "0")]
-    pub seed: Vec<u64>,
+    /// Seeds: a comma-separated list of seeds and ranges, e.g. `0-9` or `0-2,5`; several
+    /// give each sequence's mean and its [min-max] over seeds.
+    #[arg(long, value_name = "SEEDS", default_value = "0", value_parser = parse_seeds)]
+    pub seed: Seeds,
+    /// Evaluation protocols, comma-separated (OTB: Wu, Lim, Yang, CVPR 2013): `ope` one
+    /// pass from the ground-truth box; `tre` 20 runs from evenly spaced start frames
+    /// s_i = floor(i·(L−20)/19), i = 0…19 (a start without a visible ground-truth box moves
+    /// to the next frame that has one), each from that frame's ground truth to the end, a
+    /// sequence's score pooled over the frames of all 20; `sre` 12 runs from the first
+    /// frame with the box perturbed as OTB's toolkit does: moved left, right, up, down by
+    /// ceil(10 %) of its width/height, one corner (top-left, top-right, bottom-left,
+    /// bottom-right) moved out by 10 % with the opposite corner fixed, or scaled to 0.8,
+    /// 0.9, 1.1, 1.2 about its centre, rounded to whole pixels, a sequence's score pooled
+    /// over the 12. Each run's files: `<stem>.tre07.txt`, `<stem>.sre03.txt` (OPE's
+    /// unchanged). docs/protocols.md says what was chosen where OTB leaves it open.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "ope")]
+    pub protocol: Vec<Protocol>,
     /// Evaluator of the hot path.
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
@@ -241,6 +255,91 @@ pub struct EvalArgs {
     pub quiet: bool,
 }
 
+/// An evaluation protocol of OTB (Wu, Lim, Yang, CVPR 2013).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, clap::ValueEnum)]
+pub enum Protocol {
+    /// One-pass evaluation: one run from the first frame's ground-truth box.
+    Ope,
+    /// Temporal robustness: 20 runs from evenly spaced start frames.
+    Tre,
+    /// Spatial robustness: 12 runs from a shifted or scaled first box.
+    Sre,
+}
+
+impl Protocol {
+    /// `ope`, `tre`, `sre`: the flag's value, the JSON key and the file-name prefix.
+    pub fn key(self) -> &'static str {
+        match self {
+            Protocol::Ope => "ope",
+            Protocol::Tre => "tre",
+            Protocol::Sre => "sre",
+        }
+    }
+}
+
+/// The seeds of `eval --seed` (a list of seeds and ranges `A-B`, expanded in order).
+#[derive(Clone, PartialEq, Eq)]
+pub struct Seeds(pub Vec<u64>);
+
+impl std::fmt::Debug for Seeds {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::ops::Deref for Seeds {
+    type Target = Vec<u64>;
+    fn deref(&self) -> &Vec<u64> {
+        &self.0
+    }
+}
+
+impl<'a> IntoIterator for &'a Seeds {
+    type Item = &'a u64;
+    type IntoIter = std::slice::Iter<'a, u64>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
+/// The most seeds one `--seed` may give (a range typed with a digit too many would
+/// otherwise ask for billions of runs).
+pub const MAX_SEEDS: u64 = 10_000;
+
+/// `--seed`: comma-separated seeds and inclusive ranges `A-B` (A ≤ B), e.g. `0-9` or
+/// `0-2,5`; a seed given twice is an error (its runs would share their files).
+pub fn parse_seeds(s: &str) -> Result<Seeds, String> {
+    let num = |t: &str| {
+        t.trim()
+            .parse::<u64>()
+            .map_err(|_| format!("{t:?} is not a seed (a whole number >= 0)"))
+    };
+    let mut out: Vec<u64> = Vec::new();
+    for part in s.split(',') {
+        let part = part.trim();
+        if part.is_empty() {
+            return Err("an empty item: expected seeds and ranges like 0-9 or 0-2,5".into());
+        }
+        let (lo, hi) = match part.split_once('-') {
+            Some((a, b)) => (num(a)?, num(b)?),
+            None => (num(part)?, num(part)?),
+        };
+        if lo > hi {
+            return Err(format!("the range {part} runs backwards: write {hi}-{lo}"));
+        }
+        if hi - lo >= MAX_SEEDS || out.len() as u64 + (hi - lo + 1) > MAX_SEEDS {
+            return Err(format!("more than {MAX_SEEDS} seeds"));
+        }
+        for v in lo..=hi {
+            if out.contains(&v) {
+                return Err(format!("seed {v} is given twice"));
+            }
+            out.push(v);
+        }
+    }
+    Ok(Seeds(out))
+}
+
 impl TrackerArgs {
     /// The tracker configuration these flags select.
     pub fn config(&self, seed: u64) -> anyhow::Result<TrackerConfig> {
@@ -278,5 +377,26 @@ pub fn parse_init(s: &str) -> anyhow::Result<llnf_track::BBox> {
         Ok(Some(b)) => Ok(b),
         Ok(None) => crate::usage!("--init {s:?}: the box is empty (NaN or zero size)"),
         Err(e) => crate::usage!("--init {s:?}: {e}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_are_lists_and_ranges() {
+        let p = |s: &str| parse_seeds(s).map(|v| v.0);
+        assert_eq!(p("0-2"), Ok(vec![0, 1, 2]));
+        assert_eq!(p("0-2"), p("0,1,2"));
+        assert_eq!(p("0-2,5"), Ok(vec![0, 1, 2, 5]));
+        assert_eq!(p(" 7 "), Ok(vec![7]));
+        assert_eq!(p("3-3"), Ok(vec![3]));
+        assert!(p("5-2").unwrap_err().contains("backwards"));
+        assert!(p("0-2,1").unwrap_err().contains("seed 1 is given twice"));
+        assert!(p("x").unwrap_err().contains("\"x\" is not a seed"));
+        assert!(p("-1").is_err());
+        assert!(p("1,").is_err());
+        assert!(p("0-99999999999").unwrap_err().contains("more than"));
     }
 }

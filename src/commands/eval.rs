@@ -1,12 +1,14 @@
-//! `llnf-track eval`: many sequences (and variants × seeds) tracked in parallel on the CPU or
-//! in lockstep GPU batches, scored, and written as a table, JSON, result folders, a report
-//! and renders; `--shard` / `--merge` for corpora spread over many machines. Here: the
-//! flags checked into a plan, and the order of the stages — `inputs` (the sequences),
-//! `run` (tracking, `--resume`, `--merge`), `resume` (the results files, SIGINT),
-//! `summary` (table, JSON rows, renders, report).
+//! `llnf-track eval`: many sequences (and variants × seeds × OTB protocols' runs) tracked in
+//! parallel on the CPU or in lockstep GPU batches, scored, and written as tables, JSON,
+//! result folders, a report and renders; `--shard` / `--merge` for corpora spread over many
+//! machines. Here: the flags checked into a plan, the job list (variant, data, run of a
+//! protocol) and the order of the stages — `inputs` (the sequences), `protocol` (OPE, TRE
+//! and SRE's runs of a sequence), `run` (tracking, `--resume`, `--merge`), `resume` (the
+//! results files, SIGINT), `pool` (frames pooled over runs), `summary` (tables, JSON rows,
+//! renders, report).
 
 use super::create;
-use crate::cli::{EvalArgs, apply_sets};
+use crate::cli::{EvalArgs, Protocol, apply_sets};
 use anyhow::{Context, Result};
 use llnf_track::config::TrackerConfig;
 use llnf_track::eval::metrics::{Scores, score};
@@ -15,39 +17,64 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 
 mod inputs;
+mod pool;
+mod protocol;
 mod resume;
 mod run;
 mod summary;
 
 use inputs::{Data, Loaded, parse_shard, shard_of};
+use protocol::RunSpec;
 
-/// The results' file name of job `(v, d)`: `<sequence>`, or `<sequence>.<variant>.seed<N>`
-/// when there are several variants or seeds (also the name of its contact sheet).
+/// One run of an eval: variant `v`, data `d` (a seed and a sequence) and which run of which
+/// protocol (its start frame and first box).
+#[derive(Debug, Clone, Copy)]
+struct Job {
+    v: usize,
+    d: usize,
+    run: RunSpec,
+}
+
+/// The results' file name of a job: `<sequence>`, or `<sequence>.<variant>.seed<N>` when
+/// there are several variants or seeds (also the name of its contact sheet), then the run
+/// of its protocol for TRE and SRE: `.tre07`, `.sre03`.
 fn run_stem(
     a: &EvalArgs,
     variants: &[Variant],
     data: &[(u64, std::sync::Arc<Data>)],
-    (v, d): (usize, usize),
+    job: Job,
 ) -> String {
-    let name = data[d].1.name();
-    if a.seed.len() > 1 || variants.len() > 1 {
+    let name = data[job.d].1.name();
+    let base = if a.seed.len() > 1 || variants.len() > 1 {
         format!(
             "{}.{}.seed{}",
             name,
-            variants[v].name.replace('/', "-"),
-            data[d].0
+            variants[job.v].name.replace('/', "-"),
+            data[job.d].0
         )
     } else {
         name.to_string()
+    };
+    base + &job.run.suffix()
+}
+
+/// The ground truth of the frames a run tracked (from its start frame on).
+fn run_groundtruth<'a>(data: &'a Data, run: &RunSpec) -> &'a [Option<llnf_track::BBox>] {
+    data.groundtruth().get(run.start..).unwrap_or(&[])
+}
+
+/// How many frames a sequence has for its protocols' start frames: its images, the
+/// frames in memory, or the annotation's lines of a video (not decoded before its runs).
+fn frame_count(data: &Data) -> usize {
+    match data {
+        Data::Disk(s) => s.frames.len(),
+        Data::Video(s) => s.groundtruth.len(),
+        Data::Memory(_, f, _) => f.len(),
     }
 }
 
-/// (variant index, data index, outcome) of one run.
-type JobResult = (
-    usize,
-    usize,
-    std::result::Result<(RunResult, Scores), String>,
-);
+/// A job and its outcome.
+type JobResult = (Job, std::result::Result<(RunResult, Scores), String>);
 
 struct Variant {
     name: String,
@@ -60,6 +87,8 @@ struct Plan {
     shard: Option<(u64, u64)>,
     /// `--compare NAME=DIR`, for the report.
     compare: Vec<(String, PathBuf)>,
+    /// `--protocol`, each once, in the order OPE, TRE, SRE.
+    protocols: Vec<Protocol>,
 }
 
 fn plan(a: &EvalArgs) -> Result<Plan> {
@@ -122,10 +151,19 @@ fn plan(a: &EvalArgs) -> Result<Plan> {
     if !compare.is_empty() && a.report.is_none() {
         crate::usage!("--compare puts other trackers into the report: give --report DIR too");
     }
+    let mut protocols = a.protocol.clone();
+    protocols.sort();
+    protocols.dedup();
+    if !compare.is_empty() && !protocols.contains(&Protocol::Ope) {
+        crate::usage!(
+            "--compare folders hold other trackers' one-pass (OPE) results: add ope to --protocol"
+        );
+    }
     Ok(Plan {
         variants,
         shard,
         compare,
+        protocols,
     })
 }
 
@@ -134,6 +172,7 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
         variants,
         shard,
         compare,
+        protocols,
     } = plan(&a)?;
     let t_start = std::time::Instant::now();
     let Loaded {
@@ -153,7 +192,8 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             // means over nothing)
             println!("shard {k}/{n} holds no sequence of these inputs: nothing to track");
             if let Some(f) = json_file.as_mut() {
-                let v = json!({"sequences": [], "mean": null, "variants": [], "errors": errors,
+                let v = json!({"sequences": [], "mean": null, "variants": [], "protocols": {},
+                               "failure_detection": [], "errors": errors,
                                "set": a.set, "shard": format!("{k}/{n}"), "shard_empty": true});
                 serde_json::to_writer_pretty(&mut *f, &v).context("writing --json")?;
             }
@@ -169,8 +209,16 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             );
         }
     }
-    let jobs: Vec<(usize, usize)> = (0..variants.len())
-        .flat_map(|v| (0..data.len()).map(move |d| (v, d)))
+    // every (variant, data) pair runs each run of the protocols over its sequence
+    let specs: Vec<Vec<RunSpec>> = data
+        .iter()
+        .map(|(_, d)| protocol::runs(&protocols, d.groundtruth(), frame_count(d)))
+        .collect();
+    let jobs: Vec<Job> = (0..variants.len())
+        .flat_map(|v| {
+            let specs = &specs;
+            (0..data.len()).flat_map(move |d| specs[d].iter().map(move |&run| Job { v, d, run }))
+        })
         .collect();
     let threads = super::threads(a.jobs);
     let outcomes = match run::run_all(&a, &variants, &data, &jobs, threads, &mut errors)? {
@@ -186,17 +234,17 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
     };
     let mut results: Vec<JobResult> = outcomes
         .into_iter()
-        .map(|(v, d, r)| {
-            let seq = &data[d].1;
+        .map(|(job, r)| {
+            let gt = run_groundtruth(&data[job.d].1, &job.run);
             let r = r.map(|res| {
-                let s = score(seq.groundtruth(), &res.reported(), &res.boxes());
+                let s = score(gt, &res.reported(), &res.boxes());
                 (res, s)
             });
-            (v, d, r)
+            (job, r)
         })
         .collect();
-    results.sort_by_key(|r| (r.0, r.1));
-    let (seq_json, variant_json) = summary::table(&a, &variants, &data, &results, &mut errors)?;
+    results.sort_by_key(|(j, _)| (j.v, j.d, j.run.protocol, j.run.index));
+    let tables = summary::tables(&a, &protocols, &variants, &data, &results, &mut errors)?;
     if let Some(dir) = &a.report {
         summary::report(&a, dir, &variants, &data, &results, &compare, &mut errors)?;
     }
@@ -206,11 +254,14 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
         jobs.len()
     );
     if let Some(f) = json_file.as_mut() {
-        let first = variant_json
+        let first = tables
+            .variants
             .first()
             .map(|v| v["mean"].clone())
             .unwrap_or(json!({}));
-        let v = json!({"sequences": seq_json, "mean": first, "variants": variant_json, "errors": errors, "warnings": warnings, "seconds": secs, "set": a.set});
+        let v = json!({"sequences": tables.runs, "mean": first, "variants": tables.variants,
+                       "protocols": tables.protocols, "failure_detection": tables.failure_detection,
+                       "errors": errors, "warnings": warnings, "seconds": secs, "set": a.set});
         serde_json::to_writer_pretty(&mut *f, &v).context("writing --json")?;
     }
     for e in &errors {

@@ -1,6 +1,7 @@
 //! `eval --report DIR`: a Markdown summary (per sequence and overall, with the paper's
 //! Table 1 as reference rows), the OTB success and precision plots, and a per-frame overlap
-//! plot per sequence (the paper's Fig. 3), as PNG made with plotters. Other trackers'
+//! plot per sequence (the paper's Fig. 3), as PNG made with plotters; with OTB's TRE and
+//! SRE, their tables and success and precision plots too (`success_tre.png`, …). Other trackers'
 //! result folders (`--compare NAME=DIR`) appear in the same tables and plots.
 
 use crate::error::{Error, Result};
@@ -164,7 +165,11 @@ fn safe(name: &str) -> String {
 
 /// Write `report.md`, `success.png`, `precision.png` and `overlap_<sequence>.png` into `dir`.
 pub fn write_report(dir: &Path, runs: &[ReportRun]) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    write_report_protocols(dir, Some(runs), &[])
+}
+
+/// The trackers and the sequences of `runs`, each once, in order of appearance.
+fn trackers_and_sequences(runs: &[ReportRun]) -> (Vec<String>, Vec<String>) {
     let mut trackers: Vec<String> = Vec::new();
     let mut sequences: Vec<String> = Vec::new();
     for r in runs {
@@ -175,25 +180,21 @@ pub fn write_report(dir: &Path, runs: &[ReportRun]) -> Result<()> {
             sequences.push(r.sequence.clone());
         }
     }
-    fn by<'a>(
-        runs: &'a [ReportRun],
-        t: &'a str,
-        s: &'a str,
-    ) -> impl Iterator<Item = &'a ReportRun> {
-        runs.iter()
-            .filter(move |r| r.tracker == t && r.sequence == s)
-    }
-    let mut md = String::new();
-    let _ = writeln!(md, "# llnf-track evaluation report\n");
+    (trackers, sequences)
+}
+
+fn by<'a>(runs: &'a [ReportRun], t: &'a str, s: &'a str) -> impl Iterator<Item = &'a ReportRun> {
+    runs.iter()
+        .filter(move |r| r.tracker == t && r.sequence == s)
+}
+
+/// The overall table's rows (one per tracker), after its header.
+fn overall_rows(md: &mut String, runs: &[ReportRun], trackers: &[String]) {
     let _ = writeln!(
         md,
-        "Mean IoU and BoBoT overlap in %, success AUC over 21 IoU thresholds (OTB), precision at 20 px, failures = visible frames with IoU 0; lost recall = share of those reported not found, false lost = share of the frames with IoU ≥ 0.5 reported not found (trackers without a found flag never report one). Several seeds: mean over seeds.\n"
+        "| tracker | mean IoU | BoBoT overlap | AUC | P@20 | failures | lost recall | false lost | runs |\n|---|---|---|---|---|---|---|---|---|"
     );
-    let _ = writeln!(
-        md,
-        "## Overall\n\n| tracker | mean IoU | BoBoT overlap | AUC | P@20 | failures | lost recall | false lost | runs |\n|---|---|---|---|---|---|---|---|---|"
-    );
-    for t in &trackers {
+    for t in trackers {
         let rs: Vec<&ReportRun> = runs.iter().filter(|r| &r.tracker == t).collect();
         let f = |g: fn(&Scores) -> f64| mean(&rs.iter().map(|r| g(&r.scores)).collect::<Vec<_>>());
         let _ = writeln!(
@@ -209,24 +210,17 @@ pub fn write_report(dir: &Path, runs: &[ReportRun]) -> Result<()> {
             rs.len()
         );
     }
-    for (name, v) in PAPER_TABLE1 {
-        let _ = writeln!(
-            md,
-            "| *{name}, BoBoT (paper's Table 1)* | | {v:.2} | | | | | | |"
-        );
-    }
-    let _ = writeln!(
-        md,
-        "\nThe Table 1 rows are the paper's published averages on its nine BoBoT sequences (A–I), for reference only: they were not measured here, and the rows above are means over this report's sequences, which are others. Compare them with a row of this report only for a run on those BoBoT sequences.\n"
-    );
-    let _ = writeln!(md, "## Per sequence (mean IoU %)\n");
+}
+
+/// The per-sequence table of mean IoU %.
+fn per_sequence(md: &mut String, runs: &[ReportRun], trackers: &[String], sequences: &[String]) {
     let _ = writeln!(
         md,
         "| sequence | {} |\n|---|{}",
         trackers.join(" | "),
         "---|".repeat(trackers.len())
     );
-    for s in &sequences {
+    for s in sequences {
         let cells: Vec<String> = trackers
             .iter()
             .map(|t| {
@@ -240,14 +234,20 @@ pub fn write_report(dir: &Path, runs: &[ReportRun]) -> Result<()> {
             .collect();
         let _ = writeln!(md, "| {s} | {} |", cells.join(" | "));
     }
-    let _ = writeln!(
-        md,
-        "\n![success](success.png)\n\n![precision](precision.png)\n"
-    );
-    // success and precision curves, averaged over sequences and seeds
+}
+
+/// Success and precision curves of every tracker, each the mean over its runs, into
+/// `success<suffix>.png` and `precision<suffix>.png`.
+fn success_and_precision(
+    dir: &Path,
+    runs: &[ReportRun],
+    trackers: &[String],
+    suffix: &str,
+    what: &str,
+) -> Result<()> {
     let mut success = Vec::new();
     let mut precision = Vec::new();
-    for t in &trackers {
+    for t in trackers {
         let rs: Vec<&ReportRun> = runs.iter().filter(|r| &r.tracker == t).collect();
         let sc: Vec<(f64, f64)> = thresholds()
             .iter()
@@ -288,8 +288,8 @@ pub fn write_report(dir: &Path, runs: &[ReportRun]) -> Result<()> {
         precision.push((format!("{t} [{p20:.3}]"), pc));
     }
     line_chart(
-        &dir.join("success.png"),
-        "Success plot (OTB)",
+        &dir.join(format!("success{suffix}.png")),
+        &format!("Success plot ({what})"),
         "overlap threshold",
         "success rate",
         1.0,
@@ -297,42 +297,110 @@ pub fn write_report(dir: &Path, runs: &[ReportRun]) -> Result<()> {
         &success,
     )?;
     line_chart(
-        &dir.join("precision.png"),
-        "Precision plot",
+        &dir.join(format!("precision{suffix}.png")),
+        &if suffix.is_empty() {
+            "Precision plot".to_string()
+        } else {
+            format!("Precision plot ({what})")
+        },
         "location error threshold (px)",
         "precision",
         50.0,
         1.0,
         &precision,
-    )?;
-    let _ = writeln!(md, "## Overlap per frame (the paper's Fig. 3)\n");
-    for s in &sequences {
-        let mut curves = Vec::new();
-        let mut n_max = 1usize;
-        for t in &trackers {
-            // first seed's run: a per-frame curve is one run
-            if let Some(r) = by(runs, t, s).next() {
-                let pts: Vec<(f64, f64)> = r
-                    .ious()
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(i, v)| v.map(|v| ((i + 1) as f64, 100.0 * v)))
-                    .collect();
-                n_max = n_max.max(r.boxes.len());
-                curves.push((t.clone(), pts));
-            }
+    )
+}
+
+/// Write the report: `ope`'s runs as [`write_report`] writes them (`report.md`,
+/// `success.png`, `precision.png`, `overlap_<sequence>.png`), then a section per robustness
+/// protocol of `robustness` (`("TRE", runs)`: one run per tracker, sequence and seed, its
+/// frames pooled over the protocol's runs) with its tables and `success_tre.png`,
+/// `precision_tre.png`.
+pub fn write_report_protocols(
+    dir: &Path,
+    ope: Option<&[ReportRun]>,
+    robustness: &[(String, Vec<ReportRun>)],
+) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut md = String::new();
+    let _ = writeln!(md, "# llnf-track evaluation report\n");
+    let _ = writeln!(
+        md,
+        "Mean IoU and BoBoT overlap in %, success AUC over 21 IoU thresholds (OTB), precision at 20 px, failures = visible frames with IoU 0; lost recall = share of those reported not found, false lost = share of the frames with IoU ≥ 0.5 reported not found (trackers without a found flag never report one). Several seeds: mean over seeds.\n"
+    );
+    if let Some(runs) = ope {
+        let (trackers, sequences) = trackers_and_sequences(runs);
+        let _ = writeln!(md, "## Overall\n");
+        overall_rows(&mut md, runs, &trackers);
+        for (name, v) in PAPER_TABLE1 {
+            let _ = writeln!(
+                md,
+                "| *{name}, BoBoT (paper's Table 1)* | | {v:.2} | | | | | | |"
+            );
         }
-        let file = format!("overlap_{}.png", safe(s));
-        line_chart(
-            &dir.join(&file),
-            &format!("{s}: overlap per frame"),
-            "frame",
-            "overlap %",
-            n_max as f64,
-            100.0,
-            &curves,
+        let _ = writeln!(
+            md,
+            "\nThe Table 1 rows are the paper's published averages on its nine BoBoT sequences (A–I), for reference only: they were not measured here, and the rows above are means over this report's sequences, which are others. Compare them with a row of this report only for a run on those BoBoT sequences.\n"
+        );
+        let _ = writeln!(md, "## Per sequence (mean IoU %)\n");
+        per_sequence(&mut md, runs, &trackers, &sequences);
+        let _ = writeln!(
+            md,
+            "\n![success](success.png)\n\n![precision](precision.png)\n"
+        );
+        // success and precision curves, averaged over sequences and seeds
+        success_and_precision(dir, runs, &trackers, "", "OTB")?;
+        let _ = writeln!(md, "## Overlap per frame (the paper's Fig. 3)\n");
+        for s in &sequences {
+            let mut curves = Vec::new();
+            let mut n_max = 1usize;
+            for t in &trackers {
+                // first seed's run: a per-frame curve is one run
+                if let Some(r) = by(runs, t, s).next() {
+                    let pts: Vec<(f64, f64)> = r
+                        .ious()
+                        .iter()
+                        .enumerate()
+                        .filter_map(|(i, v)| v.map(|v| ((i + 1) as f64, 100.0 * v)))
+                        .collect();
+                    n_max = n_max.max(r.boxes.len());
+                    curves.push((t.clone(), pts));
+                }
+            }
+            let file = format!("overlap_{}.png", safe(s));
+            line_chart(
+                &dir.join(&file),
+                &format!("{s}: overlap per frame"),
+                "frame",
+                "overlap %",
+                n_max as f64,
+                100.0,
+                &curves,
+            )?;
+            let _ = writeln!(md, "![{s}]({file})\n");
+        }
+    }
+    for (name, runs) in robustness {
+        let (trackers, sequences) = trackers_and_sequences(runs);
+        let key = safe(&name.to_lowercase());
+        let _ = writeln!(
+            md,
+            "## {name}\n\nOTB's {name}: the frames of a sequence's {name} runs pooled (one row per tracker, sequence and seed); docs/protocols.md defines the runs.\n"
+        );
+        overall_rows(&mut md, runs, &trackers);
+        let _ = writeln!(md, "\n### {name} per sequence (mean IoU %)\n");
+        per_sequence(&mut md, runs, &trackers, &sequences);
+        let _ = writeln!(
+            md,
+            "\n![success {name}](success_{key}.png)\n\n![precision {name}](precision_{key}.png)\n"
+        );
+        success_and_precision(
+            dir,
+            runs,
+            &trackers,
+            &format!("_{key}"),
+            &format!("OTB {name}"),
         )?;
-        let _ = writeln!(md, "![{s}]({file})\n");
     }
     let p = dir.join("report.md");
     std::fs::write(&p, md).map_err(|e| Error::io(&p, e))
@@ -396,5 +464,55 @@ mod tests {
             );
         }
         assert_eq!(group_by_tracker(&runs).len(), 2);
+    }
+
+    /// TRE and SRE sections: their tables and plots, beside OPE's (or without it).
+    #[test]
+    fn robustness_protocols_get_their_own_plots() {
+        let gt: Vec<Option<BBox>> = (0..10)
+            .map(|i| Some(BBox::new(i as f32, 10.0, 20.0, 20.0)))
+            .collect();
+        let boxes: Vec<BBox> = gt.iter().map(|g| g.unwrap()).collect();
+        let run = ReportRun {
+            tracker: "ours".into(),
+            sequence: "s1".into(),
+            groundtruth: gt.clone(),
+            boxes: boxes.clone(),
+            scores: score(&gt, &gt, &boxes),
+        };
+        let d = tempfile::tempdir().unwrap();
+        let rob = vec![
+            ("TRE".to_string(), vec![run.clone()]),
+            ("SRE".to_string(), vec![run.clone()]),
+        ];
+        write_report_protocols(d.path(), Some(&[run.clone()]), &rob).unwrap();
+        let md = std::fs::read_to_string(d.path().join("report.md")).unwrap();
+        for s in [
+            "## Overall",
+            "## TRE",
+            "## SRE",
+            "success_tre.png",
+            "precision_sre.png",
+        ] {
+            assert!(md.contains(s), "{s} missing: {md}");
+        }
+        for f in [
+            "success.png",
+            "success_tre.png",
+            "precision_tre.png",
+            "success_sre.png",
+        ] {
+            assert!(d.path().join(f).is_file(), "{f}");
+        }
+        // TRE alone: no OPE section, no OPE plots
+        let d = tempfile::tempdir().unwrap();
+        write_report_protocols(d.path(), None, &rob[..1]).unwrap();
+        let md = std::fs::read_to_string(d.path().join("report.md")).unwrap();
+        assert!(
+            md.contains("## TRE") && !md.contains("## Overall\n"),
+            "{md}"
+        );
+        assert!(!d.path().join("success.png").exists());
+        assert!(d.path().join("success_tre.png").is_file());
     }
 }

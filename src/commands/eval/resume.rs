@@ -4,18 +4,59 @@
 //! whose record is there instead of tracking them again; SIGINT stops the runs, keeps the
 //! files already complete and says how to resume.
 
+use super::protocol::RunSpec;
+use crate::cli::Protocol;
 use anyhow::{Context, Result, bail};
 use llnf_track::eval::runner::{self, RunResult};
 use std::io::Write;
 use std::path::Path;
 
 /// What a run was: a record is taken on `--resume` only for the same sequence, variant
-/// (preset, clusterer, hue and `--set` overrides) and seed.
+/// (preset, clusterer, hue and `--set` overrides), seed and protocol run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(super) struct Record {
     pub sequence: String,
     pub variant: String,
     pub seed: u64,
+    /// A TRE or SRE run: which one, its start frame and first box (none for OPE, whose
+    /// records are as before protocols existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run: Option<ProtocolRun>,
+}
+
+/// The protocol run of a [`Record`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub(super) struct ProtocolRun {
+    /// `tre07`, `sre03`.
+    pub run: String,
+    /// 0-based.
+    pub start: usize,
+    pub init: llnf_track::BBox,
+}
+
+impl Record {
+    pub(super) fn of(sequence: &str, variant: &str, seed: u64, run: &RunSpec) -> Record {
+        Record {
+            sequence: sequence.to_string(),
+            variant: variant.to_string(),
+            seed,
+            run: (run.protocol != Protocol::Ope).then(|| ProtocolRun {
+                run: run.label(),
+                start: run.start,
+                init: run.init,
+            }),
+        }
+    }
+    /// `sequence / variant / seed N` (and the protocol run).
+    fn describe(&self) -> String {
+        let run = self.run.as_ref().map_or(String::new(), |r| {
+            format!(" / {} from frame {}", r.run, r.start + 1)
+        });
+        format!(
+            "{} / {} / seed {}{run}",
+            self.sequence, self.variant, self.seed
+        )
+    }
 }
 
 /// The record file: what the run was and its whole result (boxes at full precision, the
@@ -95,14 +136,10 @@ pub(super) fn read(dir: &Path, stem: &str, record: &Record) -> Result<Option<Run
     }
     if file.record != *record {
         crate::usage!(
-            "--resume: {} is the record of {} / {} / seed {}, not of {} / {} / seed {}: this --results folder belongs to another eval",
+            "--resume: {} is the record of {}, not of {}: this --results folder belongs to another eval",
             p.display(),
-            file.record.sequence,
-            file.record.variant,
-            file.record.seed,
-            record.sequence,
-            record.variant,
-            record.seed
+            file.record.describe(),
+            record.describe()
         );
     }
     Ok(Some(file.result))

@@ -1,22 +1,24 @@
 //! `eval`'s runs: the jobs not already complete in `--results` (`--resume`) tracked on the
 //! CPU threads or in lockstep GPU batches, each one's files written as it ends; or, with
-//! `--merge`, every job read from earlier result folders.
+//! `--merge`, every job read from earlier result folders (`<stem>.txt`, as `--results`
+//! names them). A TRE run's frames start at its start frame (a video's first frames are
+//! decoded and dropped).
 
 use super::inputs::{Data, read_results};
 use super::resume::{self, Record};
-use super::{Variant, run_stem};
+use super::{Job, Variant, run_stem};
 use crate::cli::EvalArgs;
 use crate::commands::progress_bar;
 use anyhow::Result;
 use llnf_track::eval::batch::{BatchJob, run_batches};
-use llnf_track::eval::runner::{self, FrameSource, Job, RunOptions, RunResult, run_parallel};
+use llnf_track::eval::runner::{self, FrameSource, RunOptions, RunResult, run_parallel};
 use llnf_track::evaluator::Backend;
 use llnf_track::evaluator::gpu::{AdapterChoice, GpuContext};
 
 /// How the runs ended.
 pub(super) enum Ran {
-    /// (variant, data, outcome) of every job.
-    Done(Vec<(usize, usize, std::result::Result<RunResult, String>)>),
+    /// The outcome of every job.
+    Done(Vec<(Job, std::result::Result<RunResult, String>)>),
     /// Stopped by SIGINT: the exit code, the way to resume said.
     Interrupted(i32),
 }
@@ -28,18 +30,18 @@ pub(super) fn run_all(
     a: &EvalArgs,
     variants: &[Variant],
     data: &[(u64, std::sync::Arc<Data>)],
-    jobs: &[(usize, usize)],
+    jobs: &[Job],
     threads: usize,
     errors: &mut Vec<String>,
 ) -> Result<Ran> {
-    let stem = |j: (usize, usize)| run_stem(a, variants, data, j);
-    let record = |(v, d): (usize, usize)| Record {
-        sequence: data[d].1.name().to_string(),
-        variant: variants[v].name.clone(),
-        seed: data[d].0,
-    };
+    let stem = |j: Job| run_stem(a, variants, data, j);
+    let record = |j: Job| Record::of(data[j.d].1.name(), &variants[j.v].name, data[j.d].0, &j.run);
     if !a.merge.is_empty() {
-        return Ok(Ran::Done(merged(a, data, jobs)));
+        return Ok(Ran::Done(
+            jobs.iter()
+                .map(|&j| (j, read_results(&a.merge, &stem(j))))
+                .collect(),
+        ));
     }
     {
         // --resume: the runs whose record is in --results are not tracked again
@@ -95,8 +97,9 @@ pub(super) fn run_all(
         Ok(Ran::Done(
             all.into_iter()
                 .map(|(k, r)| {
-                    let (v, d) = jobs[k];
-                    (v, d, r.map_err(|e| format!("{}: {e}", data[d].1.name())))
+                    let j = jobs[k];
+                    let name = format!("{}{}", data[j.d].1.name(), j.run.suffix());
+                    (j, r.map_err(|e| format!("{name}: {e}")))
                 })
                 .collect(),
         ))
@@ -113,7 +116,7 @@ fn execute(
     a: &EvalArgs,
     variants: &[Variant],
     data: &[(u64, std::sync::Arc<Data>)],
-    jobs: &[(usize, usize)],
+    jobs: &[Job],
     todo: &[usize],
     threads: usize,
     done: &(dyn Fn(usize, &llnf_track::Result<RunResult>) + Sync),
@@ -130,14 +133,14 @@ fn execute(
                 .ok(),
         }
     };
-    // one job per (variant, sequence run); made when its run starts
+    // one job per (variant, sequence run, protocol run); made when its run starts, its
+    // frames from the run's start frame on
     let job_of = |k: usize| {
-        let (v, d) = jobs[todo[k]];
-        let (seed, seq) = &data[d];
-        let mut cfg = variants[v].cfg.clone();
+        let j = jobs[todo[k]];
+        let (seed, seq) = &data[j.d];
+        let mut cfg = variants[j.v].cfg.clone();
         cfg.seed = *seed;
-        let init = seq.groundtruth()[0].expect("checked");
-        (cfg, init, seq)
+        (cfg, j.run.init, j.run.start, seq)
     };
     let runs = match gpu_ctx {
         Some(mut ctx) => {
@@ -150,12 +153,8 @@ fn execute(
                 );
             }
             let job = |k: usize| {
-                let (cfg, init, seq) = job_of(k);
-                let source = match seq.as_ref() {
-                    Data::Disk(s) => FrameSource::disk(s.frames.clone(), 2),
-                    Data::Video(s) => FrameSource::video(&s.dir)?,
-                    Data::Memory(_, f, _) => FrameSource::memory(f),
-                };
+                let (cfg, init, start, seq) = job_of(k);
+                let source = source_from(seq, start, |_| 2)?;
                 Ok(BatchJob { cfg, init, source })
             };
             run_batches(todo.len(), a.batch_size, &mut ctx, job, |k, r| {
@@ -169,16 +168,9 @@ fn execute(
                 quiet: true,
             };
             let job = |k: usize| {
-                let (cfg, init, seq) = job_of(k);
-                let source = match seq.as_ref() {
-                    Data::Disk(s) => FrameSource::disk(
-                        s.frames.clone(),
-                        runner::ahead_of(s.frames.first().map(|p| p.as_path())),
-                    ),
-                    Data::Video(s) => FrameSource::video(&s.dir)?,
-                    Data::Memory(_, f, _) => FrameSource::memory(f),
-                };
-                Ok(Job { cfg, init, source })
+                let (cfg, init, start, seq) = job_of(k);
+                let source = source_from(seq, start, runner::ahead_of)?;
+                Ok(runner::Job { cfg, init, source })
             };
             run_parallel(todo.len(), threads, opts, job, |k, r| done(todo[k], r))
         }
@@ -190,14 +182,35 @@ fn execute(
         .collect())
 }
 
-/// `--merge`: no tracking; every job's result read from the result folders of earlier
-/// (sharded) runs.
-fn merged(
-    a: &EvalArgs,
-    data: &[(u64, std::sync::Arc<Data>)],
-    jobs: &[(usize, usize)],
-) -> Vec<(usize, usize, std::result::Result<RunResult, String>)> {
-    jobs.iter()
-        .map(|&(v, d)| (v, d, read_results(&a.merge, data[d].1.name())))
-        .collect()
+/// A run's frames from frame `start` of `seq` on: a disk sequence's images from there
+/// (decoded ahead, `depth(first image)` frames in flight), a video decoded from its start
+/// with the first `start` frames read and dropped, or the frames in memory from there.
+fn source_from<'a>(
+    seq: &'a Data,
+    start: usize,
+    depth: impl Fn(Option<&std::path::Path>) -> usize,
+) -> llnf_track::Result<FrameSource<'a>> {
+    Ok(match seq {
+        Data::Disk(s) => {
+            let paths = s.frames.get(start..).unwrap_or(&[]).to_vec();
+            let d = depth(paths.first().map(|p| p.as_path()));
+            FrameSource::disk(paths, d)
+        }
+        Data::Video(s) => {
+            let mut src = FrameSource::video(&s.dir)?;
+            for i in 0..start {
+                if src.next_frame().is_none() {
+                    return Err(llnf_track::Error::Sequence {
+                        path: s.dir.clone(),
+                        reason: format!(
+                            "the video ends after {i} frames, before the run's start frame {}",
+                            start + 1
+                        ),
+                    });
+                }
+            }
+            src
+        }
+        Data::Memory(_, f, _) => FrameSource::memory(f.get(start..).unwrap_or(&[])),
+    })
 }
