@@ -1,0 +1,561 @@
+//! `eval --protocol ope,tre,sre` (OTB's one-pass, temporal and spatial robustness
+//! evaluations), `confidence_auc` and `--seed` ranges, through the binary on small sequences
+//! written from the synthetic generator: the runs' start frames and first boxes against
+//! hand-computed values, their files, `--resume`, `--merge`, the JSON keys, and the same runs
+//! through a video file and the GPU batches (SKIP without ffmpeg / an adapter, unless
+//! required).
+
+mod common;
+
+use common::{bin, write_seq};
+use llnf_track::BBox;
+use llnf_track::eval::formats::{read_otb_boxes, read_tracks};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn ok(o: &Output) -> String {
+    assert!(o.status.success(), "exit {:?}: {}", o.status, stderr(o));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn json(p: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+}
+
+fn lines(p: &Path) -> Vec<String> {
+    std::fs::read_to_string(p)
+        .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+        .lines()
+        .map(String::from)
+        .collect()
+}
+
+/// The four numbers of an OTB line.
+fn nums(l: &str) -> Vec<f64> {
+    l.split(',').map(|v| v.trim().parse().unwrap()).collect()
+}
+
+fn assert_box(file: &Path, want: &[f64]) {
+    let got = nums(&lines(file)[0]);
+    let close = got.iter().zip(want).all(|(a, b)| (a - b).abs() < 0.011);
+    assert!(
+        close,
+        "{}: first box {got:?}, want {want:?}",
+        file.display()
+    );
+}
+
+/// A sequence of `frames` frames whose first ground-truth box is `first` (OTB, 1-based).
+fn seq_with_first_box(dir: &Path, frames: usize, first: &str) -> PathBuf {
+    let seq = write_seq(dir, frames);
+    let gt = seq.join("groundtruth_rect.txt");
+    let mut l = lines(&gt);
+    l[0] = first.to_string();
+    std::fs::write(&gt, l.join("\n") + "\n").unwrap();
+    seq
+}
+
+/// TRE over 45 frames: starts floor(i·25/19) = 0,1,2,3,5,6,7,9,10,11,13,14,15,17,18,19,
+/// 21,22,23,25 (by hand); run i's file has 45 − s_i lines and starts on the ground truth
+/// at s_i. Its JSON rows say so, and the sequence's TRE row pools its 20 runs.
+#[test]
+fn tre_runs_start_on_evenly_spaced_frames_from_their_ground_truth() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 45);
+    let res = d.path().join("res");
+    let j = d.path().join("e.json");
+    let out = ok(&run(&[
+        "eval",
+        seq.to_str().unwrap(),
+        "--protocol",
+        "tre",
+        "--backend",
+        "cpu",
+        "-q",
+        "--results",
+        res.to_str().unwrap(),
+        "--json",
+        j.to_str().unwrap(),
+    ]));
+    assert!(out.contains("TRE (20 runs"), "{out}");
+    let starts = [
+        0, 1, 2, 3, 5, 6, 7, 9, 10, 11, 13, 14, 15, 17, 18, 19, 21, 22, 23, 25,
+    ];
+    let gt = lines(&seq.join("groundtruth_rect.txt"));
+    for (i, s) in starts.iter().enumerate() {
+        let f = res.join(format!("seq.tre{i:02}.txt"));
+        assert_eq!(lines(&f).len(), 45 - s, "{}", f.display());
+        assert_box(&f, &nums(&gt[*s]));
+        assert!(res.join(format!("seq.tre{i:02}.scores.csv")).is_file());
+    }
+    // OPE's files are not written when OPE is not asked for
+    assert!(!res.join("seq.txt").exists());
+    let v = json(&j);
+    let rows = v["sequences"].as_array().unwrap();
+    assert_eq!(rows.len(), 20);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r["protocol"], "tre");
+        assert_eq!(r["run"], format!("tre{i:02}"));
+        assert_eq!(r["start_frame"], starts[i] + 1, "1-based");
+        assert_eq!(r["frames"], 45 - starts[i]);
+    }
+    let tre = &v["protocols"]["tre"]["variants"][0];
+    let row = &tre["sequences"][0];
+    assert_eq!(row["name"], "seq");
+    assert_eq!(row["per_seed"][0]["runs"], 20);
+    // pooled: every frame of every segment
+    let frames: usize = starts.iter().map(|s| 45 - s).sum();
+    assert_eq!(row["pooled"]["frames"], frames);
+    assert_eq!(row["per_seed"][0]["frames"], frames);
+    // the top-level rows are TRE's when OPE did not run
+    assert_eq!(v["variants"][0]["protocol"], "tre");
+}
+
+/// SRE: the 12 first boxes of OTB's shiftInitBB.m from 101,81,20,40 (by hand: shifts of
+/// ceil(10 %) = 2 and 4 px, corners moved out by round(10 %), scales about the centre
+/// (111, 101) rounded), every run from frame 0 to the end.
+#[test]
+fn sre_runs_start_from_shifted_and_scaled_boxes() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = seq_with_first_box(d.path(), 12, "101,81,20,40");
+    let res = d.path().join("res");
+    ok(&run(&[
+        "eval",
+        seq.to_str().unwrap(),
+        "--protocol",
+        "sre",
+        "--backend",
+        "cpu",
+        "-q",
+        "--results",
+        res.to_str().unwrap(),
+    ]));
+    let want: [[f64; 4]; 12] = [
+        [99.0, 81.0, 20.0, 40.0],  // left
+        [103.0, 81.0, 20.0, 40.0], // right
+        [101.0, 77.0, 20.0, 40.0], // up
+        [101.0, 85.0, 20.0, 40.0], // down
+        [99.0, 77.0, 22.0, 44.0],  // top-left corner out, bottom-right fixed at (120, 120)
+        [101.0, 77.0, 22.0, 44.0], // top-right
+        [99.0, 81.0, 22.0, 44.0],  // bottom-left
+        [101.0, 81.0, 22.0, 44.0], // bottom-right
+        [103.0, 85.0, 16.0, 32.0], // × 0.8
+        [102.0, 83.0, 18.0, 36.0], // × 0.9
+        [100.0, 79.0, 22.0, 44.0], // × 1.1
+        [99.0, 77.0, 24.0, 48.0],  // × 1.2
+    ];
+    for (k, w) in want.iter().enumerate() {
+        let f = res.join(format!("seq.sre{k:02}.txt"));
+        assert_eq!(lines(&f).len(), 12, "{}", f.display());
+        assert_box(&f, w);
+    }
+}
+
+/// The AUC of `(score, IoU ≥ 0.5)` by counting every (positive, negative) pair, ties ½:
+/// the test's own computation, not the library's.
+fn pairwise_auc(pairs: &[(f32, bool)]) -> f64 {
+    let pos: Vec<f32> = pairs.iter().filter(|p| p.1).map(|p| p.0).collect();
+    let neg: Vec<f32> = pairs.iter().filter(|p| !p.1).map(|p| p.0).collect();
+    assert!(!pos.is_empty() && !neg.is_empty(), "both classes needed");
+    let mut twice = 0u64;
+    for p in &pos {
+        for n in &neg {
+            twice += if p > n { 2 } else { (p == n) as u64 };
+        }
+    }
+    twice as f64 / (2 * pos.len() * neg.len()) as f64
+}
+
+/// `confidence_auc` of an OPE run from its box and scores files: equal to what `--merge`
+/// of those files reports, and within rounding of the tracking run's own (its scores
+/// have all their digits; the files keep 4). The ground truth is moved far away after
+/// frame 15, so that there are frames with IoU < 0.5.
+#[test]
+fn confidence_auc_is_the_rank_statistic_of_the_files() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 30);
+    let gt_path = seq.join("groundtruth_rect.txt");
+    let mut gt = lines(&gt_path);
+    for l in gt.iter_mut().skip(15) {
+        *l = "250,190,20,20".into();
+    }
+    std::fs::write(&gt_path, gt.join("\n") + "\n").unwrap();
+    let res = d.path().join("res");
+    let (j, jm) = (d.path().join("e.json"), d.path().join("m.json"));
+    let s = seq.to_str().unwrap();
+    ok(&run(&[
+        "eval",
+        s,
+        "--backend",
+        "cpu",
+        "-q",
+        "--results",
+        res.to_str().unwrap(),
+        "--json",
+        j.to_str().unwrap(),
+    ]));
+    ok(&run(&[
+        "eval",
+        s,
+        "-q",
+        "--merge",
+        res.to_str().unwrap(),
+        "--json",
+        jm.to_str().unwrap(),
+    ]));
+    let tracks = read_tracks(&res.join("seq.txt"), Some(&res.join("seq.scores.csv"))).unwrap();
+    let truth = read_otb_boxes(&gt_path).unwrap();
+    let pairs: Vec<(f32, bool)> = truth
+        .iter()
+        .zip(&tracks)
+        .filter_map(|(g, t)| g.map(|g: BBox| (t.score, g.iou(&t.bbox) >= 0.5)))
+        .collect();
+    let want = pairwise_auc(&pairs);
+    let (v, m) = (json(&j), json(&jm));
+    let merged = m["sequences"][0]["confidence_auc"].as_f64().unwrap();
+    assert!((merged - want).abs() < 1e-12, "{merged} vs {want}");
+    let tracked = v["sequences"][0]["confidence_auc"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&tracked));
+    assert!((tracked - want).abs() < 0.02, "{tracked} vs {want}");
+    // the same per sequence and overall (one run here), and in the failure detection
+    let ope = &v["protocols"]["ope"]["variants"][0];
+    assert_eq!(
+        ope["sequences"][0]["confidence_auc"],
+        v["sequences"][0]["confidence_auc"]
+    );
+    assert_eq!(
+        ope["mean"]["confidence_auc"],
+        v["sequences"][0]["confidence_auc"]
+    );
+    assert_eq!(
+        v["failure_detection"][0]["confidence_auc"],
+        ope["mean"]["confidence_auc"]
+    );
+}
+
+/// The JSON of all three protocols: the keys scripts read before protocols are there as
+/// they were, with `protocol` on every run row; `protocols` has each protocol's
+/// per-sequence rows with the seed spread and the pooled failure detection.
+#[test]
+fn json_of_all_protocols_keeps_the_ope_keys() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 21);
+    let j = d.path().join("e.json");
+    let out = ok(&run(&[
+        "eval",
+        seq.to_str().unwrap(),
+        "--protocol",
+        "sre,ope,tre",
+        "--seed",
+        "3-4",
+        "--backend",
+        "cpu",
+        "-q",
+        "--json",
+        j.to_str().unwrap(),
+    ]));
+    // a table per protocol, in OTB's order, and the failure detection over all runs
+    let at = |s: &str| {
+        out.find(s)
+            .unwrap_or_else(|| panic!("{s:?} missing: {out}"))
+    };
+    assert!(
+        at("OPE (") < at("TRE (") && at("TRE (") < at("SRE ("),
+        "{out}"
+    );
+    assert!(
+        out.contains("pooled over all runs of ope, tre, sre"),
+        "{out}"
+    );
+    assert!(out.contains("conf-AUC"), "{out}");
+    let v = json(&j);
+    for k in [
+        "sequences",
+        "mean",
+        "variants",
+        "errors",
+        "warnings",
+        "seconds",
+        "set",
+        "protocols",
+        "failure_detection",
+    ] {
+        assert!(v.get(k).is_some(), "top-level {k} missing");
+    }
+    let rows = v["sequences"].as_array().unwrap();
+    // 2 seeds × (1 + 20 + 12) runs
+    assert_eq!(rows.len(), 66);
+    let ope: Vec<&Value> = rows.iter().filter(|r| r["protocol"] == "ope").collect();
+    assert_eq!(ope.len(), 2);
+    for k in [
+        "name",
+        "variant",
+        "seed",
+        "frames",
+        "mean_iou",
+        "auc",
+        "precision_20px",
+        "failures",
+        "bobot",
+        "lost_recall",
+        "false_lost",
+        "tracker_fps",
+        "e2e_fps",
+        "init_ms",
+        "confidence_auc",
+    ] {
+        assert!(ope[0].get(k).is_some(), "OPE row key {k} missing");
+    }
+    assert_eq!(ope[0]["frames"], 21);
+    assert!(ope[0].get("run").is_none(), "OPE rows as they were");
+    // the headline rows stay OPE's
+    assert_eq!(v["variants"][0]["protocol"], "ope");
+    assert_eq!(v["mean"], v["variants"][0]["mean"]);
+    for p in ["ope", "tre", "sre"] {
+        let pv = &v["protocols"][p]["variants"][0];
+        let row = &pv["sequences"][0];
+        for k in [
+            "mean_iou",
+            "seed_min_mean_iou",
+            "seed_max_mean_iou",
+            "auc",
+            "precision_20px",
+            "failures",
+            "lost_recall",
+            "false_lost",
+            "confidence_auc",
+            "pooled",
+            "per_seed",
+        ] {
+            assert!(row.get(k).is_some(), "{p}: sequence key {k} missing");
+        }
+        let per: Vec<f64> = row["per_seed"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["mean_iou"].as_f64().unwrap())
+            .collect();
+        assert_eq!(per.len(), 2);
+        let (lo, hi) = (per[0].min(per[1]), per[0].max(per[1]));
+        assert_eq!(row["seed_min_mean_iou"].as_f64(), Some(lo), "{p}");
+        assert_eq!(row["seed_max_mean_iou"].as_f64(), Some(hi), "{p}");
+        let mean = row["mean_iou"].as_f64().unwrap();
+        assert!((mean - (per[0] + per[1]) / 2.0).abs() < 1e-12);
+        let runs = [1, 20, 12][["ope", "tre", "sre"].iter().position(|x| *x == p).unwrap()];
+        assert_eq!(row["pooled"]["runs"], 2 * runs, "{p}");
+        let c = row["confidence_auc"].as_f64();
+        assert!(c.is_none_or(|c| (0.0..=1.0).contains(&c)), "{p}: {c:?}");
+        for k in ["lost_recall", "false_lost", "iou0_frames", "iou50_frames"] {
+            assert!(pv["pooled"].get(k).is_some(), "{p}: pooled {k} missing");
+        }
+    }
+    let fd = &v["failure_detection"][0];
+    assert_eq!(fd["runs"], 66);
+    assert_eq!(fd["protocols"], serde_json::json!(["ope", "tre", "sre"]));
+}
+
+/// `--resume` of protocol runs: the runs whose files are complete are read back, the
+/// others tracked, and the JSON is the same as the uninterrupted eval's; a folder whose
+/// record is of another protocol run is refused, naming both runs.
+#[test]
+fn resume_continues_protocol_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 22);
+    let res = d.path().join("res");
+    let eval = |json: &Path, resume: bool| {
+        let mut args = vec![
+            "eval".to_string(),
+            seq.to_str().unwrap().into(),
+            "--protocol".into(),
+            "tre,sre".into(),
+            "--backend".into(),
+            "cpu".into(),
+            "--results".into(),
+            res.to_str().unwrap().into(),
+            "--json".into(),
+            json.to_str().unwrap().into(),
+        ];
+        if resume {
+            args.push("--resume".into());
+        }
+        bin().args(&args).output().unwrap()
+    };
+    let (j1, j2) = (d.path().join("1.json"), d.path().join("2.json"));
+    ok(&eval(&j1, false));
+    // as if killed: two runs never finished
+    for stem in ["seq.tre05", "seq.sre11"] {
+        std::fs::remove_file(res.join(format!("{stem}.run.json"))).unwrap();
+    }
+    let o = eval(&j2, true);
+    ok(&o);
+    assert!(
+        stderr(&o).contains("--resume: 30 of 32 runs complete"),
+        "{}",
+        stderr(&o)
+    );
+    let iou = |v: &Value| -> Vec<(String, f64)> {
+        v["sequences"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                (
+                    r["run"].as_str().unwrap().to_string(),
+                    r["mean_iou"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    assert_eq!(iou(&json(&j1)), iou(&json(&j2)));
+    // another run's record under this run's name
+    std::fs::copy(
+        res.join("seq.tre07.run.json"),
+        res.join("seq.tre08.run.json"),
+    )
+    .unwrap();
+    let o = eval(&j2, true);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("seq.tre08.run.json") && e.contains("tre07 from frame"),
+        "{e}"
+    );
+}
+
+/// `--seed 0-2` is `--seed 0,1,2`: the same runs and results; a range that runs backwards
+/// or repeats a seed is a usage error naming `--seed`.
+#[test]
+fn seed_ranges_are_seed_lists() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 8);
+    let eval = |seeds: &str, j: &Path| {
+        run(&[
+            "eval",
+            seq.to_str().unwrap(),
+            "--seed",
+            seeds,
+            "--backend",
+            "cpu",
+            "-q",
+            "--json",
+            j.to_str().unwrap(),
+        ])
+    };
+    let (a, b) = (d.path().join("a.json"), d.path().join("b.json"));
+    let out = ok(&eval("0-2", &a));
+    assert!(out.contains("mean over seeds [0, 1, 2]"), "{out}");
+    ok(&eval("0,1,2", &b));
+    let rows = |p: &Path| -> Vec<(u64, f64)> {
+        json(p)["sequences"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| (r["seed"].as_u64().unwrap(), r["mean_iou"].as_f64().unwrap()))
+            .collect()
+    };
+    assert_eq!(rows(&a), rows(&b));
+    assert_eq!(rows(&a).iter().map(|r| r.0).collect::<Vec<_>>(), [0, 1, 2]);
+    for (bad, needle) in [
+        ("2-0", "runs backwards"),
+        ("0-2,1", "seed 1 is given twice"),
+        ("x", "is not a seed"),
+    ] {
+        let o = eval(bad, &a);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains("--seed") && e.contains(needle), "{bad}: {e}");
+    }
+}
+
+/// A TRE run of a video file: its first frames are decoded and dropped, its box file has
+/// L − s lines and starts on the ground truth at s. Needs ffmpeg (SKIP without it unless
+/// LLNF_REQUIRE_FFMPEG=1).
+#[test]
+fn tre_of_a_video_file_starts_at_its_frame() {
+    let have = std::process::Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok();
+    if !have {
+        if std::env::var("LLNF_REQUIRE_FFMPEG").is_ok_and(|v| v == "1") {
+            panic!("LLNF_REQUIRE_FFMPEG=1 but ffmpeg is not on PATH");
+        }
+        eprintln!("SKIP tre_of_a_video_file_starts_at_its_frame: no ffmpeg on PATH");
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 24);
+    let vids = d.path().join("videos");
+    std::fs::create_dir_all(&vids).unwrap();
+    let clip = vids.join("clip.mp4");
+    let enc = std::process::Command::new("ffmpeg")
+        .args(["-loglevel", "error", "-framerate", "25", "-i"])
+        .arg(seq.join("img/%04d.png"))
+        .args(["-c:v", "mpeg4", "-q:v", "2", "-pix_fmt", "yuv420p"])
+        .arg(&clip)
+        .output()
+        .unwrap();
+    assert!(enc.status.success(), "{}", stderr(&enc));
+    std::fs::copy(seq.join("groundtruth_rect.txt"), vids.join("clip.txt")).unwrap();
+    let res = d.path().join("res");
+    ok(&run(&[
+        "eval",
+        clip.to_str().unwrap(),
+        "--protocol",
+        "tre",
+        "--backend",
+        "cpu",
+        "-q",
+        "--results",
+        res.to_str().unwrap(),
+    ]));
+    let gt = lines(&vids.join("clip.txt"));
+    // 24 frames: s_i = floor(i·4/19) → run 19 starts at 4, run 10 at 2
+    for (i, s) in [(19usize, 4usize), (10, 2), (0, 0)] {
+        let f = res.join(format!("clip.tre{i:02}.txt"));
+        assert_eq!(lines(&f).len(), 24 - s, "{}", f.display());
+        assert_box(&f, &nums(&gt[s]));
+    }
+}
+
+/// TRE through the GPU lockstep batches: the same start frames and files as on the CPU
+/// (SKIP without an adapter unless LLNF_REQUIRE_GPU=1).
+#[test]
+fn tre_runs_in_gpu_batches() {
+    if common::gpu_context("tre_runs_in_gpu_batches").is_none() {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 22);
+    let res = d.path().join("res");
+    let o = run(&[
+        "eval",
+        seq.to_str().unwrap(),
+        "--protocol",
+        "tre",
+        "--backend",
+        "gpu",
+        "--batch-size",
+        "8",
+        "--results",
+        res.to_str().unwrap(),
+    ]);
+    ok(&o);
+    assert!(stderr(&o).contains("in GPU batches"), "{}", stderr(&o));
+    let gt = lines(&seq.join("groundtruth_rect.txt"));
+    // 22 frames: s_i = floor(i·2/19): 0 for i < 10, 1 for 10…18, 2 for 19
+    for (i, s) in [(0usize, 0usize), (9, 0), (10, 1), (19, 2)] {
+        let f = res.join(format!("seq.tre{i:02}.txt"));
+        assert_eq!(lines(&f).len(), 22 - s, "{}", f.display());
+        assert_box(&f, &nums(&gt[s]));
+    }
+}
