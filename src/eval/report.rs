@@ -485,7 +485,7 @@ mod tests {
             ("TRE".to_string(), vec![run.clone()]),
             ("SRE".to_string(), vec![run.clone()]),
         ];
-        write_report_protocols(d.path(), Some(&[run.clone()]), &rob).unwrap();
+        write_report_protocols(d.path(), Some(std::slice::from_ref(&run)), &rob).unwrap();
         let md = std::fs::read_to_string(d.path().join("report.md")).unwrap();
         for s in [
             "## Overall",
