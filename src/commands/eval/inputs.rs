@@ -2,7 +2,7 @@
 //! annotated video files), their data, `--shard`'s split and `--merge`'s result folders.
 
 use anyhow::{Context, Result, bail};
-use llnf_track::eval::formats::{Sequence, detect};
+use llnf_track::eval::formats::{Format, Sequence, detect};
 use llnf_track::eval::runner::RunResult;
 use llnf_track::frame::Frame;
 use llnf_track::geometry::BBox;
@@ -37,15 +37,24 @@ pub(super) fn shard_of(name: &str, n: u64) -> u64 {
     h % n
 }
 
-/// A sequence's results from the first `--merge` folder that has `<name>.txt` (found/score
-/// from `<name>.scores.csv` when present).
-pub(super) fn read_results(dirs: &[PathBuf], name: &str) -> std::result::Result<RunResult, String> {
+/// A run's results from the first `--merge` folder that has them: its record
+/// `<stem>.run.json` (written by `--results`: boxes at full precision and the timings, so the
+/// merged figures are the single run's), else `<stem>.txt` (found/score from
+/// `<stem>.scores.csv` when present; another tool's results, without timings).
+pub(super) fn read_results(
+    dirs: &[PathBuf],
+    stem: &str,
+    record: &super::resume::Record,
+) -> std::result::Result<RunResult, String> {
     for d in dirs {
-        let p = d.join(format!("{name}.txt"));
+        if let Some(r) = super::resume::read(d, stem, record).map_err(|e| format!("{e:#}"))? {
+            return Ok(r);
+        }
+        let p = d.join(format!("{stem}.txt"));
         if !p.is_file() {
             continue;
         }
-        let sp = d.join(format!("{name}.scores.csv"));
+        let sp = d.join(format!("{stem}.scores.csv"));
         let tracks =
             llnf_track::eval::formats::read_tracks(&p, sp.is_file().then_some(sp.as_path()))
                 .map_err(|e| e.to_string())?;
@@ -55,7 +64,7 @@ pub(super) fn read_results(dirs: &[PathBuf], name: &str) -> std::result::Result<
             ..Default::default()
         });
     }
-    Err(format!("{name}: no {name}.txt in any --merge folder"))
+    Err(format!("{stem}: no {stem}.txt in any --merge folder"))
 }
 
 /// Every sequence folder under the inputs: a folder with img/ (or ground truth) is one,
@@ -80,13 +89,19 @@ pub(super) fn collect_sequences(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         if !p.is_dir() {
             bail!("{}: no such folder", p.display());
         }
-        if detect(p).is_some() {
+        let entries: Vec<PathBuf> = std::fs::read_dir(p)
+            .with_context(|| format!("{}: cannot list", p.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .collect();
+        // a folder of annotated videos is not a BoBoT sequence: its `<name>.txt` lines
+        // (`x,y,w,h`) read as a BoBoT header to `detect`
+        let videos = entries.iter().any(|q| annotated(q));
+        if detect(p).is_some_and(|f| !(videos && f == Format::Bobot)) {
             out.push(p.clone());
             continue;
         }
-        let mut subs: Vec<PathBuf> = std::fs::read_dir(p)
-            .with_context(|| format!("{}: cannot list", p.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
+        let mut subs: Vec<PathBuf> = entries
+            .into_iter()
             .filter(|q| (q.is_dir() && detect(q).is_some()) || annotated(q))
             .collect();
         subs.sort();

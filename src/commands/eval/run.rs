@@ -39,7 +39,11 @@ pub(super) fn run_all(
         seed: data[d].0,
     };
     if !a.merge.is_empty() {
-        return Ok(Ran::Done(merged(a, data, jobs)));
+        return Ok(Ran::Done(
+            jobs.iter()
+                .map(|&j| (j.0, j.1, read_results(&a.merge, &stem(j), &record(j))))
+                .collect(),
+        ));
     }
     {
         // --resume: the runs whose record is in --results are not tracked again
@@ -188,16 +192,4 @@ fn execute(
         .enumerate()
         .map(|(k, r)| (todo[k], r))
         .collect())
-}
-
-/// `--merge`: no tracking; every job's result read from the result folders of earlier
-/// (sharded) runs.
-fn merged(
-    a: &EvalArgs,
-    data: &[(u64, std::sync::Arc<Data>)],
-    jobs: &[(usize, usize)],
-) -> Vec<(usize, usize, std::result::Result<RunResult, String>)> {
-    jobs.iter()
-        .map(|&(v, d)| (v, d, read_results(&a.merge, data[d].1.name())))
-        .collect()
 }

@@ -112,6 +112,12 @@ pub(super) fn table(
                 llnf_track::eval::metrics::fmt_share(ms.false_lost)
             );
         }
+        if all.is_empty() {
+            // no mean over nothing (it printed -0.0 [inf- -inf]): the errors say why
+            println!("  {:<20} no run of this variant succeeded", "MEAN");
+            variant_json.push(json!({"variant": var.name, "set": a.set, "mean": null}));
+            continue;
+        }
         let m = mean_scores(&all);
         let seed_means: Vec<f64> = per_seed_means
             .values()
@@ -176,6 +182,13 @@ pub(super) fn report(
             }
             let f = cdir.join(format!("{}.txt", seq.name()));
             match llnf_track::eval::formats::read_otb_boxes(&f) {
+                // fewer boxes than frames would be scored over the first frames only
+                Ok(b) if b.len() < seq.groundtruth().len() => errors.push(format!(
+                    "--compare {cname}: {}: {} boxes for {} frames",
+                    f.display(),
+                    b.len(),
+                    seq.groundtruth().len()
+                )),
                 Ok(b) => {
                     let boxes: Vec<BBox> = b
                         .iter()
