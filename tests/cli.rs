@@ -1,28 +1,11 @@
-//! The command line: the main job, the outputs other tools read, and every bad input
-//! giving a one-line error that names the file, line or flag, with a non-zero exit code.
+//! The command line's `track`, `demo` and `config`: the main job and the outputs other tools
+//! read. `eval`: tests/cli_eval.rs; every bad input as one table: tests/cli_errors.rs.
 
 mod common;
 
-use common::{bin, write_seq};
+use common::{assert_error, bin, boxes_of, expected_scores, run, stderr, write_seq};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// The error line (the last line starting with "llnf-track: error").
-fn error_line(o: &Output) -> String {
-    stderr(o)
-        .lines()
-        .rfind(|l| l.starts_with("llnf-track: error"))
-        .unwrap_or_default()
-        .to_string()
-}
+use std::process::Command;
 
 #[test]
 fn track_writes_boxes_scores_and_stats() {
@@ -60,8 +43,35 @@ fn track_writes_boxes_scores_and_stats() {
             .unwrap_or_else(|| panic!("--stats {k} is not a number: {v}"));
         assert!(x.is_finite() && x > 0.0, "--stats {k} = {x}");
     }
-    let iou = v["mean_iou"].as_f64().expect("mean_iou with ground truth");
-    assert!((0.5..=1.0).contains(&iou), "mean_iou {iou}");
+    // the scores are those of the boxes written, computed here from their definitions
+    // (the boxes file rounds to 2 decimals: the mean IoU within 1e-3)
+    let gt = boxes_of(&seq.join("groundtruth_rect.txt"));
+    let (mean, auc, p20, _) = expected_scores(&gt, &boxes_of(&out));
+    let got = |k: &str| v[k].as_f64().unwrap_or_else(|| panic!("--stats {k}: {v}"));
+    assert!(
+        (got("mean_iou") - mean).abs() < 1e-3,
+        "mean_iou {} vs {mean}",
+        got("mean_iou")
+    );
+    assert!(
+        (got("auc") - auc).abs() < 1e-9,
+        "auc {} vs {auc}",
+        got("auc")
+    );
+    assert!(
+        (got("precision_20px") - p20).abs() < 1e-9,
+        "precision_20px {} vs {p20}",
+        got("precision_20px")
+    );
+    assert!(mean > 0.9, "the smooth scene is tracked: mean IoU {mean}");
+    // not_found counts the frames the scores file flags not found
+    let lost = scores
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').nth(1) == Some("0"))
+        .count();
+    assert_eq!(v["not_found"], lost, "{v}");
+    assert_eq!(v["bad_frames"], serde_json::json!([]), "{v}");
     assert_eq!(v["frames"], 12);
     assert_eq!(v["backend"], "cpu");
     assert!(v["adapter"].is_null());
@@ -98,11 +108,12 @@ fn demo_runs_the_embedded_default() {
             .map(|v| v.parse().unwrap())
             .collect()
     };
+    // floors a few points under what was measured (96.7 %, AUC 0.947, P@20 1.000)
     for r in [row("smooth"), row("mean")] {
         let (iou, auc, p20) = (r[0], r[1], r[2]);
-        assert!((80.0..=100.0).contains(&iou), "mean IoU {iou} %: {text}");
+        assert!((94.0..=100.0).contains(&iou), "mean IoU {iou} %: {text}");
         assert!(
-            (0.8..=1.0).contains(&auc) && (0.9..=1.0).contains(&p20),
+            (0.92..=1.0).contains(&auc) && (0.97..=1.0).contains(&p20),
             "{text}"
         );
     }
@@ -110,105 +121,6 @@ fn demo_runs_the_embedded_default() {
         row("smooth")[0],
         row("mean")[0],
         "one sequence: its mean is its score"
-    );
-}
-
-fn assert_error(o: &Output, code: i32, needle: &str) {
-    assert_eq!(o.status.code(), Some(code), "{}", stderr(o));
-    let line = error_line(o);
-    assert!(
-        line.contains(needle),
-        "error line {line:?} should name {needle:?}; stderr: {}",
-        stderr(o)
-    );
-    assert!(!stderr(o).contains("panicked"), "{}", stderr(o));
-}
-
-#[test]
-fn missing_empty_and_frameless_folders() {
-    let d = tempfile::tempdir().unwrap();
-    let missing = d.path().join("nope");
-    assert_error(
-        &run(&["track", missing.to_str().unwrap(), "--backend", "cpu"]),
-        1,
-        "nope",
-    );
-    let empty = d.path().join("empty");
-    std::fs::create_dir_all(empty.join("img")).unwrap();
-    assert_error(
-        &run(&["track", empty.to_str().unwrap(), "--backend", "cpu"]),
-        1,
-        "no frames",
-    );
-    std::fs::write(empty.join("img/readme.txt"), "x").unwrap();
-    assert_error(
-        &run(&["track", empty.to_str().unwrap(), "--backend", "cpu"]),
-        1,
-        "img",
-    );
-}
-
-#[test]
-fn annotation_and_init_box_errors() {
-    let d = tempfile::tempdir().unwrap();
-    let seq = write_seq(d.path(), 3);
-    let s = seq.to_str().unwrap();
-    std::fs::write(
-        seq.join("groundtruth_rect.txt"),
-        "150,90,30,40\n151,91,x,40\n",
-    )
-    .unwrap();
-    assert_error(
-        &run(&["track", s, "--backend", "cpu"]),
-        1,
-        "groundtruth_rect.txt:2",
-    );
-    std::fs::remove_file(seq.join("groundtruth_rect.txt")).unwrap();
-    assert_error(&run(&["track", s, "--backend", "cpu"]), 1, "--init");
-    // a malformed --init is a usage error (2); a well-formed box outside this frame is a
-    // problem of the box against the data (1)
-    for (init, code, needle) in [
-        ("1,2,0,5", 2, "--init"),
-        ("1,2,-3,5", 2, "negative width or height"),
-        ("NaN,2,3,5", 2, "--init"),
-        ("1,2,3", 2, "--init"),
-        ("900,900,20,20", 1, "outside"),
-    ] {
-        assert_error(
-            &run(&["track", s, "--backend", "cpu", "--init", init]),
-            code,
-            needle,
-        );
-    }
-    // partly outside: clipped and tracked
-    let o = run(&[
-        "track",
-        s,
-        "--backend",
-        "cpu",
-        "-q",
-        "--init",
-        "-10,-10,40,40",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    // usage errors: exit code 2
-    assert_eq!(
-        run(&["track", s, "--backend", "tpu"]).status.code(),
-        Some(2)
-    );
-    assert_error(
-        &run(&[
-            "track",
-            s,
-            "--backend",
-            "cpu",
-            "--init",
-            "150,90,30,40",
-            "--set",
-            "threshold=7",
-        ]),
-        2,
-        "--set threshold=7: must be a number in 0..=1",
     );
 }
 
@@ -259,83 +171,6 @@ fn corrupt_and_mis_sized_frames() {
     assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 2);
     let sc = std::fs::read_to_string(out.with_file_name("r.scores.csv")).unwrap();
     assert_eq!(sc.lines().count(), 3, "{sc}");
-    // a corrupt first frame is an error
-    std::fs::write(seq.join("img/0001.png"), b"garbage").unwrap();
-    assert_error(&run(&["track", s, "--backend", "cpu"]), 1, "0001.png");
-}
-
-#[test]
-fn unwritable_output_path() {
-    let d = tempfile::tempdir().unwrap();
-    let seq = write_seq(d.path(), 2);
-    // a missing folder is created now; a regular file where a folder must be cannot be
-    let file = d.path().join("a-file");
-    std::fs::write(&file, b"x").unwrap();
-    let bad = file.join("out.txt");
-    assert_error(
-        &run(&[
-            "track",
-            seq.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "-o",
-            bad.to_str().unwrap(),
-        ]),
-        1,
-        "out.txt",
-    );
-}
-
-#[test]
-fn eval_json_keys_and_bad_sequence_in_a_folder() {
-    let d = tempfile::tempdir().unwrap();
-    let root = d.path().join("set");
-    std::fs::create_dir_all(&root).unwrap();
-    write_seq(&root, 5);
-    let bad = root.join("broken");
-    std::fs::create_dir_all(bad.join("img")).unwrap();
-    std::fs::write(bad.join("img/0001.jpg"), b"zz").unwrap();
-    std::fs::write(bad.join("groundtruth_rect.txt"), "1,1,5,5\n").unwrap();
-    let json = d.path().join("e.json");
-    let o = run(&[
-        "eval",
-        root.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "-q",
-        "--json",
-        json.to_str().unwrap(),
-    ]);
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "one bad sequence: non-zero at the end"
-    );
-    assert!(stderr(&o).contains("0001.jpg"), "{}", stderr(&o));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let s = &v["sequences"][0];
-    // fractions in [0, 1], speeds positive, counts whole: a null (NaN) fails
-    for k in ["mean_iou", "auc", "precision_20px"] {
-        let x = s[k]
-            .as_f64()
-            .unwrap_or_else(|| panic!("{k} is not a number: {s}"));
-        assert!((0.0..=1.0).contains(&x), "{k} = {x}");
-    }
-    for k in ["tracker_fps", "e2e_fps"] {
-        let x = s[k]
-            .as_f64()
-            .unwrap_or_else(|| panic!("{k} is not a number: {s}"));
-        assert!(x > 0.0, "{k} = {x}");
-    }
-    assert_eq!(s["frames"], 5);
-    assert!(s["failures"].as_u64().is_some(), "{s}");
-    assert_eq!(s["name"], "seq");
-    let m = v["mean"]["mean_iou"].as_f64().expect("a mean");
-    assert!(
-        (m - s["mean_iou"].as_f64().unwrap()).abs() < 1e-12,
-        "one sequence: mean = its score"
-    );
 }
 
 #[test]
@@ -476,219 +311,10 @@ fn track_reads_y4m_from_a_file_and_from_stdin() {
     );
 }
 
-/// `synth` writes OTB folders; `eval` on them writes results, JSON, a report with plots and
-/// rendered frames.
+/// `config` lists every field of the one description with its origin (a `--set` out of
+/// range: tests/cli_errors.rs).
 #[test]
-fn synth_then_eval_with_report_render_and_results() {
-    let d = tempfile::tempdir().unwrap();
-    let set = d.path().join("set");
-    let o = run(&[
-        "synth",
-        "--out",
-        set.to_str().unwrap(),
-        "--scenario",
-        "scale",
-        "--seed",
-        "2",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(
-        std::fs::read_dir(set.join("scale/img")).unwrap().count(),
-        80
-    );
-    let (rep, ren, res, js) = (
-        d.path().join("rep"),
-        d.path().join("ren"),
-        d.path().join("res"),
-        d.path().join("e.json"),
-    );
-    let o = run(&[
-        "eval",
-        set.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "-q",
-        "--report",
-        rep.to_str().unwrap(),
-        "--render",
-        ren.to_str().unwrap(),
-        "--results",
-        res.to_str().unwrap(),
-        "--json",
-        js.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
-    // the computed rows: the per-sequence row carries this run's score (not only the
-    // paper's hard-coded Table 1 row)
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
-    let iou = 100.0 * v["sequences"][0]["mean_iou"].as_f64().unwrap();
-    let row = md
-        .lines()
-        .find(|l| l.starts_with("| scale |"))
-        .unwrap_or_else(|| panic!("no scale row in {md}"));
-    assert!(
-        row.contains(&format!("{iou:.1}")),
-        "{row} should carry {iou:.1}"
-    );
-    assert!(
-        md.contains("| llnf-track |"),
-        "no overall row for our tracker: {md}"
-    );
-    for f in ["success.png", "precision.png", "overlap_scale.png"] {
-        assert!(std::fs::metadata(rep.join(f)).unwrap().len() > 5000, "{f}");
-    }
-    assert_eq!(
-        std::fs::read_to_string(res.join("scale.txt"))
-            .unwrap()
-            .lines()
-            .count(),
-        80
-    );
-    assert!(ren.join("scale/0080.png").is_file());
-    // the contact sheet where --help says: DIR/<sequence>.png for one variant and seed
-    assert!(
-        ren.join("scale.png").is_file(),
-        "no {}",
-        ren.join("scale.png").display()
-    );
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
-    let iou = v["sequences"][0]["mean_iou"].as_f64().unwrap();
-    assert!(iou > 0.6, "scale sequence from disk: mean IoU {iou}");
-    // the tracked folder, compared with itself through --compare: same score
-    let o = run(&[
-        "eval",
-        set.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "-q",
-        "--report",
-        rep.to_str().unwrap(),
-        "--compare",
-        &format!("again={}", res.display()),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
-    let row = |name: &str| {
-        md.lines()
-            .find(|l| l.starts_with(&format!("| {name} |")))
-            .unwrap()
-            .split('|')
-            .nth(2)
-            .unwrap()
-            .trim()
-            .to_string()
-    };
-    let (a, b) = (row("llnf-track"), row("again"));
-    assert!(
-        (a.parse::<f64>().unwrap() - b.parse::<f64>().unwrap()).abs() < 0.2,
-        "{a} vs {b}"
-    );
-}
-
-/// `--shard K/N` splits a corpus into disjoint parts that cover it; `--merge` scores the
-/// shards' result folders as one run, with the unsharded run's numbers.
-#[test]
-fn shards_cover_the_corpus_and_merge_back() {
-    let d = tempfile::tempdir().unwrap();
-    let mut total = 0;
-    let mut merge_args = vec![
-        "eval".to_string(),
-        "--synth".into(),
-        "--seed".into(),
-        "1".into(),
-        "--backend".into(),
-        "cpu".into(),
-        "-q".into(),
-    ];
-    for k in 1..=3 {
-        let res = d.path().join(format!("shard{k}"));
-        let js = d.path().join(format!("s{k}.json"));
-        let o = run(&[
-            "eval",
-            "--synth",
-            "--seed",
-            "1",
-            "--backend",
-            "cpu",
-            "-q",
-            "--shard",
-            &format!("{k}/3"),
-            "--results",
-            res.to_str().unwrap(),
-            "--json",
-            js.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
-        total += v["sequences"].as_array().unwrap().len();
-        merge_args.push("--merge".into());
-        merge_args.push(res.to_str().unwrap().into());
-    }
-    assert_eq!(
-        total, 8,
-        "the shards must cover the 8 synthetic sequences exactly once"
-    );
-    let js = d.path().join("merged.json");
-    merge_args.push("--json".into());
-    merge_args.push(js.to_str().unwrap().into());
-    let o = bin().args(&merge_args).output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    let whole = d.path().join("whole.json");
-    let o = run(&[
-        "eval",
-        "--synth",
-        "--seed",
-        "1",
-        "--backend",
-        "cpu",
-        "-q",
-        "--json",
-        whole.to_str().unwrap(),
-    ]);
-    assert!(o.status.success());
-    let m = |p: &Path| -> f64 {
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
-        v["mean"]["mean_iou"].as_f64().unwrap()
-    };
-    assert!(
-        (m(&js) - m(&whole)).abs() < 1e-3,
-        "merged {} vs whole {}",
-        m(&js),
-        m(&whole)
-    );
-    assert_error(
-        &run(&["eval", "--synth", "--backend", "cpu", "--shard", "4/3"]),
-        2,
-        "--shard",
-    );
-}
-
-/// A `--set` out of range is a usage error (exit 2) naming the flag and its range, before
-/// anything is tracked; `config` lists every field of the one description with its origin.
-#[test]
-fn set_errors_are_usage_errors_and_config_lists_every_field() {
-    for (v, needle) in [
-        ("radius=-1", "--set radius=-1: must be an integer in 0..=15"),
-        (
-            "clusters=3.9",
-            "--set clusters=3.9: must be an integer in 2..=64",
-        ),
-        (
-            "refresh_share=7",
-            "--set refresh_share=7: must be a number in 0..=1",
-        ),
-        (
-            "raduis=2",
-            "--set raduis: unknown field; the fields are: seed, radius",
-        ),
-    ] {
-        assert_error(&run(&["eval", "--synth", "--set", v]), 2, needle);
-    }
+fn config_lists_every_field() {
     let o = run(&["config", "--preset", "paper", "--json"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -722,63 +348,13 @@ fn set_errors_are_usage_errors_and_config_lists_every_field() {
     }
 }
 
-/// `eval` checks every flag before it tracks anything: a malformed `--compare` fails at once
-/// with or without `--report` (it was parsed only after the tracking, and ignored without
-/// `--report`), and every usage error exits 2.
+/// Outputs in folders that do not exist yet are created; `-o /dev/null` writes no
+/// `/dev/null.scores.csv` (the errors of the first mistakes: tests/cli_errors.rs).
 #[test]
-fn eval_flags_are_checked_before_tracking() {
-    let d = tempfile::tempdir().unwrap();
-    let rep = d.path().join("rep");
-    let r = rep.to_str().unwrap();
-    for (args, needle) in [
-        (
-            vec!["--compare", "csrt"],
-            "--compare \"csrt\": expected NAME=DIR",
-        ),
-        (
-            vec!["--compare", "csrt", "--report", r],
-            "--compare \"csrt\": expected NAME=DIR",
-        ),
-        (
-            vec!["--compare", "csrt=/no/such/dir", "--report", r],
-            "/no/such/dir is not a folder",
-        ),
-        (vec!["--compare", "csrt=."], "give --report DIR too"),
-        (vec!["--shard", "0/3"], "--shard \"0/3\": expected K/N"),
-    ] {
-        let mut all = vec!["eval", "--synth", "--seed", "1"];
-        all.extend(args);
-        let t = std::time::Instant::now();
-        let o = run(&all);
-        assert_error(&o, 2, needle);
-        // nothing was tracked: a synthetic eval takes seconds, the refusal milliseconds
-        assert!(
-            t.elapsed().as_secs_f64() < 2.0,
-            "{all:?} tracked before failing"
-        );
-        assert!(!rep.exists(), "{all:?} wrote a report");
-    }
-}
-
-/// The usual first mistakes are answered with what to do.
-#[test]
-fn first_mistakes_answered_with_what_to_do() {
+fn outputs_in_new_folders_and_dev_null() {
     let d = tempfile::tempdir().unwrap();
     let seq = write_seq(d.path(), 4);
     let s = seq.to_str().unwrap();
-    // the img/ folder instead of the sequence: the parent is suggested
-    let img = seq.join("img");
-    assert_error(
-        &run(&["track", img.to_str().unwrap(), "--backend", "cpu"]),
-        1,
-        &format!("this is the img/ folder of a sequence: give the sequence folder, {s}"),
-    );
-    // a box outside the frame: said in the user's coordinates, with the frame's size
-    assert_error(
-        &run(&["track", s, "--backend", "cpu", "--init", "1000,1000,10,10"]),
-        1,
-        "--init 1000,1000,10,10: the box lies outside the 320x240 frame",
-    );
     // outputs in folders that do not exist yet are created, as --render and --report are
     let out = d.path().join("new/dir/res.txt");
     let stats = d.path().join("other/stats.json");
@@ -803,60 +379,6 @@ fn first_mistakes_answered_with_what_to_do() {
         assert!(o.status.success(), "{}", stderr(&o));
         assert!(!Path::new("/dev/null.scores.csv").exists());
     }
-}
-
-/// A shard holding no sequence says so (not a table of means over nothing), and `--set`
-/// overrides are recorded in the variant's name and the JSON.
-#[test]
-fn empty_shards_and_recorded_overrides() {
-    let d = tempfile::tempdir().unwrap();
-    let seq = write_seq(d.path(), 3);
-    let s = seq.to_str().unwrap();
-    let mut empty = 0;
-    for k in 1..=4 {
-        let o = run(&[
-            "eval",
-            s,
-            "--backend",
-            "cpu",
-            "-q",
-            "--shard",
-            &format!("{k}/4"),
-        ]);
-        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-        let out = String::from_utf8_lossy(&o.stdout).to_string();
-        if out.contains(&format!("shard {k}/4 holds no sequence")) {
-            empty += 1;
-            assert!(!out.contains("MEAN"), "{out}");
-        } else {
-            assert!(out.contains("MEAN"), "{out}");
-        }
-    }
-    assert_eq!(empty, 3, "one sequence lies in exactly one of 4 shards");
-    let js = d.path().join("e.json");
-    let o = run(&[
-        "eval",
-        s,
-        "--backend",
-        "cpu",
-        "-q",
-        "--set",
-        "lost_ratio=0.5",
-        "--json",
-        js.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
-    assert_eq!(v["set"], serde_json::json!(["lost_ratio=0.5"]));
-    assert_eq!(
-        v["variants"][0]["variant"],
-        "default/kmeans/plain+lost_ratio=0.5"
-    );
-    assert_eq!(
-        v["sequences"][0]["variant"],
-        "default/kmeans/plain+lost_ratio=0.5"
-    );
 }
 
 /// A video file is read through ffmpeg (a child decoding to a Y4M pipe); without ffmpeg the
@@ -962,4 +484,52 @@ fn short_groundtruth_is_warned_about() {
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
     assert!(v["warnings"][0].as_str().unwrap().contains(want), "{v}");
+}
+
+/// `track --render DIR`: every frame with our box drawn (green when found, red when lost),
+/// the rest of the frame untouched, and a contact sheet.
+#[test]
+fn track_render_draws_our_box_on_every_frame() {
+    use llnf_track::eval::render::{FOUND, LOST, TRUTH};
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 6);
+    let (out, ren) = (d.path().join("r.txt"), d.path().join("ren"));
+    let o = run(&[
+        "track",
+        seq.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "-q",
+        "-o",
+        out.to_str().unwrap(),
+        "--render",
+        ren.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(ren.join("contact_sheet.png").is_file());
+    for (i, b) in boxes_of(&out).iter().enumerate() {
+        let name = format!("{:04}.png", i + 1);
+        let r = llnf_track::Frame::load(&ren.join(&name)).unwrap();
+        let f = llnf_track::Frame::load(&seq.join("img").join(&name)).unwrap();
+        assert_eq!((r.width, r.height), (f.width, f.height));
+        let px = |g: &llnf_track::Frame, x: f64, y: f64| {
+            let k = 3 * (y.round() as usize * g.width as usize + x.round() as usize);
+            [g.rgb[k], g.rgb[k + 1], g.rgb[k + 2]]
+        };
+        // the middle of our box's top edge, and of its left edge
+        for (x, y) in [(b[0] + b[2] / 2.0, b[1]), (b[0], b[1] + b[3] / 2.0)] {
+            let c = px(&r, x, y);
+            assert!(
+                c == FOUND || c == LOST || c == TRUTH,
+                "{name}: {c:?} at ({x}, {y}) is no box colour"
+            );
+        }
+        // far from the boxes, the frame as it was
+        let (fx, fy) = if b[0] > 160.0 {
+            (5.0, 5.0)
+        } else {
+            (310.0, 230.0)
+        };
+        assert_eq!(px(&r, fx, fy), px(&f, fx, fy), "{name}");
+    }
 }

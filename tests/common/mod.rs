@@ -77,3 +77,116 @@ pub fn write_seq(dir: &Path, frames: usize) -> PathBuf {
     std::fs::write(seq.join("groundtruth_rect.txt"), gt).unwrap();
     seq
 }
+
+/// `llnf-track ARGS`, waited for.
+pub fn run(args: &[&str]) -> std::process::Output {
+    bin().args(args).output().unwrap()
+}
+
+pub fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The error line: the last line starting with "llnf-track: error" (ours) or "error:"
+/// (clap's usage errors).
+pub fn error_line(o: &std::process::Output) -> String {
+    stderr(o)
+        .lines()
+        .rfind(|l| l.starts_with("llnf-track: error") || l.starts_with("error:"))
+        .unwrap_or_default()
+        .to_string()
+}
+
+/// Exit code `code`, an error line naming `needle`, no panic.
+pub fn assert_error(o: &std::process::Output, code: i32, needle: &str) {
+    assert_eq!(o.status.code(), Some(code), "{}", stderr(o));
+    let line = error_line(o);
+    assert!(
+        line.contains(needle),
+        "error line {line:?} should name {needle:?}; stderr: {}",
+        stderr(o)
+    );
+    assert!(!stderr(o).contains("panicked"), "{}", stderr(o));
+}
+
+/// A JSON file, parsed.
+pub fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap())
+        .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The `x,y,w,h` lines of a box file (OTB, 1-based), as numbers.
+pub fn boxes_of(p: &Path) -> Vec<[f64; 4]> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.trim().parse().unwrap()).collect();
+            [v[0], v[1], v[2], v[3]]
+        })
+        .collect()
+}
+
+/// The overlap of two `x,y,w,h` boxes, written out here (not the library's) so that the
+/// tests compute the expected scores independently.
+pub fn iou(a: [f64; 4], b: [f64; 4]) -> f64 {
+    let w = (a[0] + a[2]).min(b[0] + b[2]) - a[0].max(b[0]);
+    let h = (a[1] + a[3]).min(b[1] + b[3]) - a[1].max(b[1]);
+    let i = w.max(0.0) * h.max(0.0);
+    let u = a[2] * a[3] + b[2] * b[3] - i;
+    if u > 0.0 { i / u } else { 0.0 }
+}
+
+/// The OTB scores of `pred` against `gt` (every frame visible), from their definitions:
+/// (mean IoU, success AUC over the 21 thresholds 0, 0.05, …, 1, precision at 20 px, failures).
+pub fn expected_scores(gt: &[[f64; 4]], pred: &[[f64; 4]]) -> (f64, f64, f64, usize) {
+    let n = gt.len().min(pred.len());
+    let ious: Vec<f64> = (0..n).map(|i| iou(gt[i], pred[i])).collect();
+    let mean = ious.iter().sum::<f64>() / n as f64;
+    let auc = (0..21)
+        .map(|k| ious.iter().filter(|&&x| x > k as f64 * 0.05).count() as f64 / n as f64)
+        .sum::<f64>()
+        / 21.0;
+    let centre = |b: [f64; 4]| (b[0] + b[2] / 2.0, b[1] + b[3] / 2.0);
+    let p20 = (0..n)
+        .filter(|&i| {
+            let (a, b) = (centre(gt[i]), centre(pred[i]));
+            (a.0 - b.0).hypot(a.1 - b.1) <= 20.0
+        })
+        .count() as f64
+        / n as f64;
+    let failures = ious.iter().filter(|&&x| x == 0.0).count();
+    (mean, auc, p20, failures)
+}
+
+/// Whether ffmpeg is on PATH; without it prints SKIP, or fails when `LLNF_REQUIRE_FFMPEG=1`.
+pub fn ffmpeg(test: &str) -> bool {
+    if std::process::Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok()
+    {
+        return true;
+    }
+    if required("LLNF_REQUIRE_FFMPEG") {
+        panic!("LLNF_REQUIRE_FFMPEG=1 but ffmpeg is not on PATH");
+    }
+    eprintln!("SKIP {test}: no ffmpeg on PATH");
+    false
+}
+
+/// `seq`'s frames encoded by ffmpeg as `clip` (MPEG-4, near lossless).
+pub fn encode(seq: &Path, clip: &Path) {
+    let enc = std::process::Command::new("ffmpeg")
+        .args(["-loglevel", "error", "-y", "-framerate", "25", "-i"])
+        .arg(seq.join("img/%04d.png"))
+        .args(["-c:v", "mpeg4", "-q:v", "2", "-pix_fmt", "yuv420p"])
+        .arg(clip)
+        .output()
+        .unwrap();
+    assert!(
+        enc.status.success(),
+        "{}",
+        String::from_utf8_lossy(&enc.stderr)
+    );
+}
