@@ -27,7 +27,7 @@ fn eval(corpus: &Path, results: &Path, json: &Path, resume: bool) -> Command {
     let mut c = bin();
     c.arg("eval")
         .arg(corpus)
-        .args(["--backend", "cpu", "--jobs", "1", "-q", "--seed", "0,1"])
+        .args(["--backend", "cpu", "--jobs", "1", "--seed", "0,1"])
         .arg("--results")
         .arg(results)
         .arg("--json")
@@ -65,6 +65,33 @@ fn check_complete(dir: &Path) {
                 serde_json::from_slice(&std::fs::read(dir.join(&name)).unwrap()).unwrap();
             assert_eq!(v["result"]["tracks"].as_array().unwrap().len(), 30);
         }
+    }
+}
+
+/// Every record of `dir` (name → bytes): a run tracked again would write other timings.
+fn snapshot(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".run.json"))
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// The records of `before` are in `dir` unchanged, byte for byte (timings included): the
+/// resumed eval did not track those runs again.
+fn not_tracked_again(before: &std::collections::BTreeMap<String, Vec<u8>>, dir: &Path) {
+    let now = snapshot(dir);
+    for (name, bytes) in before {
+        assert!(
+            now.get(name) == Some(bytes),
+            "{name} was rewritten: --resume tracked a recorded run again"
+        );
     }
 }
 
@@ -129,18 +156,43 @@ fn killed_runs_resume_to_the_same_json() {
         "killed mid-way: {first} of {total}"
     );
     check_complete(&res);
+    let after_first = snapshot(&res);
     let o = stop_after(eval(&corpus, &res, &json, true), &res, first + 2, |c| {
         c.kill().unwrap()
     });
     assert_eq!(o.status.code(), None);
     let second = records(&res);
-    assert!(second >= first, "{second} < {first}");
+    assert!(
+        second >= first + 2,
+        "the resumed run made no progress: {second} records after {first}"
+    );
     check_complete(&res);
+    not_tracked_again(&after_first, &res);
+    let after_second = snapshot(&res);
     let o = eval(&corpus, &res, &json, true).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
+    let said = format!(
+        "--resume: {second} of {total} runs complete in {}, {} to track",
+        res.display(),
+        total - second
+    );
+    assert!(err.contains(&said), "no {said:?} in {err}");
     assert_eq!(records(&res), total);
     check_complete(&res);
+    not_tracked_again(&after_second, &res);
+    // the JSON reports the recorded runs with their recorded timings
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    for (name, bytes) in &after_second {
+        let rec: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+        let row = v["sequences"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["name"] == rec["sequence"] && r["seed"] == rec["seed"])
+            .unwrap_or_else(|| panic!("{name}: no row"));
+        assert_eq!(row["init_ms"], rec["result"]["init_ms"], "{name}");
+    }
     assert_eq!(without_timings(&json), without_timings(&whole_json));
     // the boxes files are the uninterrupted run's, byte for byte
     for k in 0..SEQS {
@@ -151,6 +203,23 @@ fn killed_runs_resume_to_the_same_json() {
             "{f}"
         );
     }
+    // an unreadable record: said, and that run (only) tracked again
+    let broken = res.join("seq0.default-kmeans-plain.seed0.run.json");
+    std::fs::write(&broken, b"{ not json").unwrap();
+    let complete = snapshot(&res);
+    let o = eval(&corpus, &res, &json, true).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains(&format!("{}: not a run record", broken.display()))
+            && err.contains(&format!("{} of {total} runs complete", total - 1)),
+        "{err}"
+    );
+    let mut others = complete.clone();
+    others.remove("seq0.default-kmeans-plain.seed0.run.json");
+    not_tracked_again(&others, &res);
+    check_complete(&res);
+    assert_eq!(without_timings(&json), without_timings(&whole_json));
     // a record of another run under the same name (one seed and variant: the files are
     // named by sequence alone) is refused before anything is tracked, not mixed in
     let other = d.path().join("other");
