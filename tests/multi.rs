@@ -381,3 +381,77 @@ fn track_targets_leaves_no_empty_files_when_nothing_is_tracked() {
     assert!(err.contains("0001.png"), "{err}");
     assert!(!out.exists() && !out.with_file_name("mot.scores.csv").exists());
 }
+
+/// A corrupt frame mid-sequence: every live target holds its last box, flagged not found,
+/// the frame is named and counted, the run goes on and exits 1; with `--strict` it stops
+/// there, the rows up to it written.
+#[test]
+fn track_targets_holds_the_boxes_over_a_corrupt_frame() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = common::write_seq(d.path(), 8);
+    let gt = std::fs::read_to_string(seq.join("groundtruth_rect.txt")).unwrap();
+    let first = gt.lines().next().unwrap();
+    let targets = d.path().join("t.txt");
+    std::fs::write(&targets, format!("1,1,{first}\n2,1,20,20,30,30\n")).unwrap();
+    std::fs::write(seq.join("img/0005.png"), b"not a png").unwrap();
+    let (out, stats) = (d.path().join("mot.csv"), d.path().join("s.json"));
+    let run = |strict: bool| {
+        let mut c = bin();
+        c.args(["track", seq.to_str().unwrap(), "--backend", "cpu", "-q"])
+            .arg("--targets")
+            .arg(&targets)
+            .arg("-o")
+            .arg(&out)
+            .arg("--stats")
+            .arg(&stats);
+        if strict {
+            c.arg("--strict");
+        }
+        c.output().unwrap()
+    };
+    let rows = || -> Vec<Vec<String>> {
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .lines()
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect()
+    };
+    let o = run(false);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("0005.png"), "{err}");
+    let r = rows();
+    assert_eq!(r.len(), 2 * 8, "every target on every frame");
+    for id in ["1", "2"] {
+        let at = |f: &str| {
+            r.iter()
+                .find(|x| x[0] == f && x[1] == id)
+                .unwrap_or_else(|| panic!("no row of {id} on frame {f}"))[2..6]
+                .join(",")
+        };
+        assert_eq!(at("5"), at("4"), "target {id}: frame 5 holds frame 4's box");
+    }
+    let sc = std::fs::read_to_string(d.path().join("mot.scores.csv")).unwrap();
+    let lost: Vec<&str> = sc
+        .lines()
+        .filter(|l| l.split(',').nth(2) == Some("0"))
+        .collect();
+    assert!(
+        lost.iter().filter(|l| l.starts_with("5,")).count() == 2,
+        "both targets not found on frame 5: {sc}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+    assert_eq!(v["bad_frames"], 1, "{v}");
+    let o = run(true);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let line = err
+        .lines()
+        .rfind(|l| l.starts_with("llnf-track: error"))
+        .unwrap_or_default();
+    assert!(
+        line.contains("0005.png") && line.contains("stopped after 4 frame(s)"),
+        "{err}"
+    );
+    assert_eq!(rows().len(), 2 * 4, "the rows of frames 1-4");
+}

@@ -79,6 +79,16 @@ fn camera_pan() {
     assert_floor("pan", 94.0);
 }
 
+/// Sensor noise on every frame: the features are window means, the filter's are gradient
+/// histograms, both smooth it out.
+#[test]
+fn sensor_noise() {
+    assert_floor("noise", NOISE_FLOOR);
+}
+
+/// Measured 95.0 % (seed 1).
+const NOISE_FLOOR: f64 = 92.0;
+
 /// Full occlusion: the target is reported lost while hidden and found again afterwards.
 #[test]
 fn full_occlusion_and_reappearance() {
@@ -201,24 +211,29 @@ fn paper_preset_runs_and_scores_as_measured() {
     );
 }
 
-/// Every clusterer behind the same interface tracks the smooth sequence.
+/// Every clusterer behind the same interface tracks the smooth and the fast sequence, each
+/// to a floor a few points under what it was measured at (the clusterers differ on fast).
 #[test]
 fn every_clusterer_tracks() {
     use llnf_track::model::ClustererKind;
-    for (c, floor) in [
-        (ClustererKind::Pso, 93.0),
-        (ClustererKind::Ga, 93.0),
-        (ClustererKind::Kmeans, 93.0),
+    for (scene, c, floor) in [
+        ("smooth", ClustererKind::Pso, 93.0),
+        ("smooth", ClustererKind::Ga, 93.0),
+        ("smooth", ClustererKind::Kmeans, 93.0),
+        // measured 96.7, 81.1 and 96.5 %
+        ("fast", ClustererKind::Pso, 93.0),
+        ("fast", ClustererKind::Ga, 78.0),
+        ("fast", ClustererKind::Kmeans, 93.0),
     ] {
         let cfg = TrackerConfig {
             clusterer: c,
             ..default_cfg()
         };
-        let (s, _) = synth_score("smooth", &cfg);
-        eprintln!("{c}: {:.1} %", 100.0 * s.mean_iou);
+        let (s, _) = synth_score(scene, &cfg);
+        eprintln!("{scene} {c}: {:.1} %", 100.0 * s.mean_iou);
         assert!(
             100.0 * s.mean_iou >= floor,
-            "{c}: {:.1} %",
+            "{scene} {c}: {:.1} % below the floor {floor} %",
             100.0 * s.mean_iou
         );
     }
@@ -352,12 +367,18 @@ fn look_alike_crossing_keeps_the_target() {
     off.cf.enabled = false;
     let without = after(&off).unwrap();
     eprintln!("frames 261-300: mean IoU {with:.2} with the filter, {without:.2} without");
-    assert!(with > 0.5, "with the filter: {with:.2}");
+    assert!(
+        with >= LOOK_ALIKE_FLOOR,
+        "with the filter: {with:.3} below the floor {LOOK_ALIKE_FLOOR}"
+    );
     assert!(
         without < 0.5,
         "without the filter {without:.2}: the case does not test it"
     );
 }
+
+/// Frames 261–300 of BoBoT-ped-a with the filter: a few points under the measured 0.947.
+const LOOK_ALIKE_FLOOR: f32 = 0.92;
 
 /// While the target is fully hidden the track is flagged lost, and while it is followed
 /// it is not: the found flag is useful for offline processing.
