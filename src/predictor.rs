@@ -366,12 +366,30 @@ mod tests {
                 assert!(last_err > 3.0, "first step cannot know the velocity");
             }
             s.observe(Some(&b), &mut rng);
+            if t == 2 {
+                // the weights single out the good predictors: w = exp(−E/Ē), so the
+                // predictor of least running error weighs most, and they are not all equal
+                let (w, e) = (s.weights(), &s.err);
+                let mean = e.iter().sum::<f32>() / e.len() as f32 + 1e-9;
+                for k in 0..w.len() {
+                    let want = (-e[k] / mean).exp();
+                    assert!((w[k] - want).abs() < 1e-6, "w[{k}] = {} vs {want}", w[k]);
+                }
+                assert_eq!(argmax(w), argmin(e), "{w:?} {e:?}");
+                let (lo, hi) = (
+                    w.iter().cloned().fold(f32::INFINITY, f32::min),
+                    w.iter().cloned().fold(0.0, f32::max),
+                );
+                eprintln!("weights after 3 frames: {w:?} (max/min {})", hi / lo);
+                assert!(hi > WEIGHT_SPREAD * lo, "{w:?}");
+            }
         }
         assert!(last_err < 1.0, "error after 30 frames {last_err}");
-        // the weights single out good predictors: not all equal
-        let w = s.weights();
-        assert!(w.iter().all(|x| x.is_finite()));
     }
+
+    /// The ratio of the largest to the smallest weight after 3 frames of constant velocity
+    /// (measured 2.05).
+    const WEIGHT_SPREAD: f32 = 1.9;
 
     /// eq. 11 pulls every predictor towards the best: the swarm's spread shrinks.
     #[test]

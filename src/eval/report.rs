@@ -382,9 +382,31 @@ mod tests {
         write_report(d.path(), &runs).unwrap();
         let md = std::fs::read_to_string(d.path().join("report.md")).unwrap();
         assert!(
-            md.contains("| ours | 100.0") && md.contains("82.73") && md.contains("overlap_s1.png"),
+            md.contains("| ours | 100.0") && md.contains("overlap_s1.png"),
             "{md}"
         );
+        // the other tracker's rows: its box at x = 2i against the truth at x = i (20×20)
+        // overlaps (20 − i)·20 of a union 2·400 − (20 − i)·20, IoU (20 − i)/(20 + i), on the
+        // 19 visible frames (frame 5 has no truth); its centre is i px off, within 20 px on all
+        let ious: Vec<f64> = (0..20)
+            .filter(|&i| i != 5)
+            .map(|i| (20.0 - i as f64) / (20.0 + i as f64))
+            .collect();
+        let mean = ious.iter().sum::<f64>() / 19.0;
+        let auc = (0..21)
+            .map(|k| ious.iter().filter(|&&v| v > k as f64 * 0.05).count() as f64 / 19.0)
+            .sum::<f64>()
+            / 21.0;
+        // BoBoT overlap: frame 5 (no truth, a box reported) scores 0 and counts
+        let bobot = ious.iter().sum::<f64>() / 20.0;
+        let overall = format!(
+            "| other | {:.1} | {:.1} | {auc:.3} | 1.000 | 0 |",
+            100.0 * mean,
+            100.0 * bobot
+        );
+        assert!(md.contains(&overall), "no {overall:?} in {md}");
+        let per = format!("| s1 | 100.0 | {:.1} |", 100.0 * mean);
+        assert!(md.contains(&per), "no {per:?} in {md}");
         for f in ["success.png", "precision.png", "overlap_s1.png"] {
             let img = image::open(d.path().join(f)).unwrap().to_rgb8();
             assert_eq!(img.dimensions(), (800, 500));

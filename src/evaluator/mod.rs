@@ -166,7 +166,12 @@ mod tests {
             assert_eq!(create(Backend::Auto, true).unwrap().backend_name(), "cpu");
             assert_eq!(AUTO_PROBES.load(std::sync::atomic::Ordering::SeqCst), 1);
         } else {
-            eprintln!("a hardware GPU is there: Auto takes it each time (nothing to cache)");
+            // a hardware GPU: every call takes it (none fell back to the CPU, as a cached
+            // "no GPU" would make it), each after its own probe, and nothing is cached
+            assert!(names.iter().all(|&n| n == "gpu"), "{names:?}");
+            assert!(AUTO_FOUND_NONE.get().is_none());
+            assert!(AUTO_PROBES.load(std::sync::atomic::Ordering::SeqCst) >= 3);
+            assert_eq!(create(Backend::Auto, true).unwrap().backend_name(), "gpu");
         }
     }
 }

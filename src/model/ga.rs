@@ -122,6 +122,10 @@ mod tests {
     use crate::model::fitness::FitnessWeights;
     use rand::SeedableRng;
 
+    /// How far, in units of its fitness, the generations improve on the chromosome the GA
+    /// returns without any (measured 4.2: -0.276 to -1.437).
+    const GA_GAIN: f32 = 4.0;
+
     #[test]
     fn ga_is_elitist_and_beats_random_start() {
         let mut rng = Rng::seed_from_u64(5);
@@ -149,16 +153,24 @@ mod tests {
             data.circular_hue,
             &mut s,
         );
+        // the same draws with no generation: a chromosome of the initial population
+        let initial = Ga {
+            generations: 0,
+            ..Ga::default()
+        }
+        .cluster(&data, &mut rng.clone());
         let best = Ga::default().cluster(&data, &mut rng);
-        let f1 = fitness::fitness(
-            &feats,
-            &labels,
-            &best,
-            &data.weights,
-            data.circular_hue,
-            &mut s,
-        );
+        let mut fit = |c: &[Feature]| {
+            fitness::fitness(&feats, &labels, c, &data.weights, data.circular_hue, &mut s)
+        };
+        let (fi, f1) = (fit(&initial), fit(&best));
+        eprintln!("random start {f0}, initial {fi}, after the generations {f1}");
         assert!(f1 <= f0, "{f1} > {f0}");
+        // the generations improve on it (lower is better)
+        assert!(
+            f1 < fi - GA_GAIN * fi.abs(),
+            "{f1} vs {fi}: the generations did nothing"
+        );
         let t = fitness::terms(&feats, &labels, &best, false, false, &mut s);
         assert_eq!(t.nonempty, 3, "{t:?}");
     }
