@@ -191,6 +191,13 @@ mod tests {
         if names.iter().all(|&n| n == "cpu") {
             assert_eq!(create(Backend::Auto, true).unwrap().backend_name(), "cpu");
             assert_eq!(AUTO_PROBES.load(std::sync::atomic::Ordering::SeqCst), 1);
+        } else {
+            // a hardware GPU: every call takes it (none fell back to the CPU, as a cached
+            // "no GPU" would make it), each after its own probe, and nothing is cached
+            assert!(names.iter().all(|&n| n == "gpu"), "{names:?}");
+            assert!(AUTO_FOUND_NONE.get().is_none());
+            assert!(AUTO_PROBES.load(std::sync::atomic::Ordering::SeqCst) >= 3);
+            assert_eq!(create(Backend::Auto, true).unwrap().backend_name(), "gpu");
         }
     }
 

@@ -39,7 +39,7 @@ pub(super) fn run_all(
     if !a.merge.is_empty() {
         return Ok(Ran::Done(
             jobs.iter()
-                .map(|&j| (j, read_results(&a.merge, &stem(j))))
+                .map(|&j| (j, read_results(&a.merge, &stem(j), &record(j))))
                 .collect(),
         ));
     }

@@ -239,6 +239,15 @@ pub(super) fn tables(
                 seq_rows.push(Value::Object(row));
                 v_pool.extend(&s_pool);
             }
+            if all.is_empty() {
+                // no mean over nothing (it printed -0.0 [inf- -inf]): the errors say why
+                println!("  {:<20} no run of this variant succeeded", "MEAN");
+                if pi == 0 {
+                    out.variants.push(json!({"variant": var.name, "set": a.set, "protocol": p.key(), "mean": null}));
+                }
+                p_variants.push(json!({"variant": var.name, "mean": null, "sequences": seq_rows}));
+                continue;
+            }
             let m = mean_scores(&all);
             let seed_means: Vec<f64> = per_seed_means
                 .values()
@@ -413,6 +422,13 @@ pub(super) fn report(
             }
             let f = cdir.join(format!("{}.txt", seq.name()));
             match llnf_track::eval::formats::read_otb_boxes(&f) {
+                // fewer boxes than frames would be scored over the first frames only
+                Ok(b) if b.len() < seq.groundtruth().len() => errors.push(format!(
+                    "--compare {cname}: {}: {} boxes for {} frames",
+                    f.display(),
+                    b.len(),
+                    seq.groundtruth().len()
+                )),
                 Ok(b) => {
                     let boxes: Vec<BBox> = b
                         .iter()
