@@ -54,6 +54,18 @@ pub enum Command {
     /// and whether the value is the paper's, a resolution of what the paper leaves open, or
     /// an addition.
     Config(ConfigArgs),
+    /// Serve the TraX v4 protocol (the VOT toolkit's) on stdin/stdout, or on the TCP port
+    /// of `TRAX_SOCKET` (127.0.0.1): a tracker the toolkit starts as a child process.
+    Trax(TraxArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct TraxArgs {
+    /// Seed of every random draw (each (re-)initialisation starts from it).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub tracker: TrackerArgs,
 }
 
 #[derive(Args, Debug)]

@@ -37,6 +37,7 @@ pub mod predictor;
 pub mod rng;
 pub mod simd;
 pub mod tracker;
+pub mod trax;
 
 pub use config::{Estimator, Preset, TrackerConfig};
 pub use error::{Error, Result};

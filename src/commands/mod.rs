@@ -1,4 +1,4 @@
-//! The subcommands, one file each (`track`, `eval`, `demo` and `synth`, `config`), and the
+//! The subcommands, one file each (`track`, `eval`, `demo` and `synth`, `config`, `trax`), and the
 //! output helpers they share. Each returns the exit code, or an error for `main` to print.
 
 mod config;
@@ -6,6 +6,7 @@ mod demo;
 mod eval;
 mod targets;
 mod track;
+mod trax;
 
 use crate::cli::{Cli, Command};
 use anyhow::{Context, Result};
@@ -21,6 +22,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Synth(a) => demo::synth_cmd(a),
         Command::Eval(a) => eval::eval(a),
         Command::Config(a) => config::config_cmd(a),
+        Command::Trax(a) => trax::trax(a),
     }
 }
 /// Worker threads: `--jobs N`, or the number of cores.

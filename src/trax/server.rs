@@ -1,0 +1,524 @@
+//! The TraX session (server side): the hello, then `initialize` / `frame` / `quit` from the
+//! client, a `state` for every `frame`.
+//!
+//! - `initialize "<region>"` sets the box the *next* `frame` starts the tracker on (TraX v4:
+//!   the image follows in its own `frame` message); an empty `initialize` resets the
+//!   tracker. A new `initialize` restarts it (re-initialisation) with a fresh tracker, so
+//!   the boxes of every start are those of a first run with the same seed.
+//! - `frame "<image>"` (one image: the `color` channel) answers
+//!   `state "<x>,<y>,<w>,<h>" "confidence=<score>" "found=1|0"`; the start's own frame
+//!   answers the (clipped) initial box, found, with the first frame's confidence.
+//! - `quit` ends the session: [`Ended::Quit`].
+//!
+//! Whatever the server cannot use — a malformed message, a region it cannot track, an image
+//! it cannot read, a message out of order, the input ending without `quit` — ends the
+//! session: it sends `quit "trax.reason=<why>"` (when the client can still read it) and
+//! returns the reason as the error. Nothing is written but TraX messages.
+//!
+//! Frames named by path are decoded ahead: after answering `…/00000007.jpg` the server
+//! decodes `…/00000008.jpg` on a worker thread while the client reads the answer and sends
+//! the next request (the toolkit's frames are numbered files), as `track` decodes ahead.
+//! A request for another path discards the guess.
+
+use super::image::ImageRef;
+use super::message::{self, Message, MessageType, read_line};
+use super::region::{Region, format_rectangle};
+use crate::TrackerConfig;
+use crate::colour::ColourStats;
+use crate::evaluator::{self, Backend, Evaluator};
+use crate::frame::Frame;
+use crate::geometry::BBox;
+use crate::tracker::{Track, Tracker};
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+
+/// What tracks for the server: started on a frame and a box, then updated frame by frame.
+pub trait Tracking {
+    /// Start (or restart) on `frame` at `bbox`; the first state.
+    fn start(&mut self, frame: &Frame, bbox: BBox) -> crate::Result<Track>;
+    /// The next frame (after a `start`), with its colour statistics when already computed.
+    fn next(&mut self, frame: &Frame, stats: Option<ColourStats>) -> crate::Result<Track>;
+    /// Forget the target (an empty `initialize`).
+    fn reset(&mut self);
+}
+
+/// [`Tracking`] with the library's [`Tracker`]: a fresh tracker (same configuration, same
+/// seed) at every start, on an evaluator of the chosen backend. The first evaluator is made
+/// at once (so that a missing GPU fails before the hello); each restart makes another.
+pub struct TrackerSession {
+    cfg: TrackerConfig,
+    backend: Backend,
+    quiet: bool,
+    spare: Option<Box<dyn Evaluator>>,
+    tracker: Option<Tracker>,
+}
+
+impl TrackerSession {
+    pub fn new(cfg: TrackerConfig, backend: Backend, quiet: bool) -> crate::Result<Self> {
+        cfg.validate()?;
+        let spare = Some(evaluator::create(backend, quiet)?);
+        Ok(TrackerSession {
+            cfg,
+            backend,
+            quiet,
+            spare,
+            tracker: None,
+        })
+    }
+
+    /// `"cpu"` or `"gpu"`: the backend the first evaluator runs on.
+    pub fn backend_name(&self) -> &'static str {
+        self.spare
+            .as_ref()
+            .map(|e| e.backend_name())
+            .or_else(|| self.tracker.as_ref().map(|t| t.backend_name()))
+            .unwrap_or("cpu")
+    }
+}
+
+impl Tracking for TrackerSession {
+    fn start(&mut self, frame: &Frame, bbox: BBox) -> crate::Result<Track> {
+        self.tracker = None;
+        let eval = match self.spare.take() {
+            Some(e) => e,
+            None => evaluator::create(self.backend, self.quiet)?,
+        };
+        let mut t = Tracker::with_evaluator(self.cfg.clone(), eval)?;
+        t.init(frame, bbox)?;
+        let first = Track {
+            bbox: bbox.clip_to(frame.width, frame.height),
+            found: true,
+            score: t.init_info().init_score,
+        };
+        self.tracker = Some(t);
+        Ok(first)
+    }
+
+    fn next(&mut self, frame: &Frame, stats: Option<ColourStats>) -> crate::Result<Track> {
+        let t = self.tracker.as_mut().ok_or(crate::Error::NotInitialised)?;
+        if let Some(s) = stats {
+            t.hint_colour_stats(s);
+        }
+        t.update(frame)
+    }
+
+    fn reset(&mut self) {
+        self.tracker = None;
+    }
+}
+
+/// How a session ended without error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ended {
+    /// The client sent `quit`.
+    Quit,
+}
+
+/// The tracker's self-description in the hello.
+#[derive(Debug, Clone)]
+pub struct Hello {
+    pub name: String,
+    pub description: String,
+    pub family: String,
+}
+
+impl Default for Hello {
+    fn default() -> Self {
+        Hello {
+            name: "llnf-track".into(),
+            description: "LLNF tracker (evolutionary clustering + locally linear neuro-fuzzy model). \
+                A polygon region is tracked as its axis-aligned box (min/max of its x and y); \
+                answers rectangles with confidence=<score> and found=1|0 (0: target lost, box held)."
+                .into(),
+            family: "llnf".into(),
+        }
+    }
+}
+
+/// One TraX session over a reader and a writer (stdin/stdout, or a socket).
+pub struct Server<W: Write> {
+    out: W,
+    hello: Hello,
+    prefetch: bool,
+}
+
+/// A frame decoded ahead on the worker thread.
+type Ahead = (PathBuf, Result<(Frame, ColourStats), String>);
+
+/// The worker that decodes the guessed next frame; dropped (and joined) with the session.
+struct Prefetcher {
+    tx: Option<mpsc::Sender<PathBuf>>,
+    rx: mpsc::Receiver<Ahead>,
+    worker: Option<std::thread::JoinHandle<()>>,
+    pending: Option<PathBuf>,
+}
+
+impl Prefetcher {
+    fn new() -> Prefetcher {
+        let (tx, jobs) = mpsc::channel::<PathBuf>();
+        let (done, rx) = mpsc::channel();
+        let worker = std::thread::spawn(move || {
+            for p in jobs {
+                let r = Frame::load(&p)
+                    .map(|f| {
+                        let s = ColourStats::of(&f);
+                        (f, s)
+                    })
+                    .map_err(|e| e.to_string());
+                if done.send((p, r)).is_err() {
+                    return;
+                }
+            }
+        });
+        Prefetcher {
+            tx: Some(tx),
+            rx,
+            worker: Some(worker),
+            pending: None,
+        }
+    }
+
+    /// The frame at `path`: the one decoded ahead when it is that path, else decoded now.
+    fn get(&mut self, path: &Path) -> Result<(Frame, Option<ColourStats>), String> {
+        // a guess for another path is received and dropped
+        if let Some(p) = self.pending.take()
+            && let Ok((q, r)) = self.rx.recv()
+            && q == path
+            && p == q
+        {
+            return r.map(|(f, s)| (f, Some(s)));
+        }
+        Frame::load(path)
+            .map(|f| (f, None))
+            .map_err(|e| e.to_string())
+    }
+
+    /// Start decoding the frame after `path` (its number + 1, same width) if it exists.
+    fn ahead_of(&mut self, path: &Path) {
+        let Some(next) = next_path(path).filter(|p| p.is_file()) else {
+            return;
+        };
+        if let Some(tx) = &self.tx
+            && tx.send(next.clone()).is_ok()
+        {
+            self.pending = Some(next);
+        }
+    }
+}
+
+impl Drop for Prefetcher {
+    fn drop(&mut self) {
+        drop(self.tx.take());
+        if let Some(w) = self.worker.take() {
+            let _ = w.join();
+        }
+    }
+}
+
+/// The path of the next numbered file: the last run of digits in the file name plus one,
+/// zero-padded to the same width (`00000009.jpg` → `00000010.jpg`); `None` without digits.
+pub fn next_path(path: &Path) -> Option<PathBuf> {
+    let name = path.file_name()?.to_str()?;
+    let end = name.rfind(|c: char| c.is_ascii_digit())? + 1;
+    let start = name[..end]
+        .rfind(|c: char| !c.is_ascii_digit())
+        .map_or(0, |i| i + 1);
+    let n: u64 = name[start..end].parse().ok()?;
+    let width = end - start;
+    let next = format!(
+        "{}{:0width$}{}",
+        &name[..start],
+        n.checked_add(1)?,
+        &name[end..]
+    );
+    Some(path.with_file_name(next))
+}
+
+impl<W: Write> Server<W> {
+    /// A session writing to `out`; `prefetch`: decode the next numbered frame ahead.
+    pub fn new(out: W, hello: Hello, prefetch: bool) -> Server<W> {
+        Server {
+            out,
+            hello,
+            prefetch,
+        }
+    }
+
+    fn send(&mut self, m: &Message) -> Result<(), String> {
+        self.out
+            .write_all(m.to_line().as_bytes())
+            .and_then(|_| self.out.flush())
+            .map_err(|e| format!("cannot write to the client: {e}"))
+    }
+
+    /// Run the session to its end: the hello, then every request. On an error the client
+    /// gets `quit` with the reason (if it still reads), and the reason is returned.
+    pub fn run(
+        &mut self,
+        input: &mut impl BufRead,
+        tracking: &mut impl Tracking,
+    ) -> Result<Ended, String> {
+        let r = self.session(input, tracking);
+        if let Err(reason) = &r {
+            let _ =
+                self.send(&Message::new(MessageType::Quit).property("trax.reason", reason.clone()));
+        }
+        r
+    }
+
+    fn session(
+        &mut self,
+        input: &mut impl BufRead,
+        tracking: &mut impl Tracking,
+    ) -> Result<Ended, String> {
+        let hello = Message::new(MessageType::Hello)
+            .property("trax.version", "4")
+            .property("trax.name", self.hello.name.clone())
+            .property("trax.description", self.hello.description.clone())
+            .property("trax.family", self.hello.family.clone())
+            .property("trax.region", "rectangle;polygon;")
+            .property("trax.image", "path;memory;buffer;")
+            .property("trax.channels", "color;");
+        self.send(&hello)?;
+        let mut prefetch = self.prefetch.then(Prefetcher::new);
+        let mut pending: Option<BBox> = None;
+        let mut started = false;
+        let mut frames = 0usize;
+        let mut line_no = 0usize;
+        loop {
+            let Some((line, cut)) = read_line(input, message::MAX_LINE)
+                .map_err(|e| format!("cannot read from the client: {e}"))?
+            else {
+                return Err("the client closed the connection without quit".into());
+            };
+            line_no += 1;
+            if cut && line.starts_with(message::PREFIX) {
+                return Err(format!(
+                    "message {line_no}: longer than {} MiB",
+                    message::MAX_LINE >> 20
+                ));
+            }
+            let msg = match message::parse_line(&line) {
+                Ok(Some(m)) => m,
+                Ok(None) => continue,
+                Err(e) => return Err(format!("message {line_no}: {e}")),
+            };
+            match msg.kind {
+                MessageType::Quit => return Ok(Ended::Quit),
+                MessageType::Initialize => match msg.args.len() {
+                    0 => {
+                        tracking.reset();
+                        pending = None;
+                        started = false;
+                    }
+                    1 => {
+                        let region = Region::parse(&msg.args[0])
+                            .map_err(|e| format!("initialize (message {line_no}): {e}"))?;
+                        pending = Some(region.bbox());
+                    }
+                    n => {
+                        return Err(format!(
+                            "initialize (message {line_no}): {n} regions; this tracker follows one object (no trax.multiobject)"
+                        ));
+                    }
+                },
+                MessageType::Frame => {
+                    frames += 1;
+                    if msg.args.len() != 1 {
+                        return Err(format!(
+                            "frame {frames} (message {line_no}): {} arguments; expected one image (channels: color)",
+                            msg.args.len()
+                        ));
+                    }
+                    let image = ImageRef::parse(&msg.args[0])
+                        .map_err(|e| format!("frame {frames}: {e}"))?;
+                    let (frame, stats) = match (&image, prefetch.as_mut()) {
+                        (ImageRef::Path(p), Some(pf)) => {
+                            let r = pf.get(p);
+                            if r.is_ok() {
+                                pf.ahead_of(p);
+                            }
+                            r
+                        }
+                        _ => image.load().map(|f| (f, None)),
+                    }
+                    .map_err(|e| format!("frame {frames}: {e}"))?;
+                    let track = if let Some(b) = pending.take() {
+                        started = true;
+                        tracking.start(&frame, b)
+                    } else if started {
+                        tracking.next(&frame, stats)
+                    } else {
+                        return Err(format!(
+                            "frame {frames} (message {line_no}): a frame before initialize"
+                        ));
+                    }
+                    .map_err(|e| format!("frame {frames}: {e}"))?;
+                    self.send(&state(&track))?;
+                }
+                MessageType::Hello | MessageType::State => {
+                    return Err(format!(
+                        "message {line_no}: {} is a tracker's message, not a client's",
+                        msg.kind.as_str()
+                    ));
+                }
+            }
+        }
+    }
+}
+
+/// The `state` answer for a track.
+pub fn state(t: &Track) -> Message {
+    Message::new(MessageType::State)
+        .arg(format_rectangle(&t.bbox))
+        .property("confidence", format!("{:.4}", t.score))
+        .property("found", if t.found { "1" } else { "0" })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Boxes moving one pixel right per frame, score 0.5; `start` refuses boxes wider than
+    /// 100 (as a tracker refuses a box it cannot use).
+    #[derive(Default)]
+    struct Fake {
+        last: Option<BBox>,
+        starts: usize,
+    }
+
+    impl Tracking for Fake {
+        fn start(&mut self, _: &Frame, b: BBox) -> crate::Result<Track> {
+            if b.w > 100.0 {
+                return Err(crate::Error::InitBox {
+                    bbox: b.to_string(),
+                    reason: "too wide".into(),
+                });
+            }
+            self.starts += 1;
+            self.last = Some(b);
+            Ok(Track {
+                bbox: b,
+                found: true,
+                score: 1.0,
+            })
+        }
+        fn next(&mut self, _: &Frame, _: Option<ColourStats>) -> crate::Result<Track> {
+            let b = self.last.as_mut().ok_or(crate::Error::NotInitialised)?;
+            b.x += 1.0;
+            Ok(Track {
+                bbox: *b,
+                found: false,
+                score: 0.5,
+            })
+        }
+        fn reset(&mut self) {
+            self.last = None;
+        }
+    }
+
+    fn session(input: &str) -> (Result<Ended, String>, Vec<Message>, Fake) {
+        let mut out = Vec::new();
+        let mut fake = Fake::default();
+        let r = Server::new(&mut out, Hello::default(), false).run(
+            &mut std::io::Cursor::new(input.as_bytes().to_vec()),
+            &mut fake,
+        );
+        let msgs = String::from_utf8(out)
+            .unwrap()
+            .lines()
+            .map(|l| message::parse_line(l.as_bytes()).unwrap().unwrap())
+            .collect();
+        (r, msgs, fake)
+    }
+
+    fn memory_frame() -> String {
+        format!(
+            "\"image:4;3;gray8;{}\"",
+            super::super::image::base64_encode(&[9; 12])
+        )
+    }
+
+    #[test]
+    fn hello_start_states_reinit_and_quit() {
+        let f = memory_frame();
+        let (r, msgs, fake) = session(&format!(
+            "some log line\n@@TRAX:initialize \"1,1,2,2\"\n@@TRAX:frame {f}\n@@TRAX:frame {f}\n\
+             @@TRAX:initialize\n@@TRAX:initialize \"0,0,1,1,2,0,2,2\"\n@@TRAX:frame {f}\n@@TRAX:quit\n"
+        ));
+        assert_eq!(r, Ok(Ended::Quit));
+        assert_eq!(msgs[0].kind, MessageType::Hello);
+        assert_eq!(msgs[0].get("trax.version"), Some("4"));
+        assert_eq!(msgs[0].get("trax.region"), Some("rectangle;polygon;"));
+        assert_eq!(msgs[0].get("trax.image"), Some("path;memory;buffer;"));
+        assert!(
+            msgs[0]
+                .get("trax.description")
+                .unwrap()
+                .contains("axis-aligned box")
+        );
+        let states: Vec<&Message> = msgs[1..].iter().collect();
+        assert_eq!(states.len(), 3);
+        assert_eq!(states[0].args, vec!["1,1,2,2"]);
+        assert_eq!(states[0].get("found"), Some("1"));
+        assert_eq!(states[1].args, vec!["2,1,2,2"]);
+        assert_eq!(states[1].get("confidence"), Some("0.5000"));
+        assert_eq!(states[1].get("found"), Some("0"));
+        // the polygon's box: x and y from their min to their max
+        assert_eq!(states[2].args, vec!["0,0,2,2"]);
+        assert_eq!(fake.starts, 2);
+    }
+
+    #[test]
+    fn errors_end_in_quit_with_the_reason() {
+        let f = memory_frame();
+        for (input, why) in [
+            (format!("@@TRAX:frame {f}\n"), "a frame before initialize"),
+            (
+                "@@TRAX:initialize \"nan,nan,nan,nan\"\n".into(),
+                "not a finite number",
+            ),
+            ("@@TRAX:initialize \"1,2,3,4\n".into(), "unterminated quote"),
+            (
+                "@@TRAX:initialize \"1,1,200,2\"\n".to_string() + &format!("@@TRAX:frame {f}\n"),
+                "too wide",
+            ),
+            (
+                "@@TRAX:initialize \"1,1,2,2\"\n@@TRAX:frame \"file:///no/such.jpg\"\n".into(),
+                "frame 1: /no/such.jpg",
+            ),
+            (
+                "@@TRAX:initialize \"1,1,2,2\" \"3,3,2,2\"\n".into(),
+                "one object",
+            ),
+            (
+                format!("@@TRAX:initialize \"1,1,2,2\"\n@@TRAX:frame {f} {f}\n"),
+                "expected one image",
+            ),
+            ("@@TRAX:state \"1,1,2,2\"\n".into(), "not a client's"),
+            ("@@TRAX:initialize \"1,1,2,2\"\n".into(), "without quit"),
+            ("\u{1}\u{2}garbage\n".into(), "without quit"),
+        ] {
+            let (r, msgs, _) = session(&input);
+            let e = r.unwrap_err();
+            assert!(e.contains(why), "{input:?}: {e}");
+            let last = msgs.last().unwrap();
+            assert_eq!(last.kind, MessageType::Quit, "{input:?}");
+            assert_eq!(last.get("trax.reason"), Some(e.as_str()));
+        }
+    }
+
+    #[test]
+    fn next_numbered_path() {
+        let n = |s: &str| next_path(Path::new(s)).map(|p| p.display().to_string());
+        assert_eq!(
+            n("/s/color/00000009.jpg").as_deref(),
+            Some("/s/color/00000010.jpg")
+        );
+        assert_eq!(n("/s/img/0099.png").as_deref(), Some("/s/img/0100.png"));
+        assert_eq!(n("/s/frame_7_b.jpg").as_deref(), Some("/s/frame_8_b.jpg"));
+        assert_eq!(n("99.jpg").as_deref(), Some("100.jpg"));
+        assert_eq!(n("/s/first.jpg"), None);
+    }
+}
