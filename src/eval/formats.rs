@@ -1,4 +1,4 @@
-//! Dataset formats: OTB, GOT-10k and BoBoT, detected from the folder's files (or forced
+//! Dataset formats: OTB, GOT-10k, BoBoT and VOT ([`super::vot`]), detected from the folder's files (or forced
 //! with `--format`).
 //!
 //! - OTB: `SEQ/img/0001.jpg …` and `SEQ/groundtruth_rect.txt`, one
@@ -159,6 +159,7 @@ pub enum Format {
     Otb,
     Got10k,
     Bobot,
+    Vot,
 }
 
 /// The format of a sequence folder, from its files; `None` when it is none of them.
@@ -167,6 +168,9 @@ pub fn detect(dir: &Path) -> Option<Format> {
         || dir.join("img").is_dir() && bobot_file(dir).is_none()
     {
         return Some(Format::Otb);
+    }
+    if super::vot::is_vot(dir) {
+        return Some(Format::Vot);
     }
     if dir.join("groundtruth.txt").is_file() {
         return Some(Format::Got10k);
@@ -216,6 +220,7 @@ pub fn open_sequence(dir: &Path, format: Option<Format>) -> Result<Sequence> {
     match format.or_else(|| detect(dir)) {
         Some(Format::Got10k) => open_got10k(dir),
         Some(Format::Bobot) => open_bobot(dir),
+        Some(Format::Vot) => super::vot::open_vot(dir),
         _ => open_otb(dir),
     }
 }

@@ -1,4 +1,4 @@
-//! Evaluation: metrics, dataset formats, the synthetic sequence generator.
+//! Evaluation: metrics, dataset formats (OTB, GOT-10k, BoBoT, VOT), the synthetic sequence generator.
 
 pub mod batch;
 pub mod formats;
@@ -8,3 +8,4 @@ pub mod report;
 pub mod runner;
 pub mod synth;
 pub mod video;
+pub mod vot;
