@@ -308,7 +308,7 @@ fn garbage_ends_in_quit_and_a_non_zero_exit() {
         .collect();
     let mut prefixed = b"@@TRAX:".to_vec();
     prefixed.extend_from_slice(&random);
-    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+    let cases: [(&str, Vec<u8>, &str); 8] = [
         ("random bytes", random, "closed the connection without quit"),
         ("random message", prefixed, "message 1:"),
         (

@@ -49,7 +49,7 @@ impl ImageRef {
                 s.trim()
                     .parse::<u32>()
                     .ok()
-                    .filter(|&v| v > 0 && v <= 1 << 15)
+                    .filter(|v| (1..=1 << 15).contains(v))
                     .ok_or_else(|| {
                         format!(
                             "image {:?}: size {s:?} is not a whole number in 1..=32768",
