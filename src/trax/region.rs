@@ -48,7 +48,7 @@ impl Region {
                 }
                 Ok(Region::Rectangle(BBox::new(v[0], v[1], v[2], v[3])))
             }
-            n if n >= 6 && n.is_multiple_of(2) => Ok(Region::Polygon(
+            n if n >= 6 && n % 2 == 0 => Ok(Region::Polygon(
                 v.chunks_exact(2).map(|p| (p[0], p[1])).collect(),
             )),
             n => Err(format!(
