@@ -323,10 +323,8 @@ fn garbage_ends_in_quit_and_a_non_zero_exit() {
         ),
         (
             "missing file",
-            format!(
-                "@@TRAX:initialize \"1,1,5,5\"\n@@TRAX:frame \"file:///no/such/00000001.jpg\"\n"
-            )
-            .into_bytes(),
+            b"@@TRAX:initialize \"1,1,5,5\"\n@@TRAX:frame \"file:///no/such/00000001.jpg\"\n"
+                .to_vec(),
             "frame 1: /no/such/00000001.jpg",
         ),
         (
