@@ -36,6 +36,7 @@ pub mod predictor;
 pub mod rng;
 pub mod simd;
 pub mod tracker;
+pub mod trax;
 
 /// [`eval::multi`], at the path `llnf_track::multi` it has always had.
 pub use eval::multi;

@@ -3,7 +3,7 @@
 //! - Sources and runs: [`source`] (frames decoded ahead), [`runner`] (one sequence; many on
 //!   CPU threads; the stop request), [`batch`] (the one lockstep GPU batch driver and the
 //!   thread pool), [`multi`] (many targets in one video, on that driver).
-//! - Data: [`formats`] (OTB, GOT-10k, BoBoT folders, box and track files, targets files),
+//! - Data: [`formats`] (OTB, GOT-10k, BoBoT and VOT folders ([`vot`]), box and track files, targets files),
 //!   [`video`] (video files through ffmpeg), [`synth`] (the synthetic set).
 //! - Scores and output: [`metrics`], [`report`], [`render`].
 
@@ -17,3 +17,4 @@ pub mod runner;
 pub mod source;
 pub mod synth;
 pub mod video;
+pub mod vot;

@@ -1,4 +1,4 @@
-//! Dataset formats: OTB, GOT-10k and BoBoT, detected from the folder's files (or forced
+//! Dataset formats: OTB, GOT-10k, BoBoT and VOT ([`super::vot`]), detected from the folder's files (or forced
 //! with `--format`).
 //!
 //! - OTB: `SEQ/img/0001.jpg …` and `SEQ/groundtruth_rect.txt`, one
@@ -33,18 +33,19 @@ pub struct Sequence {
     pub groundtruth: Vec<Option<BBox>>,
 }
 
-/// The annotation formats, spelled `otb`, `got10k`, `bobot` ([`FromStr`](std::str::FromStr)
+/// The annotation formats, spelled `otb`, `got10k`, `bobot`, `vot` ([`FromStr`](std::str::FromStr)
 /// and [`Display`](std::fmt::Display) agree; the command line offers the same names).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
     Otb,
     Got10k,
     Bobot,
+    Vot,
 }
 
 impl Format {
     /// Every format, in the order the command line lists them.
-    pub const ALL: [Format; 3] = [Format::Otb, Format::Got10k, Format::Bobot];
+    pub const ALL: [Format; 4] = [Format::Otb, Format::Got10k, Format::Bobot, Format::Vot];
 
     /// The name `FromStr` reads and `Display` writes.
     pub fn name(self) -> &'static str {
@@ -52,6 +53,7 @@ impl Format {
             Format::Otb => "otb",
             Format::Got10k => "got10k",
             Format::Bobot => "bobot",
+            Format::Vot => "vot",
         }
     }
 }
@@ -64,12 +66,12 @@ impl std::fmt::Display for Format {
 
 impl std::str::FromStr for Format {
     type Err = String;
-    /// `otb`, `got10k` or `bobot`.
+    /// `otb`, `got10k`, `bobot` or `vot`.
     fn from_str(s: &str) -> std::result::Result<Format, String> {
         Format::ALL
             .into_iter()
             .find(|f| f.name() == s)
-            .ok_or_else(|| format!("unknown format {s:?}: expected otb, got10k or bobot"))
+            .ok_or_else(|| format!("unknown format {s:?}: expected otb, got10k, bobot or vot"))
     }
 }
 
@@ -79,6 +81,9 @@ pub fn detect(dir: &Path) -> Option<Format> {
         || dir.join("img").is_dir() && bobot_file(dir).is_none()
     {
         return Some(Format::Otb);
+    }
+    if super::vot::is_vot(dir) {
+        return Some(Format::Vot);
     }
     if dir.join("groundtruth.txt").is_file() {
         return Some(Format::Got10k);
@@ -128,6 +133,7 @@ pub fn open_sequence(dir: &Path, format: Option<Format>) -> Result<Sequence> {
     match format.or_else(|| detect(dir)) {
         Some(Format::Got10k) => open_got10k(dir),
         Some(Format::Bobot) => open_bobot(dir),
+        Some(Format::Vot) => super::vot::open_vot(dir),
         _ => open_otb(dir),
     }
 }
