@@ -91,11 +91,8 @@ fn update_vs_resolution_and_m(c: &mut Criterion) {
     let mut g = c.benchmark_group("update_samples");
     for m in [1024usize, 2048, 4096, 8192, 16384] {
         // a larger search region so that M points really are M (stride 1 caps them)
-        let cfg = TrackerConfig {
-            frame_samples: m,
-            search_scale: 4.0,
-            ..TrackerConfig::default()
-        };
+        let mut cfg = TrackerConfig::default();
+        (cfg.search.frame_samples, cfg.search.region_scale) = (m, 4.0);
         let mut t = Tracker::new(cfg).unwrap();
         t.init(&s.frames[0], s.groundtruth[0].unwrap()).unwrap();
         let mut k = 0;

@@ -1,5 +1,6 @@
 //! Command-line arguments (clap) and their conversion into validated configurations.
 
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 use llnf_track::config::{Preset, TrackerConfig};
 use llnf_track::eval::formats::Format;
@@ -27,6 +28,49 @@ macro_rules! usage {
     ($($t:tt)*) => {
         return Err($crate::cli::Usage(format!($($t)*)).into())
     };
+}
+
+/// The presets' names and help, as `--help` lists them (parsed by the library's `FromStr`).
+const PRESETS: &[(&str, &str)] = &[
+    ("paper", "The paper's method as written"),
+    (
+        "default",
+        "The product's default: the same parts, tuned by measurement",
+    ),
+];
+
+/// The clusterers' names and help.
+const CLUSTERERS: &[(&str, &str)] = &[
+    ("pso", "Particle swarm optimisation of eq. 6 (paper eq. 5)"),
+    ("ga", "Genetic algorithm on eq. 6"),
+    (
+        "kmeans",
+        "k-means (Lloyd, k-means++ seeding), the baseline the paper argues against",
+    ),
+];
+
+/// The hue modes' names and help.
+const HUES: &[(&str, &str)] = &[
+    ("plain", "The paper's plain arithmetic mean of hue"),
+    (
+        "circular",
+        "Mean of `(cos 2πh, sin 2πh)`, folded back to a hue",
+    ),
+];
+
+/// The parser of a flag whose value is one of a library type's names: clap lists them with
+/// their help (as for a `ValueEnum`), the library's `FromStr` makes the value.
+fn choice<T>(values: &'static [(&'static str, &'static str)]) -> impl TypedValueParser<Value = T>
+where
+    T: std::str::FromStr + Clone + Send + Sync + 'static,
+    T::Err: std::error::Error + Send + Sync + 'static,
+{
+    PossibleValuesParser::new(
+        values
+            .iter()
+            .map(|&(name, help)| PossibleValue::new(name).help(help)),
+    )
+    .try_map(|s| s.parse::<T>())
 }
 
 #[derive(Parser, Debug)]
@@ -59,7 +103,7 @@ pub enum Command {
 #[derive(Args, Debug)]
 pub struct ConfigArgs {
     /// The preset to list.
-    #[arg(long, value_enum, default_value_t = Preset::Default)]
+    #[arg(long, value_parser = choice::<Preset>(PRESETS), default_value_t = Preset::Default)]
     pub preset: Preset,
     /// Overrides, as for the other commands (checked the same way).
     #[arg(long = "set", value_name = "FIELD=VALUE")]
@@ -77,13 +121,13 @@ pub struct TrackerArgs {
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
     /// Clusterer of the first frame's samples (default: the preset's).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = choice::<ClustererKind>(CLUSTERERS))]
     pub clusterer: Option<ClustererKind>,
     /// Hue averaging of the features (default: the preset's).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = choice::<HueMode>(HUES))]
     pub hue: Option<HueMode>,
     /// Parameter set: the paper as written, or the product's tuned default.
-    #[arg(long, value_enum, default_value_t = Preset::Default)]
+    #[arg(long, value_parser = choice::<Preset>(PRESETS), default_value_t = Preset::Default)]
     pub preset: Preset,
     /// Override one field of the configuration, e.g. `--set threshold=0.7` (repeatable);
     /// `llnf-track config` lists every field with its range and unit.
@@ -189,13 +233,13 @@ pub struct EvalArgs {
     #[arg(long)]
     pub synth: bool,
     /// Presets to compare, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "default")]
+    #[arg(long, value_delimiter = ',', default_value = "default", value_parser = choice::<Preset>(PRESETS))]
     pub preset: Vec<Preset>,
     /// Clusterers to compare, comma-separated (default: each preset's).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = choice::<ClustererKind>(CLUSTERERS))]
     pub clusterer: Vec<ClustererKind>,
     /// Hue variants to compare, comma-separated (default: each preset's).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = choice::<HueMode>(HUES))]
     pub hue: Vec<HueMode>,
     /// Seeds, comma-separated: several give mean and spread.
     #[arg(long, value_delimiter = ',', default_value = "0")]
@@ -248,7 +292,7 @@ impl TrackerArgs {
         apply_sets(&mut cfg, &self.set)?;
         cfg.seed = seed;
         if let Some(c) = self.clusterer {
-            cfg.clusterer = c;
+            cfg.clustering.clusterer = c;
         }
         if let Some(h) = self.hue {
             cfg.features.hue = h;

@@ -297,7 +297,7 @@ impl MultiTracker {
             )));
         }
         let k = self.frame;
-        let stats = if self.cfg.colour_norm == ColourNorm::Off {
+        let stats = if self.cfg.colour.norm == ColourNorm::Off {
             None
         } else {
             stats.or_else(|| {

@@ -684,7 +684,7 @@ fn set_errors_are_usage_errors_and_config_lists_every_field() {
         ),
         (
             "raduis=2",
-            "--set raduis: unknown field; the fields are: seed, radius",
+            r#"--set raduis=2: unknown field "raduis"; did you mean "radius"?"#,
         ),
     ] {
         assert_error(&run(&["eval", "--synth", "--set", v]), 2, needle);

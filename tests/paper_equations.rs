@@ -24,7 +24,7 @@ fn close(a: f32, b: f32) {
 /// velocity does not count) and no clamp in the paper preset.
 #[test]
 fn eq5_one_pso_step_from_known_draws() {
-    let pso = TrackerConfig::preset(Preset::Paper).pso;
+    let pso = TrackerConfig::preset(Preset::Paper).clustering.pso;
     assert_eq!(
         (pso.inertia, pso.v_max),
         (None, 0.0),
@@ -105,18 +105,19 @@ fn the_paper_preset_is_as_written() {
     let c = TrackerConfig::preset(Preset::Paper);
     assert_eq!(
         (
-            c.init_samples,
-            c.clusters,
+            c.clustering.init_samples,
+            c.clustering.clusters,
             c.predictor.count,
-            c.frame_samples
+            c.search.frame_samples
         ),
         (5000, 10, 8, 1000)
     );
-    assert_eq!((c.pso.particles, c.pso.iterations), (30, 20));
-    assert!(c.predict_size);
+    let pso = &c.clustering.pso;
+    assert_eq!((pso.particles, pso.iterations), (30, 20));
+    assert!(c.search.predict_size);
     assert_eq!(c.predictor.max_scale_step, 0.0);
     assert_eq!(c.predictor.mutation, 0.0);
-    assert_eq!(c.centroid_size_clamp, 0.0);
+    assert_eq!(c.search.centroid_size_clamp, 0.0);
     assert!(!c.cf.enabled);
-    assert_eq!(c.threshold, 0.5);
+    assert_eq!(c.llnf.threshold, 0.5);
 }

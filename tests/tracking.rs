@@ -123,10 +123,8 @@ fn recheck_leaves_a_look_alike_after_occlusion() {
         ..TrackerConfig::default()
     };
     on.cf.enabled = false;
-    let off = TrackerConfig {
-        recheck_interval: 0,
-        ..on.clone()
-    };
+    let mut off = on.clone();
+    off.recheck.interval = 0;
     let (a, b) = (mean(&on), mean(&off));
     eprintln!("occlusion seed 3: re-check {a:.1} %, without {b:.1} %");
     assert!(a >= 67.0, "with the re-check: {a:.1} %");
@@ -210,10 +208,8 @@ fn every_clusterer_tracks() {
         (ClustererKind::Ga, 93.0),
         (ClustererKind::Kmeans, 93.0),
     ] {
-        let cfg = TrackerConfig {
-            clusterer: c,
-            ..default_cfg()
-        };
+        let mut cfg = default_cfg();
+        cfg.clustering.clusterer = c;
         let (s, _) = synth_score("smooth", &cfg);
         eprintln!("{c}: {:.1} %", 100.0 * s.mean_iou);
         assert!(

@@ -21,9 +21,10 @@ fn hann(n: usize) -> Vec<f32> {
         .collect()
 }
 
-/// Signed circular offset of index `i` in `0..n`.
+/// Signed circular offset of index `i` in `0..n`: `i` up to `n/2`, else `i − n` (the
+/// offset of a cell of a circular correlation response from its origin).
 #[inline]
-fn signed(i: usize, n: usize) -> f32 {
+pub fn signed(i: usize, n: usize) -> f32 {
     if i <= n / 2 {
         i as f32
     } else {

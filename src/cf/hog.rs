@@ -140,18 +140,7 @@ fn orientation(gy: f32, gx: f32) -> f32 {
 /// The features of patch `g`: `CHANNELS` maps of `cells_w × cells_h`, channel-major, into
 /// `out`.
 pub fn features(frame: &Frame, g: &PatchGeom, s: &mut HogScratch, out: &mut Vec<f32>) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::avx2() {
-        // SAFETY: the CPU has AVX2 (checked at run time)
-        return unsafe { features_avx2(frame, g, s, out) };
-    }
-    features_body(frame, g, s, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn features_avx2(frame: &Frame, g: &PatchGeom, s: &mut HogScratch, out: &mut Vec<f32>) {
-    features_body(frame, g, s, out)
+    crate::simd::dispatch(|| features_body(frame, g, s, out))
 }
 
 /// [`features`]' code, compiled twice (no FMA: the same operations either way).

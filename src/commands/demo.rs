@@ -25,7 +25,7 @@ pub(super) fn demo(a: DemoArgs) -> Result<i32> {
     let cfg = a.tracker.config(a.seed)?;
     println!(
         "llnf-track demo: synthetic set (seed {}), preset {}, clusterer {}",
-        a.seed, cfg.preset, cfg.clusterer
+        a.seed, cfg.preset, cfg.clustering.clusterer
     );
     println!(
         "{:<14} {:>8} {:>7} {:>7} {:>6} {:>9} {:>9}",

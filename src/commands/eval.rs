@@ -72,7 +72,7 @@ fn plan(a: &EvalArgs) -> Result<Plan> {
     for &p in &a.preset {
         let base = TrackerConfig::preset(p);
         let clus = if a.clusterer.is_empty() {
-            vec![base.clusterer]
+            vec![base.clustering.clusterer]
         } else {
             a.clusterer.clone()
         };
@@ -84,7 +84,7 @@ fn plan(a: &EvalArgs) -> Result<Plan> {
         for &c in &clus {
             for &h in &hues {
                 let mut cfg = base.clone();
-                cfg.clusterer = c;
+                cfg.clustering.clusterer = c;
                 cfg.features.hue = h;
                 apply_sets(&mut cfg, &a.set)?;
                 cfg.validate()?;

@@ -202,7 +202,7 @@ fn stats_json(res: &RunResult, cfg: &TrackerConfig) -> serde_json::Value {
         "decode_fps": res.decode_fps(),
         "e2e_fps": res.e2e_fps(),
         "preset": cfg.preset,
-        "clusterer": cfg.clusterer,
+        "clusterer": cfg.clustering.clusterer,
         "seed": cfg.seed,
         "rules": res.rules,
         "not_found": res.tracks.iter().filter(|t| !t.found).count(),

@@ -1,5 +1,6 @@
-//! `TrackerConfig`: every knob of the method, its unit, range and the paper's value, with
-//! the two presets and `validate()`.
+//! `TrackerConfig`: every knob of the method, grouped by the tracker's stages (one slice
+//! each, [`stages`]), the two presets ([`presets`]), and `set()` / `validate()` from the one
+//! description per field ([`fields`]: `--set` name, range, unit, the paper's value).
 //!
 //! - [`Preset::Paper`] follows the paper as written; the open choices are filled in the
 //!   simplest way (see each field): whole-frame sampling, PSO without inertia, Σ from the
@@ -9,34 +10,52 @@
 //! - [`Preset::Default`] is built from the same parts with the changes that measured to
 //!   pay (docs/method.md §7 and the README's ablation): balanced context sampling, k-means,
 //!   32 rules, Σ from the 90 % quantile, the plain hue mean, a dense LLNF map over the search
-//!   region, the box chosen by a search over positions and scales scored by inside-vs-ring
-//!   contrast, loss detection with re-detection, a whole-frame re-check while a re-acquired
-//!   track is on probation, a per-frame colour correction back to the first frame's light,
-//!   and a predictor swarm that explores (mutation) and restarts at a re-detected box.
+//!   region, and the fused estimator: the LLNF's inside-vs-ring contrast map and a
+//!   correlation filter on shape and texture scored together, the box's extent from a scale
+//!   filter, the confidence from the fused peak against its running level; loss detection
+//!   with re-detection, a whole-frame re-check while a re-acquired track is on probation, a
+//!   per-frame colour correction back to the first frame's light, and a predictor swarm
+//!   that explores (mutation) and restarts at a re-detected box.
+//!
+//! This module depends on no tracker stage: the slices are plain values, and the method
+//! modules' own parameter types (`Pso`, `Ga`, `KMeans`, `PredictorConfig`, `FeatureParams`…)
+//! come from modules that import no configuration.
 
-use crate::colour::ColourNorm;
 use crate::error::{Error, Result};
-use crate::features::{FeatureParams, HueMode};
-use crate::model::ClustererKind;
-use crate::model::fitness::FitnessWeights;
-use crate::model::ga::Ga;
-use crate::model::kmeans::KMeans;
-use crate::model::llnf::SigmaMode;
-use crate::model::pso::Pso;
-use crate::model::sampling::SamplingMode;
+use crate::features::FeatureParams;
 use crate::predictor::PredictorConfig;
-use crate::tracker::CfConfig;
 
 pub mod fields;
+pub mod presets;
+pub mod stages;
+mod table;
+
+pub use stages::{
+    CfConfig, ClusteringConfig, ColourConfig, Estimator, LlnfConfig, LossConfig, RecheckConfig,
+    RefreshConfig, SearchConfig,
+};
 
 /// A named set of defaults.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
     /// The paper's method as written.
     Paper,
     /// The product's default: the same parts, tuned by measurement.
     Default,
+}
+
+impl Preset {
+    /// Every preset, in the order the command line lists them.
+    pub const ALL: [Preset; 2] = [Preset::Paper, Preset::Default];
+
+    /// One line on what the preset is (the command line's help).
+    pub fn about(&self) -> &'static str {
+        match self {
+            Preset::Paper => "The paper's method as written",
+            Preset::Default => "The product's default: the same parts, tuned by measurement",
+        }
+    }
 }
 
 impl std::fmt::Display for Preset {
@@ -48,131 +67,48 @@ impl std::fmt::Display for Preset {
     }
 }
 
-/// How the box of a frame is formed from the LLNF outputs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Estimator {
-    /// `M` random samples in the search region; the box centre is the mean position of the
-    /// object samples (`y > threshold`), its size `√12 ·` their standard deviation per axis
-    /// (the width of a uniform spread). The simplest reading of the paper.
-    Centroid,
-    /// A dense grid of about `M` points over the search region; every grid position × every
-    /// scale is scored by the mean output inside the box minus the mean in a ring around it,
-    /// times `scale^area_gamma`, minus a motion prior and a scale prior.
-    Search,
+impl std::str::FromStr for Preset {
+    type Err = Error;
+
+    /// `paper` or `default`; the error lists the choices.
+    fn from_str(s: &str) -> Result<Preset> {
+        Preset::ALL
+            .into_iter()
+            .find(|p| p.to_string() == s)
+            .ok_or_else(|| {
+                Error::Config(format!(
+                    "unknown preset {s:?}; the presets are: paper, default"
+                ))
+            })
+    }
 }
 
-/// Every parameter of the tracker. `Default` is [`Preset::Default`].
+/// Every parameter of the tracker, one slice per stage. `Default` is [`Preset::Default`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct TrackerConfig {
     /// Which preset these values came from (informational).
     pub preset: Preset,
     /// Seed of the one RNG behind every random draw. Same seed, same boxes.
     pub seed: u64,
-    /// eq. 3: neighbourhood half-width `d` (pixels, 0..=15; paper: unspecified, we use 2)
-    /// and hue averaging (paper: plain mean).
+    /// eq. 3: neighbourhood half-width `d` and hue averaging (stage `features`).
     pub features: FeatureParams,
-    /// eq. 4: number of initial samples `N` (16..=200 000; paper: 5000).
-    pub init_samples: usize,
-    /// eq. 4: where the initial samples are drawn (paper: whole frame).
-    pub sampling: SamplingMode,
-    /// Number of clusters / LLNF rules `R` (2..=64; paper: 10).
-    pub clusters: usize,
-    /// Which clusterer (paper: PSO).
-    pub clusterer: ClustererKind,
-    /// eq. 5 parameters (paper: 30 particles, 20 iterations, no inertia).
-    pub pso: Pso,
-    /// GA parameters (paper: not used in its results).
-    pub ga: Ga,
-    /// k-means parameters.
-    pub kmeans: KMeans,
-    /// eq. 6 weights (count-normalised by default).
-    pub fitness: FitnessWeights,
-    /// How Σ_r is set from the cluster spread (paper: the maximum deviation).
-    pub sigma: SigmaMode,
-    /// Smallest standard deviation of a rule along any dimension (feature units, > 0).
-    pub sigma_floor: f32,
-    /// Weight of each feature dimension (r, g, b, h, s, v) in the rules' distance: Σ⁻¹ is
-    /// multiplied by it (0 ignores a dimension; paper: all 1).
-    pub feature_weights: [f32; 6],
-    /// Decision threshold on `y` for "object" (0..1; paper: 0.5).
-    pub threshold: f32,
-    /// Sample points per frame `M` (16..=1 000 000; paper: 1000). For the search estimator,
-    /// the size of the dense grid.
-    pub frame_samples: usize,
-    /// The search region takes the swarm's predicted size (eq. 10 as written), or the last
-    /// estimate's (a velocity on the size amplifies noise).
-    pub predict_size: bool,
-    /// Centroid estimator: the size is kept within `1/c ..= c` of the last one (0 = no clamp,
-    /// the paper; else ≥ 1).
-    pub centroid_size_clamp: f32,
-    /// Search region: the predicted box scaled by this factor (≥ 1; paper: unspecified, 2).
-    pub search_scale: f32,
-    /// Extra margin of the search region, pixels (≥ 0), for fast motion.
-    pub search_margin: f32,
-    /// Growth of the search region per lost frame (≥ 1), until it covers the frame.
-    pub lost_growth: f32,
-    /// How the box is formed.
-    pub estimator: Estimator,
-    /// Search estimator: scales tried per frame (odd, 1..=31), geometric from
-    /// `scale_min` to `scale_max`.
-    pub scale_steps: usize,
-    /// Smallest scale change per frame (0 < scale_min ≤ 1).
-    pub scale_min: f32,
-    /// Largest scale change per frame (≥ 1).
-    pub scale_max: f32,
-    /// Search estimator: weight of the log-scale prior `λ_s · (ln s)²` (≥ 0).
-    pub scale_prior: f32,
-    /// Search estimator: score multiplier `s^area_gamma` against shrinking onto the most
-    /// confident part (0..=2).
-    pub area_gamma: f32,
-    /// Search estimator: the ring is the box scaled by this (> 1).
-    pub ring_scale: f32,
-    /// Search estimator: weight of the motion prior `λ_m · d² / (2 σ²)` (≥ 0), with
-    /// `σ = motion_sigma · √(w·h)` (pixels).
-    pub motion_prior: f32,
-    /// Search estimator: width of the motion prior relative to the box size (> 0).
-    pub motion_sigma: f32,
-    /// Lost when the confidence falls below this share of the first frame's (0..1).
-    pub lost_ratio: f32,
-    /// While lost, found again only above this share of the first frame's confidence (0..1).
-    pub reacquire_ratio: f32,
-    /// Cautious model refresh: at most every this many frames (0 = never; paper: never).
-    pub refresh_interval: usize,
-    /// Refresh: share of the sample pool replaced by samples of the current frame (0..1).
-    pub refresh_share: f32,
-    /// Refresh only on frames whose confidence is at least this share of the first frame's.
-    pub refresh_min_ratio: f32,
-    /// Centroid estimator: lost with fewer object samples than this (≥ 1).
-    pub min_object_samples: usize,
-    /// eq. 10–11 swarm.
+    /// eq. 4–6: the first frame's samples and their clustering.
+    pub clustering: ClusteringConfig,
+    /// eq. 7–9: the rules' widths and weights, the object threshold.
+    pub llnf: LlnfConfig,
+    /// The search region and the box estimate.
+    pub search: SearchConfig,
+    /// Loss detection.
+    pub loss: LossConfig,
+    /// The whole-frame re-check of a re-acquired track.
+    pub recheck: RecheckConfig,
+    /// The cautious model refresh.
+    pub refresh: RefreshConfig,
+    /// The per-frame colour correction.
+    pub colour: ColourConfig,
+    /// eq. 10–11: the predictor swarm.
     pub predictor: PredictorConfig,
-    /// Per-frame colour correction back to the first frame's light (crate::colour;
-    /// paper: none).
-    pub colour_norm: ColourNorm,
-    /// Dead band of the colour correction: changes of a channel's mean up to this many
-    /// levels (0..=255), and of its spread up to `colour_band_gain` (relative, 0..=1), are
-    /// taken for a change of scene content, not of light, and left alone; only the excess
-    /// is corrected.
-    pub colour_band_mean: f32,
-    /// See `colour_band_mean`.
-    pub colour_band_gain: f32,
-    /// Re-check: a track found again after a loss is on probation until its confidence
-    /// reaches this share of the first frame's (0..=1; 0 ends probation at once).
-    pub recheck_ratio: f32,
-    /// Re-check: every this many frames of probation, the next frame is also searched over
-    /// the whole frame (0 = never re-check).
-    pub recheck_interval: usize,
-    /// Re-check: a box elsewhere replaces the local one when its confidence is this many
-    /// times higher (≥ 1) and at least `recheck_accept` of the first frame's.
-    pub recheck_margin: f32,
-    /// See `recheck_margin` (0..=2).
-    pub recheck_accept: f32,
-    /// Restart the predictor swarm's motion at a box found again after a loss (else the
-    /// jump from the last box is learnt as a velocity).
-    pub restart_on_reacquire: bool,
-    /// The correlation filters on shape and texture fused with the LLNF contrast, and the
-    /// scale filter (search estimator only; paper: none).
+    /// The correlation filters fused with the LLNF contrast, and the scale filter.
     pub cf: CfConfig,
 }
 
@@ -185,139 +121,21 @@ impl Default for TrackerConfig {
 impl TrackerConfig {
     /// The values of a preset.
     pub fn preset(p: Preset) -> Self {
-        let paper = TrackerConfig {
-            preset: Preset::Paper,
-            seed: 0,
-            features: FeatureParams {
-                radius: 2,
-                hue: HueMode::Plain,
-                ..FeatureParams::default()
-            },
-            init_samples: 5000,
-            sampling: SamplingMode::WholeFrame,
-            clusters: 10,
-            clusterer: ClustererKind::Pso,
-            pso: Pso {
-                v_max: 0.0,
-                ..Pso::default()
-            },
-            ga: Ga::default(),
-            kmeans: KMeans::default(),
-            fitness: FitnessWeights::default(),
-            sigma: SigmaMode::Max,
-            sigma_floor: 0.01,
-            feature_weights: [1.0; 6],
-            threshold: 0.5,
-            frame_samples: 1000,
-            search_scale: 2.0,
-            search_margin: 0.0,
-            lost_growth: 1.5,
-            predict_size: true,
-            centroid_size_clamp: 0.0,
-            estimator: Estimator::Centroid,
-            scale_steps: 1,
-            scale_min: 1.0,
-            scale_max: 1.0,
-            scale_prior: 0.0,
-            area_gamma: 0.0,
-            ring_scale: 1.5,
-            motion_prior: 0.0,
-            motion_sigma: 1.0,
-            lost_ratio: 0.0,
-            reacquire_ratio: 0.0,
-            refresh_interval: 0,
-            refresh_share: 0.2,
-            refresh_min_ratio: 0.8,
-            min_object_samples: 5,
-            predictor: PredictorConfig {
-                max_scale_step: 0.0,
-                ..PredictorConfig::default()
-            },
-            colour_norm: ColourNorm::Off,
-            colour_band_mean: 0.0,
-            colour_band_gain: 0.0,
-            recheck_ratio: 0.0,
-            recheck_interval: 0,
-            recheck_margin: 1.3,
-            recheck_accept: 0.9,
-            restart_on_reacquire: false,
-            cf: CfConfig {
-                enabled: false,
-                ..CfConfig::default()
-            },
-        };
         match p {
-            Preset::Paper => paper,
-            Preset::Default => TrackerConfig {
-                preset: Preset::Default,
-                features: FeatureParams {
-                    radius: 2,
-                    hue: HueMode::Plain,
-                    ..FeatureParams::default()
-                },
-                sampling: SamplingMode::Balanced {
-                    factor: 5.0,
-                    inside: 0.5,
-                },
-                clusters: 32,
-                clusterer: ClustererKind::Kmeans,
-                fitness: FitnessWeights {
-                    separation_nonempty: true,
-                    ..FitnessWeights::default()
-                },
-                sigma: SigmaMode::Quantile(0.9),
-                sigma_floor: 0.02,
-                threshold: 0.5,
-                frame_samples: 3000,
-                search_scale: 2.0,
-                search_margin: 24.0,
-                estimator: Estimator::Search,
-                scale_steps: 5,
-                scale_min: 0.95,
-                scale_max: 1.05,
-                scale_prior: 1.0,
-                area_gamma: 0.0,
-                ring_scale: 1.4,
-                motion_prior: 0.1,
-                motion_sigma: 1.0,
-                lost_ratio: 0.4,
-                reacquire_ratio: 0.6,
-                refresh_interval: 0,
-                colour_norm: ColourNorm::Affine,
-                colour_band_mean: 6.0,
-                colour_band_gain: 0.05,
-                recheck_ratio: 0.8,
-                recheck_interval: 5,
-                restart_on_reacquire: true,
-                cf: CfConfig::default(),
-                predictor: PredictorConfig {
-                    mutation: 0.05,
-                    velocity_gain: 0.7,
-                    ..PredictorConfig::default()
-                },
-                pso: Pso::default(),
-                predict_size: false,
-                centroid_size_clamp: 2.0,
-                ..paper
-            },
+            Preset::Paper => presets::paper(),
+            Preset::Default => presets::default(),
         }
     }
 
-    /// The scale factors the search estimator tries, geometric from `scale_min` to `scale_max`.
+    /// The scale factors the search estimator tries (see [`SearchConfig::scales`]).
     pub fn scales(&self) -> Vec<f32> {
-        let n = self.scale_steps.max(1);
-        if n == 1 {
-            return vec![1.0];
-        }
-        let (a, b) = (self.scale_min.ln(), self.scale_max.ln());
-        (0..n)
-            .map(|k| (a + (b - a) * k as f32 / (n - 1) as f32).exp())
-            .collect()
+        self.search.scales()
     }
 
     /// Set one field by its `--set` name (see [`fields::FIELDS`]), for ablations without a
     /// rebuild. Integers are parsed as integers and every value is checked against the
-    /// field's range; the error reads like `--set radius=-1: must be an integer in 0..=15`.
+    /// field's range; the error reads like `--set radius=-1: must be an integer in 0..=15`,
+    /// and an unknown name suggests the nearest ones.
     pub fn set(&mut self, name: &str, value: &str) -> Result<()> {
         fields::set(self, name, value).map_err(Error::Config)
     }
@@ -337,31 +155,35 @@ mod tests {
     fn presets_validate_and_bad_fields_are_named() {
         TrackerConfig::preset(Preset::Paper).validate().unwrap();
         TrackerConfig::default().validate().unwrap();
-        let bad = TrackerConfig {
-            threshold: f32::NAN,
-            ..Default::default()
-        };
+        let mut bad = TrackerConfig::default();
+        bad.llnf.threshold = f32::NAN;
         assert!(
             bad.validate()
                 .unwrap_err()
                 .to_string()
                 .contains("threshold")
         );
-        let bad = TrackerConfig {
-            clusters: 1,
-            ..Default::default()
-        };
+        let mut bad = TrackerConfig::default();
+        bad.clustering.clusters = 1;
         assert!(bad.validate().unwrap_err().to_string().contains("clusters"));
-        let c = TrackerConfig {
-            scale_steps: 7,
-            scale_min: 0.85,
-            scale_max: 1.18,
-            ..Default::default()
-        };
+        let mut c = TrackerConfig::default();
+        (c.search.scale_steps, c.search.scale_min, c.search.scale_max) = (7, 0.85, 1.18);
         let s = c.scales();
         assert_eq!(s.len(), 7);
         assert!(
             (s[0] - 0.85).abs() < 1e-5 && (s[6] - 1.18).abs() < 1e-5 && (s[3] - 1.0).abs() < 0.01
+        );
+    }
+
+    #[test]
+    fn presets_parse_from_their_names_and_errors_list_the_choices() {
+        for p in Preset::ALL {
+            assert_eq!(p.to_string().parse::<Preset>().unwrap(), p);
+        }
+        let e = "papr".parse::<Preset>().unwrap_err().to_string();
+        assert!(
+            e.contains("\"papr\"") && e.contains("paper, default"),
+            "{e}"
         );
     }
 }

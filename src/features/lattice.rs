@@ -95,18 +95,7 @@ impl LatticeSums {
     /// Compiled for AVX2 too (the same operations in the same order: the same bits), used
     /// where the CPU has it.
     pub fn features(&mut self, job: &Lattice, emit: impl FnMut(Feature)) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::simd::avx2() {
-            // SAFETY: the CPU has AVX2 (checked at run time)
-            return unsafe { self.features_avx2(job, emit) };
-        }
-        self.features_body(job, emit)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn features_avx2(&mut self, job: &Lattice, emit: impl FnMut(Feature)) {
-        self.features_body(job, emit)
+        crate::simd::dispatch(|| self.features_body(job, emit))
     }
 
     #[inline(always)]

@@ -41,13 +41,37 @@ pub fn wrap_hue(t: f32) -> f32 {
     t - ((t + ROUND) - ROUND)
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum HueMode {
     /// The paper's plain arithmetic mean of hue.
     Plain,
     /// Mean of `(cos 2πh, sin 2πh)`, folded back to a hue.
     Circular,
+}
+
+impl std::fmt::Display for HueMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            HueMode::Plain => "plain",
+            HueMode::Circular => "circular",
+        })
+    }
+}
+
+impl std::str::FromStr for HueMode {
+    type Err = crate::Error;
+
+    /// `plain` or `circular`; the error lists the choices.
+    fn from_str(s: &str) -> crate::Result<HueMode> {
+        match s {
+            "plain" => Ok(HueMode::Plain),
+            "circular" => Ok(HueMode::Circular),
+            _ => Err(crate::Error::Config(format!(
+                "unknown hue mode {s:?}; the hue modes are: plain, circular"
+            ))),
+        }
+    }
 }
 
 /// Parameters of eq. 3.

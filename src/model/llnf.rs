@@ -211,18 +211,7 @@ impl LlnfSoa {
     /// per instruction instead of four); IEEE operations in the same order, no fused
     /// multiply-add, so the same bits either way.
     pub fn eval(&self, x: &Feature) -> f32 {
-        #[cfg(target_arch = "x86_64")]
-        if crate::simd::avx2() {
-            // SAFETY: the CPU has AVX2 (checked at run time)
-            return unsafe { self.eval_avx2(x) };
-        }
-        self.eval_body(x)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn eval_avx2(&self, x: &Feature) -> f32 {
-        self.eval_body(x)
+        crate::simd::dispatch(|| self.eval_body(x))
     }
 
     #[inline(always)]

@@ -37,7 +37,7 @@ pub trait Clusterer {
 }
 
 /// Which clusterer, as chosen on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ClustererKind {
     /// Particle swarm optimisation of eq. 6 (paper eq. 5).
@@ -55,6 +55,22 @@ impl std::fmt::Display for ClustererKind {
             ClustererKind::Ga => "ga",
             ClustererKind::Kmeans => "kmeans",
         })
+    }
+}
+
+impl std::str::FromStr for ClustererKind {
+    type Err = crate::Error;
+
+    /// `pso`, `ga` or `kmeans`; the error lists the choices.
+    fn from_str(s: &str) -> crate::Result<ClustererKind> {
+        [ClustererKind::Pso, ClustererKind::Ga, ClustererKind::Kmeans]
+            .into_iter()
+            .find(|k| k.to_string() == s)
+            .ok_or_else(|| {
+                crate::Error::Config(format!(
+                    "unknown clusterer {s:?}; the clusterers are: pso, ga, kmeans"
+                ))
+            })
     }
 }
 

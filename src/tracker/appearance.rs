@@ -11,62 +11,11 @@
 //! only from frames whose confidence is at least `update_ratio ×` that level, so an
 //! occluder or a look-alike is not learnt.
 
-use super::Tracker;
-use crate::cf::filter::{ScaleFilter, Translation, parabola_offset};
+use crate::cf::filter::{ScaleFilter, Translation, parabola_offset, signed};
 use crate::cf::hog::PatchGeom;
+use crate::config::CfConfig;
 use crate::frame::Frame;
 use crate::geometry::BBox;
-
-/// The correlation filters' parameters (see `TrackerConfig::cf`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct CfConfig {
-    /// Use the filters (paper: no; the LLNF alone).
-    pub enabled: bool,
-    /// Window = target + `padding ×` its mean side, per axis (0.2..=4).
-    pub padding: f32,
-    /// About `cells²` cells in the window (8..=64).
-    pub cells: f32,
-    /// Regularisation λ (> 0).
-    pub lambda: f32,
-    /// Learning rate of the translation filter (0..=1).
-    pub learning_rate: f32,
-    /// Label width: `sigma ×` the target's size in cells (geometric mean, > 0).
-    pub sigma: f32,
-    /// Weight of the LLNF contrast in the fused score (0..=1; 0: the filter alone).
-    pub merge: f32,
-    /// Scales of the scale filter (odd, 3..=33; 1 = no scale filter).
-    pub scale_steps: usize,
-    /// Ratio between neighbouring scales (1..=1.2).
-    pub scale_step: f32,
-    /// Learning rate of the scale filter (0..=1).
-    pub scale_learning_rate: f32,
-    /// About this many cells in a scale sample (4..=256).
-    pub scale_cells: f32,
-    /// The filters learn only at confidence ≥ this × its running level (0..=2).
-    pub update_ratio: f32,
-    /// Rate of the running confidence level (0..=1).
-    pub level_rate: f32,
-}
-
-impl Default for CfConfig {
-    fn default() -> Self {
-        CfConfig {
-            enabled: true,
-            padding: 1.0,
-            cells: 24.0,
-            lambda: 1e-3,
-            learning_rate: 0.015,
-            sigma: 1.0 / 16.0,
-            merge: 0.15,
-            scale_steps: 15,
-            scale_step: 1.04,
-            scale_learning_rate: 0.025,
-            scale_cells: 32.0,
-            update_ratio: 0.5,
-            level_rate: 0.05,
-        }
-    }
-}
 
 /// The filters and their geometry, learnt at `init`.
 pub(super) struct Appearance {
@@ -79,7 +28,7 @@ pub(super) struct Appearance {
     base: (f32, f32),
     factor: f32,
     /// Running level of the fused confidence (0 until the first update).
-    pub level: f32,
+    level: f32,
     fused: Vec<f32>,
 }
 
@@ -127,6 +76,11 @@ impl Appearance {
         }
     }
 
+    /// The running level of the fused confidence (0 until the first confident update).
+    pub(super) fn level(&self) -> f32 {
+        self.level
+    }
+
     /// The current target size.
     pub(super) fn size(&self) -> (f32, f32) {
         (self.base.0 * self.factor, self.base.1 * self.factor)
@@ -158,17 +112,9 @@ impl Appearance {
         self.fused.resize(cw * ch, 0.0);
         let (mut best, mut bi) = (f32::NEG_INFINITY, 0usize);
         for j in 0..ch {
-            let dy = if j <= ch / 2 {
-                j as f32
-            } else {
-                j as f32 - ch as f32
-            };
+            let dy = signed(j, ch);
             for i in 0..cw {
-                let dx = if i <= cw / 2 {
-                    i as f32
-                } else {
-                    i as f32 - cw as f32
-                };
+                let dx = signed(i, cw);
                 let k = j * cw + i;
                 let c = if merge > 0.0 {
                     colour(cx + dx * px, cy + dy * py)
@@ -186,16 +132,7 @@ impl Appearance {
         let at = |i: usize, j: usize| self.fused[j * cw + i];
         let ox = parabola_offset(at((bx + cw - 1) % cw, by), best, at((bx + 1) % cw, by));
         let oy = parabola_offset(at(bx, (by + ch - 1) % ch), best, at(bx, (by + 1) % ch));
-        let sx = if bx <= cw / 2 {
-            bx as f32
-        } else {
-            bx as f32 - cw as f32
-        } + ox;
-        let sy = if by <= ch / 2 {
-            by as f32
-        } else {
-            by as f32 - ch as f32
-        } + oy;
+        let (sx, sy) = (signed(bx, cw) + ox, signed(by, ch) + oy);
         Peak {
             cx: cx + sx * px,
             cy: cy + sy * py,
@@ -205,96 +142,188 @@ impl Appearance {
     }
 }
 
-impl Tracker {
-    /// The fused estimate: (box, confidence, found), given the predicted box and the LLNF
-    /// search's own best box (the grid's integral is built).
-    pub(super) fn estimate_fused(
-        &mut self,
-        frame: &Frame,
-        pred: &BBox,
-        llnf_box: &BBox,
-    ) -> (BBox, f32, bool) {
-        let Some(mut app) = self.appearance.take() else {
-            return (*pred, 0.0, false);
-        };
-        let (w, h) = app.size();
-        let ring = self.cfg.ring_scale;
+/// What the fused estimate is given for one frame.
+pub(super) struct Fusion<'a> {
+    pub frame: &'a Frame,
+    pub pred: BBox,
+    /// The LLNF search's own best box.
+    pub llnf_box: BBox,
+    /// The LLNF's inside-vs-ring contrast of a box (its grid's integral is built).
+    pub contrast: &'a dyn Fn(&BBox) -> f32,
+    /// The first frame's LLNF contrast.
+    pub init_score: f32,
+    /// Lost in the frame before.
+    pub lost: bool,
+    /// `llnf_box` is the whole-frame re-check's, away from the track.
+    pub jumped: bool,
+    /// The share of the level a peak needs to be found (higher once lost).
+    pub ratio: f32,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Appearance {
+    /// The fused estimate: (box, confidence, found, jumped: whether the box is still the
+    /// re-check's after the fusion).
+    pub(super) fn estimate(&mut self, f: &Fusion) -> (BBox, f32, bool, bool) {
+        let (w, h) = self.size();
         // the LLNF's contrast in steps of 1/1024: the GPU's LLNF outputs agree with the CPU's
         // to about 1e-4, not bit for bit, and the fused peak's sub-cell refinement would carry
         // such a difference into the box; quantised, the two backends give the same boxes
         let q = |v: f32| (v * 1024.0).round() / 1024.0;
-        let c0 = q(self.init_score).max(0.05);
-        let grid = &self.grid;
+        let c0 = q(f.init_score).max(0.05);
         let colour = |x: f32, y: f32| {
-            (q(grid.contrast(&BBox::from_center(x, y, w, h), ring)) / c0).clamp(-1.0, 1.5)
+            (q((f.contrast)(&BBox::from_center(x, y, w, h))) / c0).clamp(-1.0, 1.5)
         };
-        let lost = self.lost_frames > 0;
-        let mut best = app.peak(frame, pred.cx(), pred.cy(), &colour);
+        let (pred, llnf_box) = (&f.pred, &f.llnf_box);
+        let mut jumped = f.jumped;
+        let mut best = self.peak(f.frame, pred.cx(), pred.cy(), &colour);
         // the filter's spectrum is that of the window `best` came from
         let mut observed = true;
         // the LLNF's best box is a second window's centre when the track is lost, after a
         // re-check, or when it lies away from the first window's middle (fast motion the
         // window cannot reach; the LLNF's region is wider)
-        let g = app.geom(pred.cx(), pred.cy());
+        let g = self.geom(pred.cx(), pred.cy());
         let far = (llnf_box.cx() - pred.cx()).abs() > 0.25 * g.src_w
             || (llnf_box.cy() - pred.cy()).abs() > 0.25 * g.src_h;
-        if lost || self.recheck.jumped || far {
-            let other = app.peak(frame, llnf_box.cx(), llnf_box.cy(), &colour);
+        if f.lost || jumped || far {
+            let other = self.peak(f.frame, llnf_box.cx(), llnf_box.cy(), &colour);
             if other.score > best.score {
                 best = other;
             } else {
-                self.recheck.jumped = false;
+                jumped = false;
                 observed = false;
             }
         }
-        let level = if app.level > 0.0 {
-            app.level
+        let level = if self.level > 0.0 {
+            self.level
         } else {
             best.score
         };
-        let ratio = if lost {
-            self.cfg.reacquire_ratio.max(self.cfg.lost_ratio)
-        } else {
-            self.cfg.lost_ratio
-        };
-        let found = best.score > 0.0 && best.score >= ratio * level;
+        let found = best.score > 0.0 && best.score >= f.ratio * level;
         let (cx, cy) = (
-            best.cx.clamp(0.0, self.width as f32),
-            best.cy.clamp(0.0, self.height as f32),
+            best.cx.clamp(0.0, f.width as f32),
+            best.cy.clamp(0.0, f.height as f32),
         );
         if found {
-            let learn = best.score >= app.cfg.update_ratio * level;
-            if learn {
-                // the window just seen, with the target at the peak's offset (a shifted
-                // label: the filter is shift-equivariant, so no second extraction)
-                if !observed {
-                    let g = app.geom(pred.cx(), pred.cy());
-                    app.trans.observe(frame, &g);
-                }
-                app.trans
-                    .train(app.cfg.learning_rate, best.cells.0, best.cells.1);
-                app.level = if app.level > 0.0 {
-                    app.level + app.cfg.level_rate * (best.score - app.level)
-                } else {
-                    best.score
-                };
+            self.follow(f, &best, (cx, cy), level, observed);
+        }
+        let (nw, nh) = self.size();
+        (BBox::from_center(cx, cy, nw, nh), best.score, found, jumped)
+    }
+
+    /// A found frame: the filters learn from it when its peak is confident against the
+    /// running `level` (which follows it then), and the scale filter sets the size at the
+    /// new centre `(cx, cy)`. `observed`: the translation filter's last window is the
+    /// peak's.
+    fn follow(
+        &mut self,
+        f: &Fusion,
+        best: &Peak,
+        (cx, cy): (f32, f32),
+        level: f32,
+        observed: bool,
+    ) {
+        let (w, h) = self.size();
+        let learn = best.score >= self.cfg.update_ratio * level;
+        if learn {
+            // the window just seen, with the target at the peak's offset (a shifted
+            // label: the filter is shift-equivariant, so no second extraction)
+            if !observed {
+                let g = self.geom(f.pred.cx(), f.pred.cy());
+                self.trans.observe(f.frame, &g);
             }
-            // the extent: the scale filter at the new centre
-            if app.scale.n > 1 {
-                app.scale.observe(frame, cx, cy, w, h);
-                let d = app.scale.detect();
-                if learn {
-                    // the pyramid just seen, with the target `d` steps from its centre
-                    app.scale.train(app.cfg.scale_learning_rate, d);
-                }
-                let f = app.factor * app.cfg.scale_step.powf(d);
-                let lim =
-                    (self.width.min(self.height) as f32 / app.base.0.min(app.base.1)).max(1.0);
-                app.factor = f.clamp(0.2, lim);
+            self.trans
+                .train(self.cfg.learning_rate, best.cells.0, best.cells.1);
+            self.level = if self.level > 0.0 {
+                self.level + self.cfg.level_rate * (best.score - self.level)
+            } else {
+                best.score
+            };
+        }
+        // the extent: the scale filter at the new centre
+        if self.scale.n > 1 {
+            self.scale.observe(f.frame, cx, cy, w, h);
+            let d = self.scale.detect();
+            if learn {
+                // the pyramid just seen, with the target `d` steps from its centre
+                self.scale.train(self.cfg.scale_learning_rate, d);
+            }
+            let s = self.factor * self.cfg.scale_step.powf(d);
+            let lim = (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0);
+            self.factor = s.clamp(0.2, lim);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A grey 120×120 frame with a textured 20×20 target at (50, 50).
+    fn frame() -> Frame {
+        let mut px = vec![90u8; 120 * 120 * 3];
+        for y in 50..70 {
+            for x in 50..70 {
+                let v = if (x / 4 + y / 3) % 2 == 0 { 230 } else { 20 };
+                let k = (y * 120 + x) * 3;
+                px[k..k + 3].copy_from_slice(&[v, v / 2, 255 - v]);
             }
         }
-        let (nw, nh) = app.size();
-        self.appearance = Some(app);
-        (BBox::from_center(cx, cy, nw, nh), best.score, found)
+        Frame::from_rgb(120, 120, px).unwrap()
+    }
+
+    fn fusion<'a>(frame: &'a Frame, pred: BBox, contrast: &'a dyn Fn(&BBox) -> f32) -> Fusion<'a> {
+        Fusion {
+            frame,
+            pred,
+            llnf_box: pred,
+            contrast,
+            init_score: 1.0,
+            lost: false,
+            jumped: false,
+            ratio: 0.4,
+            width: 120,
+            height: 120,
+        }
+    }
+
+    #[test]
+    fn the_fused_peak_recentres_on_the_learnt_target_and_sets_the_level() {
+        let f = frame();
+        let target = BBox::new(50.0, 50.0, 20.0, 20.0);
+        let mut a = Appearance::new(CfConfig::default(), &f, &target);
+        assert_eq!(a.level(), 0.0);
+        // predicted 5 px right and 3 px down of the target; no LLNF contrast anywhere
+        let flat = |_: &BBox| 0.0;
+        let (b, score, found, jumped) =
+            a.estimate(&fusion(&f, BBox::new(55.0, 53.0, 20.0, 20.0), &flat));
+        assert!(found && !jumped && score > 0.0);
+        // at least half of the 5.8 px offset undone (the texture repeats every 6 rows, so
+        // the vertical shift is the less certain)
+        let off = |x: f32, y: f32| (x - 60.0).hypot(y - 60.0);
+        assert!(off(b.cx(), b.cy()) < 0.5 * off(65.0, 63.0), "{b}");
+        assert!((b.cx() - 60.0).abs() < 1.5, "{b}");
+        assert!(
+            (b.w - 20.0).abs() < 2.0,
+            "the scale filter keeps the size: {b}"
+        );
+        // the first confident peak is the level
+        assert_eq!(a.level(), score);
+    }
+
+    #[test]
+    fn a_jump_the_filter_does_not_confirm_is_dropped() {
+        let f = frame();
+        let target = BBox::new(50.0, 50.0, 20.0, 20.0);
+        let mut a = Appearance::new(CfConfig::default(), &f, &target);
+        let flat = |_: &BBox| 0.0;
+        // the re-check's box on the empty background: the window at the prediction wins
+        let mut fu = fusion(&f, target, &flat);
+        fu.llnf_box = BBox::new(5.0, 5.0, 20.0, 20.0);
+        fu.jumped = true;
+        let (b, _, found, jumped) = a.estimate(&fu);
+        assert!(found && !jumped);
+        assert!((b.cx() - 60.0).abs() < 1.5, "{b}");
     }
 }

@@ -1,158 +1,127 @@
-//! The search estimator: a dense grid of LLNF outputs over the search region, its integral
-//! image, and the box search over grid positions × scales (see the module docs of
-//! [`crate::tracker`]).
+//! The search estimator (default preset): a dense grid of about `M` points over the search
+//! region (stride `s` pixels), its outputs summed in an integral image ([`Grid`]). Every grid
+//! position × every scale `s_k` of the last size is a candidate box `B`, scored
+//! `(mean_B y − mean_ring y) · (s_k²)^γ − λ_m d²/(2σ²) − λ_s (ln s_k)²` with the ring
+//! `= ring_scale · B` minus `B`, `d` the distance to the predicted centre. Comparing means
+//! (not sums) means the box cannot win by growing over background; the `s^2γ` factor stops
+//! it from shrinking onto the most confident part; the priors break ties towards the
+//! prediction and the last size. The confidence is the contrast `mean_B − mean_ring` of the
+//! winner; below `lost_ratio ×` the first frame's contrast the target is lost (the motion
+//! prior is then off until it is found again, above `reacquire_ratio ×`).
+//!
+//! On top of the box search: the [`Recheck`] of a re-acquired track over the whole frame,
+//! and with the correlation filters the fused estimate ([`Appearance`]), whose peak is then
+//! the confidence.
 
-use super::Tracker;
-use crate::config::TrackerConfig;
+use super::appearance::{Appearance, Fusion};
+use super::estimator::{Estimate, Observation, Start};
+use super::grid::{Grid, contrast_of};
+use super::recheck::Recheck;
+use crate::config::{CfConfig, LossConfig, SearchConfig, TrackerConfig};
 use crate::geometry::{BBox, Point};
 
-/// The grid of the search estimator and its integral image (reused, never reallocated
-/// once grown).
-#[derive(Debug, Default)]
-pub(super) struct Grid {
-    x0: f32,
-    y0: f32,
-    stride: f32,
-    /// A cell's sample pixel is `⌊stride/2⌋` into it; its centre, `off = ⌊stride/2⌋ + ½`
-    /// (for an even stride half a pixel past the cell's middle): where the scores put it.
-    off: f32,
-    gw: usize,
-    gh: usize,
-    integral: Vec<f64>,
-    /// How many entries `integral` is padded by on every side (replicating its border, see
-    /// `search_grid_body`); the integral of cell `(i, j)` is at `(j + pad, i + pad)`.
-    pad: usize,
-    /// Scratch of the search.
-    box_widths: Vec<f64>,
-    ring_widths: Vec<f64>,
-    row_contrast: Vec<f32>,
+/// The search estimator's state and the slices of the configuration it reads.
+pub(super) struct Search {
+    cfg: SearchConfig,
+    loss: LossConfig,
+    cf: CfConfig,
+    /// (width, height) scale pairs of the box search (isotropic).
+    scale_pairs: Vec<(f32, f32)>,
+    grid: Grid,
+    /// The first frame's contrast at its box.
+    init_score: f32,
+    recheck: Recheck,
+    /// The correlation filters of the fused estimate (`cf`), from `init`.
+    fused: Option<Appearance>,
 }
 
-impl Grid {
-    pub(super) fn build(&mut self, region: &BBox, m: usize, points: &mut Vec<Point>) {
-        let area = (region.w * region.h).max(1.0);
-        let stride = (area / m as f32).sqrt().ceil().max(1.0);
-        self.x0 = region.x.floor();
-        self.y0 = region.y.floor();
-        self.stride = stride;
-        let x1 = (region.x + region.w).ceil();
-        let y1 = (region.y + region.h).ceil();
-        self.gw = (((x1 - self.x0) / stride).ceil() as usize).max(1);
-        self.gh = (((y1 - self.y0) / stride).ceil() as usize).max(1);
-        points.clear();
-        let half = (stride * 0.5).floor();
-        self.off = half + 0.5;
-        for j in 0..self.gh {
-            let y = (self.y0 + j as f32 * stride + half).min(y1 - 1.0).max(0.0) as u32;
-            for i in 0..self.gw {
-                let x = (self.x0 + i as f32 * stride + half).min(x1 - 1.0).max(0.0) as u32;
-                points.push([x, y]);
-            }
+impl Search {
+    pub(super) fn new(cfg: &TrackerConfig) -> Search {
+        Search {
+            cfg: cfg.search,
+            loss: cfg.loss,
+            cf: cfg.cf,
+            scale_pairs: cfg.search.scales().iter().map(|&a| (a, a)).collect(),
+            grid: Grid::default(),
+            init_score: 0.0,
+            recheck: Recheck::new(cfg.recheck),
+            fused: None,
         }
     }
 
-    /// The integral image of the outputs `ys` (one per cell), padded by `pad` entries on
-    /// every side that repeat its border: the top rows and left columns are its zero first
-    /// row and column, the right columns repeat each row's last entry, the bottom rows its
-    /// last row — so a sum read at unclamped indices is the sum at the clamped ones.
-    pub(super) fn integrate(&mut self, ys: &[f32], pad: usize) {
-        let (w1, h1) = (self.gw + 1, self.gh + 1);
-        let pw = w1 + 2 * pad;
-        self.pad = pad;
-        self.integral.clear();
-        self.integral.resize(pw * (h1 + 2 * pad), 0.0);
-        for j in 0..self.gh {
-            let (up, at) = ((j + pad) * pw + pad, (j + 1 + pad) * pw + pad);
-            let mut row = 0.0f64;
-            for i in 0..self.gw {
-                row += ys[j * self.gw + i] as f64;
-                self.integral[at + i + 1] = self.integral[up + i + 1] + row;
-            }
-            let last = self.integral[at + w1 - 1];
-            self.integral[at + w1..at + w1 + pad].fill(last);
-        }
-        let last_row = (h1 - 1 + pad) * pw;
-        for j in h1 + pad..h1 + 2 * pad {
-            self.integral.copy_within(last_row..last_row + pw, j * pw);
-        }
+    /// The first frame's contrast at the box, and the filters learnt there.
+    pub(super) fn init(&mut self, s: Start) -> crate::Result<f32> {
+        self.grid.build(&s.region, self.cfg.frame_samples, s.points);
+        s.eval.evaluate(s.frame, s.points, s.params, s.ys)?;
+        self.grid.integrate(s.ys, 0);
+        self.init_score = self.grid.contrast(&s.bbox, self.cfg.ring_scale);
+        self.fused = self
+            .cf
+            .enabled
+            .then(|| Appearance::new(self.cf, s.frame, &s.bbox));
+        Ok(self.init_score)
     }
 
-    /// Cells whose centre lies inside `b`: `[i0, i1) × [j0, j1)`.
-    fn cells(&self, b: &BBox) -> (usize, usize, usize, usize) {
-        let f = |v: f32, o: f32, n: usize| {
-            (((v - o - self.off) / self.stride).ceil().max(0.0) as usize).min(n)
+    /// The grid over the region, and on a re-check frame the whole frame's after it.
+    pub(super) fn lay_out(&mut self, region: &BBox, (w, h): (u32, u32), points: &mut Vec<Point>) {
+        self.grid.build(region, self.cfg.frame_samples, points);
+        let whole = BBox::new(0.0, 0.0, w as f32, h as f32);
+        self.recheck.lay_out(&whole, self.cfg.frame_samples, points);
+    }
+
+    pub(super) fn estimate(&mut self, o: &Observation) -> Estimate {
+        let (b, contrast, found, jumped) = self.search(o);
+        let (bbox, score, found, jumped) = match self.fused.as_mut() {
+            None => (b, contrast, found, jumped),
+            Some(app) => {
+                let (grid, ring) = (&self.grid, self.cfg.ring_scale);
+                app.estimate(&Fusion {
+                    frame: o.frame,
+                    pred: o.pred,
+                    llnf_box: b,
+                    contrast: &|b: &BBox| grid.contrast(b, ring),
+                    init_score: self.init_score,
+                    lost: o.lost,
+                    jumped,
+                    ratio: self.loss.ratio(o.lost),
+                    width: o.width,
+                    height: o.height,
+                })
+            }
         };
-        (
-            f(b.x, self.x0, self.gw),
-            f(b.x + b.w, self.x0, self.gw),
-            f(b.y, self.y0, self.gh),
-            f(b.y + b.h, self.y0, self.gh),
-        )
-    }
-
-    /// Sum and count of the outputs of the cells inside `b`.
-    fn sum(&self, b: &BBox) -> (f64, usize) {
-        let (i0, i1, j0, j1) = self.cells(b);
-        self.sum_cells(i0 as isize, i1 as isize, j0 as isize, j1 as isize)
-    }
-
-    /// `mean inside b − mean in the ring (ring·b minus b)`.
-    pub(super) fn contrast(&self, b: &BBox, ring: f32) -> f32 {
-        let (si, ni) = self.sum(b);
-        let (so, no) = self.sum(&b.scaled(ring));
-        contrast_of((si, ni as f64), (so, no as f64))
-    }
-
-    /// Sum and count over cells `[i0, i1) × [j0, j1)` (clamped to the grid).
-    #[inline]
-    fn sum_cells(&self, i0: isize, i1: isize, j0: isize, j1: isize) -> (f64, usize) {
-        let cl = |v: isize, n: usize| v.clamp(0, n as isize) as usize;
-        let (i0, i1, j0, j1) = (
-            cl(i0, self.gw),
-            cl(i1, self.gw),
-            cl(j0, self.gh),
-            cl(j1, self.gh),
-        );
-        if i1 <= i0 || j1 <= j0 {
-            return (0.0, 0);
+        // the level the confidence is judged against: the fused peak's running level (until
+        // the first update, the first frame's LLNF contrast is all there is), else the first
+        // frame's LLNF contrast
+        let level = match &self.fused {
+            Some(a) if a.level() > 0.0 => a.level(),
+            _ => self.init_score,
+        };
+        self.recheck.settle(found, o.lost, score, level);
+        Estimate {
+            bbox,
+            score,
+            found,
+            jumped,
+            level: Some(level),
         }
-        let (p, pw) = (self.pad, self.gw + 1 + 2 * self.pad);
-        let at = |j: usize, i: usize| self.integral[(j + p) * pw + i + p];
-        let s = at(j1, i1) - at(j0, i1) - at(j1, i0) + at(j0, i0);
-        (s, (i1 - i0) * (j1 - j0))
     }
-}
 
-/// `mean inside − mean in the ring` from the (sum, cell count) of the box and of the box
-/// with its ring; −1 for an empty box, a ring mean of 0 for an empty ring. Branch-free (it
-/// vectorises in the box search's row loop; the counts are exact small integers).
-#[inline(always)]
-fn contrast_of((si, ni): (f64, f64), (so, no): (f64, f64)) -> f32 {
-    let nr = no - ni;
-    let mean_in = si / if ni > 0.0 { ni } else { 1.0 };
-    let mean_ring = if nr > 0.0 { (so - si) / nr } else { 0.0 };
-    if ni > 0.0 {
-        (mean_in - mean_ring) as f32
-    } else {
-        -1.0
-    }
-}
-
-impl Tracker {
-    pub(super) fn estimate_search(&mut self, ys: &[f32], pred: &BBox) -> (BBox, f32, bool) {
-        let n_local = self.recheck.n_local.min(ys.len());
-        let cfg = &self.cfg;
-        let lost = self.lost_frames > 0;
-        let sigma = cfg.motion_sigma * (pred.w * pred.h).sqrt().max(1.0);
+    /// The LLNF box search: (box, contrast, found, whether the box is the whole-frame
+    /// re-check's).
+    fn search(&mut self, o: &Observation) -> (BBox, f32, bool, bool) {
+        let ys = o.ys;
+        let n_local = self.recheck.local_len(ys.len());
+        let (pred, lost) = (&o.pred, o.lost);
+        let sigma = self.cfg.motion_sigma * (pred.w * pred.h).sqrt().max(1.0);
         let inv2s2 = if lost {
             0.0
         } else {
-            cfg.motion_prior / (2.0 * sigma * sigma)
+            self.cfg.motion_prior / (2.0 * sigma * sigma)
         };
-        let local = Search {
+        let local = Query {
             scale_pairs: &self.scale_pairs,
-            cfg,
-            last: self.bbox,
+            cfg: &self.cfg,
+            last: o.last,
             pred: *pred,
             inv2s2,
             inside: false,
@@ -160,43 +129,39 @@ impl Tracker {
         self.grid
             .integrate(&ys[..n_local], local.pad(self.grid.stride));
         let (_, mut b, mut contrast) = search_grid(&mut self.grid, &local);
-        if self.recheck.checking && n_local < ys.len() {
-            // re-check frame: the whole-frame grid, without the motion prior; a clearly
-            // better candidate elsewhere means the track had drifted onto a look-alike
-            let whole = Search {
+        let mut jumped = false;
+        // re-check frame: the whole-frame grid, without the motion prior; a clearly better
+        // candidate elsewhere means the track had drifted onto a look-alike
+        let whole = self.recheck.whole_frame_best(ys, |g, ys| {
+            let whole = Query {
                 inv2s2: 0.0,
                 inside: true,
                 ..local
             };
-            self.recheck
-                .global
-                .integrate(&ys[n_local..], whole.pad(self.recheck.global.stride));
-            let (_, gb, gc) = search_grid(&mut self.recheck.global, &whole);
-            if gc > cfg.recheck_margin * contrast.max(0.0)
-                && gc >= cfg.recheck_accept * self.init_score
-            {
+            g.integrate(ys, whole.pad(g.stride));
+            let (_, gb, gc) = search_grid(g, &whole);
+            (gb, gc)
+        });
+        if let Some((gb, gc)) = whole {
+            if self.recheck.replaces(gc, contrast, self.init_score) {
                 (b, contrast) = (gb, gc);
-                self.recheck.jumped = true;
+                jumped = true;
             }
         }
         // hysteresis: once lost, a higher contrast is needed to take a box again
-        let ratio = if lost {
-            cfg.reacquire_ratio.max(cfg.lost_ratio)
-        } else {
-            cfg.lost_ratio
-        };
+        let ratio = self.loss.ratio(lost);
         let found = contrast > 0.0 && contrast >= ratio * self.init_score;
-        let b = b.keep_center_inside(self.width, self.height);
-        (b, contrast, found)
+        let b = b.keep_center_inside(o.width, o.height);
+        (b, contrast, found, jumped)
     }
 }
 
 /// What [`search_grid`] searches for.
 #[derive(Clone, Copy)]
-struct Search<'a> {
+struct Query<'a> {
     /// (width, height) scale pairs of the last box.
     scale_pairs: &'a [(f32, f32)],
-    cfg: &'a TrackerConfig,
+    cfg: &'a SearchConfig,
     last: BBox,
     pred: BBox,
     /// Weight of the motion prior (0: none).
@@ -205,7 +170,7 @@ struct Search<'a> {
     inside: bool,
 }
 
-impl Search<'_> {
+impl Query<'_> {
     /// A box's and its ring's extents in cells of `stride` pixels, per axis, from the centre
     /// cell (a box centred on a cell covers the cells whose centre lies inside it), for the
     /// scale pair `(sw, sh)`.
@@ -230,6 +195,26 @@ impl Search<'_> {
         (half(w), half(h), half(w * ring), half(h * ring))
     }
 
+    /// The cells scored, `[ilo, ihi) × [jlo, jhi)` of a `gw × gh` grid: all, or with
+    /// `inside` those whose ring (extents `rx, ry`) lies wholly on the grid.
+    #[inline(always)]
+    fn span(
+        &self,
+        (rx, ry): ((isize, isize), (isize, isize)),
+        (gw, gh): (usize, usize),
+    ) -> (usize, usize, usize, usize) {
+        if self.inside {
+            (
+                rx.0.max(0) as usize,
+                (gw as isize - rx.1).max(0) as usize,
+                ry.0.max(0) as usize,
+                (gh as isize - ry.1).max(0) as usize,
+            )
+        } else {
+            (0, gw, 0, gh)
+        }
+    }
+
     /// The integral padding the search reads at most (see `Grid::integrate`).
     fn pad(&self, stride: f32) -> usize {
         self.scale_pairs
@@ -252,19 +237,8 @@ impl Search<'_> {
 /// prediction) − the log-scale prior. Returns (score, box, contrast). With `inside`, only
 /// boxes whose ring lies wholly on the grid are scored (at the frame's border a clipped
 /// ring would flatter a box).
-fn search_grid(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::avx2() {
-        // SAFETY: the CPU has AVX2 (checked at run time)
-        return unsafe { search_grid_avx2(g, s) };
-    }
-    search_grid_body(g, s)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn search_grid_avx2(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
-    search_grid_body(g, s)
+fn search_grid(g: &mut Grid, s: &Query) -> (f32, BBox, f32) {
+    crate::simd::dispatch(|| search_grid_body(g, s))
 }
 
 /// [`search_grid`]'s code (compiled twice: the same IEEE operations, the same bits).
@@ -275,14 +249,14 @@ fn search_grid_avx2(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
 /// counts come from per-column and per-row clamped extents. Then the scores are scanned in
 /// order (the first of equal scores wins, as in a plain loop).
 #[inline(always)]
-fn search_grid_body(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
-    let Search {
+fn search_grid_body(g: &mut Grid, s: &Query) -> (f32, BBox, f32) {
+    let Query {
         scale_pairs,
         cfg,
         last,
         pred,
         inv2s2,
-        inside,
+        ..
     } = *s;
     let stride = g.stride;
     let pad = g.pad;
@@ -302,16 +276,7 @@ fn search_grid_body(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
         let scale_term = (sw * sh).powf(cfg.area_gamma);
         let scale_pen = cfg.scale_prior * 0.5 * (sw.ln().powi(2) + sh.ln().powi(2));
         let (bx, by, rx, ry) = s.extents(stride, (sw, sh));
-        let (ilo, ihi, jlo, jhi) = if inside {
-            (
-                rx.0.max(0) as usize,
-                (gw as isize - rx.1).max(0) as usize,
-                ry.0.max(0) as usize,
-                (gh as isize - ry.1).max(0) as usize,
-            )
-        } else {
-            (0, gw, 0, gh)
-        };
+        let (ilo, ihi, jlo, jhi) = s.span((rx, ry), (gw, gh));
         let n = ihi.saturating_sub(ilo);
         // each column's box and ring widths in cells, clamped to the grid (the clamps of
         // `sum_cells`), once per scale
@@ -335,27 +300,13 @@ fn search_grid_body(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
             let bh = (cl(jj + by.1, gh) - cl(jj - by.0, gh)) as f64;
             let rh = (cl(jj + ry.1, gh) - cl(jj - ry.0, gh)) as f64;
             let row = |d: isize| &g.integral[(jj + p + d) as usize * pw..][..pw];
-            let (b0, b1, r0, r1) = (row(-by.0), row(by.1), row(-ry.0), row(ry.1));
-            let (b0l, b0r, b1l, b1r) = (
-                &b0[bl..][..n],
-                &b0[br..][..n],
-                &b1[bl..][..n],
-                &b1[br..][..n],
+            row_contrasts(
+                (row(-by.0), row(by.1), row(-ry.0), row(ry.1)),
+                (bl, br, rl, rr),
+                (&bw[..n], &rw[..n]),
+                (bh, rh),
+                &mut contrast[..n],
             );
-            let (r0l, r0r, r1l, r1r) = (
-                &r0[rl..][..n],
-                &r0[rr..][..n],
-                &r1[rl..][..n],
-                &r1[rr..][..n],
-            );
-            let (bwn, rwn, out) = (&bw[..n], &rw[..n], &mut contrast[..n]);
-            for t in 0..n {
-                // `contrast_of(sum_cells(box), sum_cells(ring))`: the same sums, in the
-                // same order
-                let si = b1r[t] - b0r[t] - b1l[t] + b0l[t];
-                let so = r1r[t] - r0r[t] - r1l[t] + r0l[t];
-                out[t] = contrast_of((si, bwn[t] * bh), (so, rwn[t] * rh));
-            }
             let cy = g.y0 + j as f32 * stride + g.off;
             let dy2 = (cy - pred.cy()).powi(2);
             for (t, &c) in contrast.iter().enumerate() {
@@ -372,4 +323,108 @@ fn search_grid_body(g: &mut Grid, s: &Search) -> (f32, BBox, f32) {
     g.box_widths = bw;
     g.ring_widths = rw;
     best
+}
+
+/// The contrasts of one row's boxes into `out`, from the integral's rows at the boxes' top
+/// and bottom and the rings' (`b0, b1, r0, r1`), read from the columns `bl, br` (box left
+/// and right) and `rl, rr` (ring's) on, with the columns' box and ring widths `bw, rw` and
+/// the row's heights `bh, rh` in cells: `contrast_of(sum_cells(box), sum_cells(ring))`, the
+/// same sums in the same order, in a loop without branches that vectorises.
+#[inline(always)]
+fn row_contrasts(
+    (b0, b1, r0, r1): (&[f64], &[f64], &[f64], &[f64]),
+    (bl, br, rl, rr): (usize, usize, usize, usize),
+    (bw, rw): (&[f64], &[f64]),
+    (bh, rh): (f64, f64),
+    out: &mut [f32],
+) {
+    let n = out.len();
+    let (b0l, b0r, b1l, b1r) = (
+        &b0[bl..][..n],
+        &b0[br..][..n],
+        &b1[bl..][..n],
+        &b1[br..][..n],
+    );
+    let (r0l, r0r, r1l, r1r) = (
+        &r0[rl..][..n],
+        &r0[rr..][..n],
+        &r1[rl..][..n],
+        &r1[rr..][..n],
+    );
+    let (bwn, rwn) = (&bw[..n], &rw[..n]);
+    for t in 0..n {
+        let si = b1r[t] - b0r[t] - b1l[t] + b0l[t];
+        let so = r1r[t] - r0r[t] - r1l[t] + r0l[t];
+        out[t] = contrast_of((si, bwn[t] * bh), (so, rwn[t] * rh));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frame::Frame;
+
+    /// A 60×60 frame whose LLNF outputs are 1 on the 10×10 square at (20, 20), 0 elsewhere.
+    fn observe(s: &mut Search, pred: BBox, last: BBox, lost: bool) -> Estimate {
+        let frame = Frame::from_rgb(60, 60, vec![0; 60 * 60 * 3]).unwrap();
+        let mut points = Vec::new();
+        s.lay_out(&BBox::new(0.0, 0.0, 60.0, 60.0), (60, 60), &mut points);
+        let ys: Vec<f32> = points
+            .iter()
+            .map(|p| f32::from((20..30).contains(&p[0]) && (20..30).contains(&p[1])))
+            .collect();
+        s.estimate(&Observation {
+            frame: &frame,
+            points: &points,
+            ys: &ys,
+            pred,
+            last,
+            lost,
+            width: 60,
+            height: 60,
+        })
+    }
+
+    fn search() -> Search {
+        let mut cfg = TrackerConfig::default();
+        // stride 1 over the 60×60 frame; one scale, the last size (the default's five are
+        // 0.95…1.05 geometric, whose middle one is 0.99875, not 1)
+        (cfg.search.frame_samples, cfg.search.scale_steps) = (3600, 1);
+        cfg.cf.enabled = false;
+        let mut s = Search::new(&cfg);
+        s.init_score = 1.0;
+        s
+    }
+
+    #[test]
+    fn the_box_of_the_highest_contrast_wins_and_a_weak_one_is_lost() {
+        let mut s = search();
+        assert_eq!(s.scale_pairs, [(1.0, 1.0)]);
+        // predicted 3 px off, at the last size: the box snaps onto the square (the cells
+        // 20..30, whose centres are at 20.5..29.5)
+        let b = BBox::new(23.0, 22.0, 10.0, 10.0);
+        let e = observe(&mut s, b, b, false);
+        assert!(e.found && !e.jumped);
+        assert_eq!(e.bbox, BBox::new(20.5, 20.5, 10.0, 10.0));
+        assert_eq!(e.score, 1.0);
+        assert_eq!(e.level, Some(1.0));
+        // a first frame twice as contrasted: 1.0 is below 0.6 × 2 once lost, above 0.4 × 2
+        // while tracked
+        s.init_score = 2.0;
+        assert!(observe(&mut s, b, b, false).found);
+        assert!(!observe(&mut s, b, b, true).found);
+    }
+
+    #[test]
+    fn the_motion_prior_pulls_towards_the_prediction_but_not_while_lost() {
+        let mut s = search();
+        s.cfg.motion_prior = 1e3;
+        // a strong prior at a prediction far from the square keeps the box near it…
+        let far = BBox::new(45.0, 45.0, 10.0, 10.0);
+        let e = observe(&mut s, far, far, false);
+        assert!((e.bbox.cx() - 50.0).abs() < 2.0, "{}", e.bbox);
+        // …but lost, the prior is off and the square is found again
+        let e = observe(&mut s, far, far, true);
+        assert_eq!(e.bbox, BBox::new(20.5, 20.5, 10.0, 10.0));
+    }
 }

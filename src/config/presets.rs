@@ -1,0 +1,171 @@
+//! The two presets' values (see the module docs of [`crate::config`] for what each is).
+
+use super::{
+    CfConfig, ClusteringConfig, ColourConfig, Estimator, LlnfConfig, LossConfig, Preset,
+    RecheckConfig, RefreshConfig, SearchConfig, TrackerConfig,
+};
+use crate::colour::ColourNorm;
+use crate::features::{FeatureParams, HueMode};
+use crate::model::ClustererKind;
+use crate::model::fitness::FitnessWeights;
+use crate::model::ga::Ga;
+use crate::model::kmeans::KMeans;
+use crate::model::llnf::SigmaMode;
+use crate::model::pso::Pso;
+use crate::model::sampling::SamplingMode;
+use crate::predictor::PredictorConfig;
+
+/// The paper as written, its open choices filled in the simplest way.
+pub fn paper() -> TrackerConfig {
+    TrackerConfig {
+        preset: Preset::Paper,
+        seed: 0,
+        features: FeatureParams {
+            radius: 2,
+            hue: HueMode::Plain,
+            ..FeatureParams::default()
+        },
+        clustering: ClusteringConfig {
+            init_samples: 5000,
+            sampling: SamplingMode::WholeFrame,
+            clusters: 10,
+            clusterer: ClustererKind::Pso,
+            pso: Pso {
+                v_max: 0.0,
+                ..Pso::default()
+            },
+            ga: Ga::default(),
+            kmeans: KMeans::default(),
+            fitness: FitnessWeights::default(),
+        },
+        llnf: LlnfConfig {
+            sigma: SigmaMode::Max,
+            sigma_floor: 0.01,
+            feature_weights: [1.0; 6],
+            threshold: 0.5,
+        },
+        search: SearchConfig {
+            estimator: Estimator::Centroid,
+            frame_samples: 1000,
+            region_scale: 2.0,
+            region_margin: 0.0,
+            predict_size: true,
+            centroid_size_clamp: 0.0,
+            scale_steps: 1,
+            scale_min: 1.0,
+            scale_max: 1.0,
+            scale_prior: 0.0,
+            area_gamma: 0.0,
+            ring_scale: 1.5,
+            motion_prior: 0.0,
+            motion_sigma: 1.0,
+        },
+        loss: LossConfig {
+            lost_ratio: 0.0,
+            reacquire_ratio: 0.0,
+            growth: 1.5,
+            min_object_samples: 5,
+        },
+        recheck: RecheckConfig {
+            ratio: 0.0,
+            interval: 0,
+            margin: 1.3,
+            accept: 0.9,
+            restart_on_reacquire: false,
+        },
+        refresh: RefreshConfig {
+            interval: 0,
+            share: 0.2,
+            min_ratio: 0.8,
+        },
+        colour: ColourConfig {
+            norm: ColourNorm::Off,
+            band_mean: 0.0,
+            band_gain: 0.0,
+        },
+        predictor: PredictorConfig {
+            max_scale_step: 0.0,
+            ..PredictorConfig::default()
+        },
+        cf: CfConfig {
+            enabled: false,
+            ..CfConfig::default()
+        },
+    }
+}
+
+/// The product's default: the paper's parts with the changes that measured to pay.
+pub fn default() -> TrackerConfig {
+    let paper = paper();
+    TrackerConfig {
+        preset: Preset::Default,
+        features: FeatureParams {
+            radius: 2,
+            hue: HueMode::Plain,
+            ..FeatureParams::default()
+        },
+        clustering: ClusteringConfig {
+            sampling: SamplingMode::Balanced {
+                factor: 5.0,
+                inside: 0.5,
+            },
+            clusters: 32,
+            clusterer: ClustererKind::Kmeans,
+            fitness: FitnessWeights {
+                separation_nonempty: true,
+                ..FitnessWeights::default()
+            },
+            pso: Pso::default(),
+            ..paper.clustering
+        },
+        llnf: LlnfConfig {
+            sigma: SigmaMode::Quantile(0.9),
+            sigma_floor: 0.02,
+            threshold: 0.5,
+            ..paper.llnf
+        },
+        search: SearchConfig {
+            estimator: Estimator::Search,
+            frame_samples: 3000,
+            region_scale: 2.0,
+            region_margin: 24.0,
+            predict_size: false,
+            centroid_size_clamp: 2.0,
+            scale_steps: 5,
+            scale_min: 0.95,
+            scale_max: 1.05,
+            scale_prior: 1.0,
+            area_gamma: 0.0,
+            ring_scale: 1.4,
+            motion_prior: 0.1,
+            motion_sigma: 1.0,
+        },
+        loss: LossConfig {
+            lost_ratio: 0.4,
+            reacquire_ratio: 0.6,
+            ..paper.loss
+        },
+        recheck: RecheckConfig {
+            ratio: 0.8,
+            interval: 5,
+            restart_on_reacquire: true,
+            ..paper.recheck
+        },
+        refresh: RefreshConfig {
+            interval: 0,
+            ..paper.refresh
+        },
+        colour: ColourConfig {
+            norm: ColourNorm::Affine,
+            band_mean: 6.0,
+            band_gain: 0.05,
+        },
+        predictor: PredictorConfig {
+            mutation: 0.05,
+            velocity_gain: 0.7,
+            ..PredictorConfig::default()
+        },
+        cf: CfConfig::default(),
+        ..paper
+    }
+}

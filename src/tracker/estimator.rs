@@ -1,0 +1,106 @@
+//! The box estimator stage: where a frame's sample points go (`lay_out`, in `prepare`), and
+//! how the box, its confidence and found/lost come from their LLNF outputs (`estimate`, in
+//! `finish`). Two kinds (`estimator`): the paper's [`Centroid`], and the [`Search`] over
+//! positions × scales with its re-check and, with the correlation filters, the fused
+//! estimate on top.
+//!
+//! A new cue of the estimate belongs to one of these (its state and its configuration slice
+//! beside it); what the rest of the tracker learns of a frame is the [`Estimate`].
+
+use super::centroid::Centroid;
+use super::search::Search;
+use crate::Rng;
+use crate::config::{Estimator, TrackerConfig};
+use crate::error::Result;
+use crate::evaluator::Evaluator;
+use crate::features::FeatureParams;
+use crate::frame::Frame;
+use crate::geometry::{BBox, Point};
+
+/// What an estimator is given for one frame.
+pub(super) struct Observation<'a> {
+    pub frame: &'a Frame,
+    /// The points `lay_out` gave, and their LLNF outputs (as many).
+    pub points: &'a [Point],
+    pub ys: &'a [f32],
+    /// The predicted box (the search's centre, the motion prior's mean).
+    pub pred: BBox,
+    /// The last estimate (the size the search scales).
+    pub last: BBox,
+    /// Whether the target was lost in the frame before.
+    pub lost: bool,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// One frame's estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Estimate {
+    pub bbox: BBox,
+    /// The confidence (see [`crate::tracker::Track::score`]).
+    pub score: f32,
+    pub found: bool,
+    /// The box is a re-detection away from the track (the swarm restarts there).
+    pub jumped: bool,
+    /// The level the confidence is judged against after this frame; `None` where the
+    /// estimator has no such level (the centroid's share of object samples), and the model
+    /// is not refreshed.
+    pub level: Option<f32>,
+}
+
+/// The first frame, for the estimator's own start.
+pub(super) struct Start<'a> {
+    pub frame: &'a Frame,
+    pub bbox: BBox,
+    /// The search region around `bbox`.
+    pub region: BBox,
+    pub eval: &'a mut dyn Evaluator,
+    pub params: &'a FeatureParams,
+    pub points: &'a mut Vec<Point>,
+    pub ys: &'a mut Vec<f32>,
+}
+
+/// The estimator of a tracker.
+pub(super) enum BoxEstimator {
+    Centroid(Centroid),
+    Search(Box<Search>),
+}
+
+impl BoxEstimator {
+    pub(super) fn new(cfg: &TrackerConfig) -> BoxEstimator {
+        match cfg.search.estimator {
+            Estimator::Centroid => BoxEstimator::Centroid(Centroid::new(cfg)),
+            Estimator::Search => BoxEstimator::Search(Box::new(Search::new(cfg))),
+        }
+    }
+
+    /// Start on the first frame; returns the first frame's confidence at the box (0 where
+    /// the estimator has none).
+    pub(super) fn init(&mut self, s: Start) -> Result<f32> {
+        match self {
+            BoxEstimator::Centroid(_) => Ok(0.0),
+            BoxEstimator::Search(e) => e.init(s),
+        }
+    }
+
+    /// This frame's sample points for the search `region` (of a `width × height` frame).
+    pub(super) fn lay_out(
+        &mut self,
+        region: &BBox,
+        (width, height): (u32, u32),
+        points: &mut Vec<Point>,
+        rng: &mut Rng,
+    ) {
+        match self {
+            BoxEstimator::Centroid(e) => e.lay_out(region, (width, height), points, rng),
+            BoxEstimator::Search(e) => e.lay_out(region, (width, height), points),
+        }
+    }
+
+    pub(super) fn estimate(&mut self, o: &Observation) -> Estimate {
+        match self {
+            BoxEstimator::Centroid(e) => e.estimate(o),
+            BoxEstimator::Search(e) => e.estimate(o),
+        }
+    }
+}
