@@ -214,7 +214,7 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
     (
         &["eval", "--synth", "--set", "raduis=2", "--results", "{out}"],
         2,
-        &["--set raduis: unknown field; the fields are: seed, radius"],
+        &[r#"--set raduis=2: unknown field "raduis"; did you mean "radius"?"#],
     ),
     (
         &["eval", "--synth", "--compare", "csrt", "--results", "{out}"],
