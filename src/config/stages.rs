@@ -216,6 +216,70 @@ pub struct CfConfig {
     pub update_ratio: f32,
     /// Rate of the running confidence level (`cf_level_rate`).
     pub level_rate: f32,
+    /// The confidence against the target's reference response, the bounds on the extent
+    /// and the gate on far candidates (stage `confidence`).
+    pub confidence: ConfidenceConfig,
+}
+
+/// How sure the fused estimator is (stage `confidence`): the translation filter's response
+/// at the fused peak against a reference — its mean over the first `ref_frames` frames,
+/// then following confident frames at `ref_rate`, never below `ref_floor` of its first
+/// value — instead of the fused peak against its own running level (which follows a slow
+/// decline all the way down). The target is lost below `lost` of the reference and found
+/// again at `reacquire`; the filters learn at `update_ratio` of it (`cf_update_ratio`);
+/// the scale changes only then, by at most `scale_max_step` steps a frame, within
+/// `scale_min`…`scale_max` of the first box; a window away from the prediction replaces
+/// the window at the prediction only when that one is below `lost` and the far peak is at
+/// least `reacquire` with a positive LLNF contrast.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ConfidenceConfig {
+    /// Frames after the first that set the reference; 0: the running level of the fused
+    /// peak, as before this stage (`cf_ref_frames`).
+    pub ref_frames: usize,
+    /// Lost below this share of the reference (`cf_lost`).
+    pub lost: f32,
+    /// Found again, once lost, at this share (`cf_reacquire`).
+    pub reacquire: f32,
+    /// Rate at which the reference follows confident frames (`cf_ref_rate`).
+    pub ref_rate: f32,
+    /// The reference never falls below this share of its first value (`cf_ref_floor`).
+    pub ref_floor: f32,
+    /// Largest scale change a frame, in scale-filter steps (`cf_scale_max_step`).
+    pub scale_max_step: f32,
+    /// Smallest and largest size, as a factor of the first box (`cf_scale_min`,
+    /// `cf_scale_max`).
+    pub scale_min: f32,
+    pub scale_max: f32,
+}
+
+impl Default for ConfidenceConfig {
+    fn default() -> Self {
+        ConfidenceConfig {
+            ref_frames: 5,
+            lost: 0.35,
+            reacquire: 0.45,
+            ref_rate: 0.02,
+            ref_floor: 0.6,
+            scale_max_step: 1.0,
+            scale_min: 0.33,
+            scale_max: 3.0,
+        }
+    }
+}
+
+impl ConfidenceConfig {
+    /// As before this stage: the fused peak against its running level, the scale filter
+    /// unbounded per frame within 0.2… of the first box.
+    pub const OFF: ConfidenceConfig = ConfidenceConfig {
+        ref_frames: 0,
+        lost: 0.35,
+        reacquire: 0.45,
+        ref_rate: 0.02,
+        ref_floor: 0.6,
+        scale_max_step: 16.0,
+        scale_min: 0.2,
+        scale_max: 1e6,
+    };
 }
 
 impl Default for CfConfig {
@@ -234,6 +298,7 @@ impl Default for CfConfig {
             scale_cells: 32.0,
             update_ratio: 0.5,
             level_rate: 0.05,
+            confidence: ConfidenceConfig::default(),
         }
     }
 }

@@ -11,6 +11,7 @@
 //! only from frames whose confidence is at least `update_ratio ×` that level, so an
 //! occluder or a look-alike is not learnt.
 
+use super::confidence::{Reference, bounded_factor};
 use crate::cf::filter::{ScaleFilter, Translation, parabola_offset, signed};
 use crate::cf::hog::PatchGeom;
 use crate::config::CfConfig;
@@ -30,6 +31,8 @@ pub(super) struct Appearance {
     /// Running level of the fused confidence (0 until the first update).
     level: f32,
     fused: Vec<f32>,
+    /// The reference of the confidence (`cf.confidence.ref_frames > 0`).
+    reference: Reference,
 }
 
 /// One window's best position.
@@ -39,6 +42,9 @@ struct Peak {
     score: f32,
     /// The offset from the window's centre, in cells.
     cells: (f32, f32),
+    /// The translation filter's response and the LLNF term at the fused peak.
+    filter: f32,
+    colour: f32,
 }
 
 impl Appearance {
@@ -60,6 +66,7 @@ impl Appearance {
             factor: 1.0,
             level: 0.0,
             fused: Vec::new(),
+            reference: Reference::default(),
         };
         a.learn(frame, b.cx(), b.cy());
         a
@@ -133,11 +140,18 @@ impl Appearance {
         let ox = parabola_offset(at((bx + cw - 1) % cw, by), best, at((bx + 1) % cw, by));
         let oy = parabola_offset(at(bx, (by + ch - 1) % ch), best, at(bx, (by + 1) % ch));
         let (sx, sy) = (signed(bx, cw) + ox, signed(by, ch) + oy);
+        let filter = r[bi];
         Peak {
             cx: cx + sx * px,
             cy: cy + sy * py,
             score: best,
             cells: (sx, sy),
+            filter,
+            colour: if merge > 0.0 {
+                (best - (1.0 - merge) * filter) / merge
+            } else {
+                0.0
+            },
         }
     }
 }
@@ -166,6 +180,9 @@ impl Appearance {
     /// The fused estimate: (box, confidence, found, jumped: whether the box is still the
     /// re-check's after the fusion).
     pub(super) fn estimate(&mut self, f: &Fusion) -> (BBox, f32, bool, bool) {
+        if self.cfg.confidence.ref_frames > 0 {
+            return self.estimate_referenced(f);
+        }
         let (w, h) = self.size();
         // the LLNF's contrast in steps of 1/1024: the GPU's LLNF outputs agree with the CPU's
         // to about 1e-4, not bit for bit, and the fused peak's sub-cell refinement would carry
@@ -210,6 +227,81 @@ impl Appearance {
         }
         let (nw, nh) = self.size();
         (BBox::from_center(cx, cy, nw, nh), best.score, found, jumped)
+    }
+
+    /// The fused estimate with the confidence against the reference
+    /// ([`super::confidence`]): the filter's peak over the reference is the score; a far
+    /// window replaces the one at the prediction only when that one is weak and the far one
+    /// is confirmed by both cues; the filters learn, and the scale changes (bounded), only
+    /// on confident frames.
+    fn estimate_referenced(&mut self, f: &Fusion) -> (BBox, f32, bool, bool) {
+        let c = self.cfg.confidence;
+        let (w, h) = self.size();
+        let q = |v: f32| (v * 1024.0).round() / 1024.0;
+        let c0 = q(f.init_score).max(0.05);
+        let colour = |x: f32, y: f32| {
+            (q((f.contrast)(&BBox::from_center(x, y, w, h))) / c0).clamp(-1.0, 1.5)
+        };
+        let (pred, llnf_box) = (&f.pred, &f.llnf_box);
+        let mut jumped = f.jumped;
+        let mut best = self.peak(f.frame, pred.cx(), pred.cy(), &colour);
+        let mut observed = true;
+        let refv = self.reference.or(best.filter);
+        let g = self.geom(pred.cx(), pred.cy());
+        let far = (llnf_box.cx() - pred.cx()).abs() > 0.25 * g.src_w
+            || (llnf_box.cy() - pred.cy()).abs() > 0.25 * g.src_h;
+        let weak = best.filter < c.lost * refv;
+        // a far candidate never replaces a near one on score alone
+        if f.lost || jumped || (far && weak) {
+            let other = self.peak(f.frame, llnf_box.cx(), llnf_box.cy(), &colour);
+            if other.score > best.score && other.filter >= c.reacquire * refv && other.colour > 0.0
+            {
+                best = other;
+            } else {
+                jumped = false;
+                observed = false;
+            }
+        }
+        let establishing = self.reference.establishing(&c);
+        let conf = best.filter / refv;
+        let found = establishing || conf >= if f.lost { c.reacquire } else { c.lost };
+        let (cx, cy) = (
+            best.cx.clamp(0.0, f.width as f32),
+            best.cy.clamp(0.0, f.height as f32),
+        );
+        if found {
+            let learn = establishing || conf >= self.cfg.update_ratio;
+            self.reference.observe(&c, best.filter, learn);
+            self.level = 1.0;
+            if learn {
+                self.learn_at(f, &best, (cx, cy), observed);
+            }
+        }
+        let (nw, nh) = self.size();
+        (BBox::from_center(cx, cy, nw, nh), conf, found, jumped)
+    }
+
+    /// A confident frame (reference mode): both filters learn it, and the scale filter moves
+    /// the size by at most `scale_max_step` steps, within its bounds.
+    fn learn_at(&mut self, f: &Fusion, best: &Peak, (cx, cy): (f32, f32), observed: bool) {
+        if !observed {
+            let g = self.geom(f.pred.cx(), f.pred.cy());
+            self.trans.observe(f.frame, &g);
+        }
+        self.trans
+            .train(self.cfg.learning_rate, best.cells.0, best.cells.1);
+        if self.scale.n > 1 {
+            let (w, h) = self.size();
+            self.scale.observe(f.frame, cx, cy, w, h);
+            let c = self.cfg.confidence;
+            let d = self
+                .scale
+                .detect()
+                .clamp(-c.scale_max_step, c.scale_max_step);
+            self.scale.train(self.cfg.scale_learning_rate, d);
+            let lim = (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0);
+            self.factor = bounded_factor(&c, self.factor, self.cfg.scale_step, d, lim);
+        }
     }
 
     /// A found frame: the filters learn from it when its peak is confident against the

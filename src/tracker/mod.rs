@@ -40,6 +40,7 @@ use state::State;
 
 mod appearance;
 mod centroid;
+mod confidence;
 mod correction;
 mod estimator;
 mod grid;
