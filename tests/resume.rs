@@ -104,10 +104,20 @@ fn without_timings(p: &Path) -> serde_json::Value {
             s.as_object_mut().unwrap().remove(k).expect(k);
         }
     }
-    v["mean"].as_object_mut().unwrap().remove("tracker_fps");
-    for m in v["variants"].as_array_mut().unwrap() {
-        m["mean"].as_object_mut().unwrap().remove("tracker_fps");
+    // the speeds anywhere else (the means, the protocols' per-seed rows)
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for k in ["tracker_fps", "e2e_fps", "init_ms"] {
+                    m.remove(k);
+                }
+                m.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
+            _ => {}
+        }
     }
+    strip(&mut v);
     v
 }
 

@@ -12,12 +12,16 @@ use rand::Rng as _;
 pub struct KMeans {
     /// Largest number of Lloyd iterations.
     pub max_iterations: usize,
+    /// Runs from independent k-means++ seedings; the one of least within-cluster sum of
+    /// squares is kept (1: a single run). More runs make the model depend less on the seed.
+    pub restarts: usize,
 }
 
 impl Default for KMeans {
     fn default() -> Self {
         KMeans {
             max_iterations: 100,
+            restarts: 1,
         }
     }
 }
@@ -28,6 +32,23 @@ impl Clusterer for KMeans {
     }
 
     fn cluster(&self, data: &ClusterData, rng: &mut Rng) -> Vec<Feature> {
+        let mut best: Option<(f64, Vec<Feature>)> = None;
+        for _ in 0..self.restarts.max(1) {
+            let c = self.cluster_once(data, rng);
+            let mut scratch = Scratch::default();
+            let (_, d2) = nearest_all(data.feats, &c, data.circular_hue, &mut scratch);
+            let sse: f64 = d2.iter().map(|&d| d as f64).sum();
+            if best.as_ref().is_none_or(|(b, _)| sse < *b) {
+                best = Some((sse, c));
+            }
+        }
+        best.expect("at least one run").1
+    }
+}
+
+impl KMeans {
+    /// One k-means++ seeding and Lloyd's iterations from it.
+    fn cluster_once(&self, data: &ClusterData, rng: &mut Rng) -> Vec<Feature> {
         let feats = data.feats;
         // k-means++ seeding
         let mut centres = vec![feats[rng.random_range(0..feats.len())]];

@@ -307,10 +307,10 @@ mod tests {
             assert_eq!(f.to_string().parse::<Format>(), Ok(f));
         }
         assert!(
-            "vot"
+            "mot"
                 .parse::<Format>()
                 .unwrap_err()
-                .contains("otb, got10k or bobot")
+                .contains("otb, got10k, bobot or vot")
         );
     }
 
