@@ -380,8 +380,11 @@ mod tests {
                     w.iter().cloned().fold(f32::INFINITY, f32::min),
                     w.iter().cloned().fold(0.0, f32::max),
                 );
-                eprintln!("weights after 3 frames: {w:?} (max/min {})", hi / lo);
-                assert!(hi > WEIGHT_SPREAD * lo, "{w:?}");
+                assert!(
+                    hi > WEIGHT_SPREAD * lo,
+                    "weights after 3 frames: {w:?} (max/min {})",
+                    hi / lo
+                );
             }
         }
         assert!(last_err < 1.0, "error after 30 frames {last_err}");

@@ -164,7 +164,6 @@ mod tests {
             fitness::fitness(&feats, &labels, c, &data.weights, data.circular_hue, &mut s)
         };
         let (fi, f1) = (fit(&initial), fit(&best));
-        eprintln!("random start {f0}, initial {fi}, after the generations {f1}");
         assert!(f1 <= f0, "{f1} > {f0}");
         // the generations improve on it (lower is better)
         assert!(

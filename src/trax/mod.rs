@@ -26,6 +26,7 @@
 
 pub mod image;
 pub mod message;
+mod prefetch;
 pub mod region;
 pub mod server;
 

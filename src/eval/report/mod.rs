@@ -12,6 +12,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
+mod chart;
+use chart::line_chart;
+
 /// The paper's Table 1 (BoBoT, mean overlap %, average over its 9 sequences).
 pub const PAPER_TABLE1: [(&str, f64); 6] = [
     ("Histogram", 60.97),
@@ -22,7 +25,7 @@ pub const PAPER_TABLE1: [(&str, f64); 6] = [
     ("paper's proposed method (as published)", 82.73),
 ];
 
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSansMono.ttf");
+static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSansMono.ttf");
 
 /// One tracker's result on one sequence (one seed).
 #[derive(Debug, Clone)]
@@ -54,93 +57,6 @@ impl ReportRun {
 pub(crate) fn register_font() -> Result<()> {
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
         .map_err(|_| Error::Internal("the embedded plot font is unreadable".into()))
-}
-
-fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::Frame {
-        path: path.to_path_buf(),
-        reason: format!("cannot draw the plot: {e}"),
-    }
-}
-
-const COLOURS: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
-];
-
-/// Curves `(x, y)` per tracker into a PNG line chart.
-fn line_chart(
-    path: &Path,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    x_max: f64,
-    y_max: f64,
-    curves: &[(String, Vec<(f64, f64)>)],
-) -> Result<()> {
-    register_font()?;
-    let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
-    // headroom above y_max (no curve goes there) for the legend, so it never covers a curve
-    let y_top = y_max * (1.0 + 0.075 * (curves.len() + 1) as f64);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0.0..x_max, 0.0..y_top)
-        .map_err(|e| plot_err(path, e))?;
-    // frames and pixels are whole numbers: "20", not "20.0"
-    let whole = x_max > 2.0;
-    let x_fmt = |v: &f64| {
-        if whole {
-            format!("{v:.0}")
-        } else {
-            format!("{v:.1}")
-        }
-    };
-    let y_fmt = |v: &f64| {
-        if *v > y_max + 1e-9 {
-            String::new()
-        } else if y_max > 2.0 {
-            format!("{v:.0}")
-        } else {
-            format!("{v:.1}")
-        }
-    };
-    chart
-        .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt)
-        .label_style(("sans-serif", 13))
-        .draw()
-        .map_err(|e| plot_err(path, e))?;
-    for (k, (name, pts)) in curves.iter().enumerate() {
-        let c = COLOURS[k % COLOURS.len()];
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-            .map_err(|e| plot_err(path, e))?
-            .label(name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(|e| plot_err(path, e))?;
-    root.present().map_err(|e| plot_err(path, e))?;
-    Ok(())
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -350,35 +266,7 @@ pub fn write_report_protocols(
         );
         // success and precision curves, averaged over sequences and seeds
         success_and_precision(dir, runs, &trackers, "", "OTB")?;
-        let _ = writeln!(md, "## Overlap per frame (the paper's Fig. 3)\n");
-        for s in &sequences {
-            let mut curves = Vec::new();
-            let mut n_max = 1usize;
-            for t in &trackers {
-                // first seed's run: a per-frame curve is one run
-                if let Some(r) = by(runs, t, s).next() {
-                    let pts: Vec<(f64, f64)> = r
-                        .ious()
-                        .iter()
-                        .enumerate()
-                        .filter_map(|(i, v)| v.map(|v| ((i + 1) as f64, 100.0 * v)))
-                        .collect();
-                    n_max = n_max.max(r.boxes.len());
-                    curves.push((t.clone(), pts));
-                }
-            }
-            let file = format!("overlap_{}.png", safe(s));
-            line_chart(
-                &dir.join(&file),
-                &format!("{s}: overlap per frame"),
-                "frame",
-                "overlap %",
-                n_max as f64,
-                100.0,
-                &curves,
-            )?;
-            let _ = writeln!(md, "![{s}]({file})\n");
-        }
+        overlap_plots(&mut md, dir, runs, &trackers, &sequences)?;
     }
     for (name, runs) in robustness {
         let (trackers, sequences) = trackers_and_sequences(runs);
@@ -404,6 +292,47 @@ pub fn write_report_protocols(
     }
     let p = dir.join("report.md");
     std::fs::write(&p, md).map_err(|e| Error::io(&p, e))
+}
+
+/// The per-frame overlap plot of every sequence (the paper's Fig. 3): each tracker's first
+/// run, `overlap_<sequence>.png`, linked from `md`.
+fn overlap_plots(
+    md: &mut String,
+    dir: &Path,
+    runs: &[ReportRun],
+    trackers: &[String],
+    sequences: &[String],
+) -> Result<()> {
+    let _ = writeln!(md, "## Overlap per frame (the paper's Fig. 3)\n");
+    for s in sequences {
+        let mut curves = Vec::new();
+        let mut n_max = 1usize;
+        for t in trackers {
+            // first seed's run: a per-frame curve is one run
+            if let Some(r) = by(runs, t, s).next() {
+                let pts: Vec<(f64, f64)> = r
+                    .ious()
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, v)| v.map(|v| ((i + 1) as f64, 100.0 * v)))
+                    .collect();
+                n_max = n_max.max(r.boxes.len());
+                curves.push((t.clone(), pts));
+            }
+        }
+        let file = format!("overlap_{}.png", safe(s));
+        line_chart(
+            &dir.join(&file),
+            &format!("{s}: overlap per frame"),
+            "frame",
+            "overlap %",
+            n_max as f64,
+            100.0,
+            &curves,
+        )?;
+        let _ = writeln!(md, "![{s}]({file})\n");
+    }
+    Ok(())
 }
 
 /// Per-sequence scores of many runs keyed by tracker (for tests and callers).
