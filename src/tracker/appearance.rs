@@ -176,6 +176,16 @@ pub(super) struct Fusion<'a> {
     pub height: u32,
 }
 
+/// The normalised LLNF contrast of a `w × h` box centred at `(x, y)`, in steps of 1/1024:
+/// the GPU's LLNF outputs agree with the CPU's to about 1e-4, not bit for bit, and the fused
+/// peak's sub-cell refinement would carry such a difference into the box; quantised, the two
+/// backends give the same boxes.
+fn colour_at(f: &Fusion, w: f32, h: f32, x: f32, y: f32) -> f32 {
+    let q = |v: f32| (v * 1024.0).round() / 1024.0;
+    let c0 = q(f.init_score).max(0.05);
+    (q((f.contrast)(&BBox::from_center(x, y, w, h))) / c0).clamp(-1.0, 1.5)
+}
+
 impl Appearance {
     /// The fused estimate: (box, confidence, found, jumped: whether the box is still the
     /// re-check's after the fusion).
@@ -184,14 +194,7 @@ impl Appearance {
             return self.estimate_referenced(f);
         }
         let (w, h) = self.size();
-        // the LLNF's contrast in steps of 1/1024: the GPU's LLNF outputs agree with the CPU's
-        // to about 1e-4, not bit for bit, and the fused peak's sub-cell refinement would carry
-        // such a difference into the box; quantised, the two backends give the same boxes
-        let q = |v: f32| (v * 1024.0).round() / 1024.0;
-        let c0 = q(f.init_score).max(0.05);
-        let colour = |x: f32, y: f32| {
-            (q((f.contrast)(&BBox::from_center(x, y, w, h))) / c0).clamp(-1.0, 1.5)
-        };
+        let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
         let (pred, llnf_box) = (&f.pred, &f.llnf_box);
         let mut jumped = f.jumped;
         let mut best = self.peak(f.frame, pred.cx(), pred.cy(), &colour);
@@ -237,11 +240,7 @@ impl Appearance {
     fn estimate_referenced(&mut self, f: &Fusion) -> (BBox, f32, bool, bool) {
         let c = self.cfg.confidence;
         let (w, h) = self.size();
-        let q = |v: f32| (v * 1024.0).round() / 1024.0;
-        let c0 = q(f.init_score).max(0.05);
-        let colour = |x: f32, y: f32| {
-            (q((f.contrast)(&BBox::from_center(x, y, w, h))) / c0).clamp(-1.0, 1.5)
-        };
+        let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
         let (pred, llnf_box) = (&f.pred, &f.llnf_box);
         let mut jumped = f.jumped;
         let mut best = self.peak(f.frame, pred.cx(), pred.cy(), &colour);
