@@ -7,28 +7,16 @@
 
 mod common;
 
-use common::{bin, write_seq};
+use common::{bin, json, run, stderr, write_seq};
 use llnf_track::BBox;
 use llnf_track::eval::formats::{read_otb_boxes, read_tracks};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
 fn ok(o: &Output) -> String {
     assert!(o.status.success(), "exit {:?}: {}", o.status, stderr(o));
     String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn json(p: &Path) -> Value {
-    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
 }
 
 fn lines(p: &Path) -> Vec<String> {
