@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 mod inputs;
 mod pool;
 mod protocol;
+mod report;
 mod resume;
 mod run;
 mod summary;
@@ -167,6 +168,81 @@ fn plan(a: &EvalArgs) -> Result<Plan> {
     })
 }
 
+/// A sequence of a loaded eval with the seed it runs with.
+type Seeded = (u64, std::sync::Arc<Data>);
+
+/// `--shard K/N`: keeps this shard's sequences. `Some(exit code)` when the shard holds none
+/// (a valid assignment of a job array: nothing to do, said as such, not a table of means
+/// over nothing).
+fn keep_shard(
+    a: &EvalArgs,
+    (k, n): (u64, u64),
+    data: &mut Vec<Seeded>,
+    errors: &[String],
+    json_file: Option<&mut std::fs::File>,
+) -> Result<Option<i32>> {
+    data.retain(|(_, d)| shard_of(d.name(), n) == k - 1);
+    if !data.is_empty() {
+        if !a.quiet {
+            eprintln!(
+                "llnf-track: shard {k}/{n}: {} sequence run(s) of this shard",
+                data.len()
+            );
+        }
+        return Ok(None);
+    }
+    println!("shard {k}/{n} holds no sequence of these inputs: nothing to track");
+    if let Some(f) = json_file {
+        let v = json!({"sequences": [], "mean": null, "variants": [], "protocols": {},
+                       "failure_detection": [], "errors": errors,
+                       "set": a.set, "shard": format!("{k}/{n}"), "shard_empty": true});
+        serde_json::to_writer_pretty(&mut *f, &v).context("writing --json")?;
+    }
+    Ok(Some(report_errors(errors)))
+}
+
+/// Prints the per-job errors; the exit code they make (1 if any).
+fn report_errors(errors: &[String]) -> i32 {
+    for e in errors {
+        eprintln!("llnf-track: error: {e}");
+    }
+    if errors.is_empty() { 0 } else { 1 }
+}
+
+/// Every (variant, data) pair runs each run of the protocols over its sequence.
+fn job_list(protocols: &[Protocol], variants: &[Variant], data: &[Seeded]) -> Vec<Job> {
+    let specs: Vec<Vec<RunSpec>> = data
+        .iter()
+        .map(|(_, d)| protocol::runs(protocols, d.groundtruth(), frame_count(d)))
+        .collect();
+    (0..variants.len())
+        .flat_map(|v| {
+            let specs = &specs;
+            (0..data.len()).flat_map(move |d| specs[d].iter().map(move |&run| Job { v, d, run }))
+        })
+        .collect()
+}
+
+/// Each run scored against the ground truth of the frames it tracked, in the tables' order.
+fn score_all(
+    outcomes: Vec<(Job, std::result::Result<RunResult, String>)>,
+    data: &[Seeded],
+) -> Vec<JobResult> {
+    let mut results: Vec<JobResult> = outcomes
+        .into_iter()
+        .map(|(job, r)| {
+            let gt = run_groundtruth(&data[job.d].1, &job.run);
+            let r = r.map(|res| {
+                let s = score(gt, &res.reported(), &res.boxes());
+                (res, s)
+            });
+            (job, r)
+        })
+        .collect();
+    results.sort_by_key(|(j, _)| (j.v, j.d, j.run.protocol, j.run.index));
+    results
+}
+
 pub fn eval(a: EvalArgs) -> Result<i32> {
     let Plan {
         variants,
@@ -185,41 +261,12 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             .with_context(|| format!("{}: cannot create --results folder", d.display()))?;
     }
     let mut json_file = a.json.as_deref().map(create).transpose()?;
-    if let Some((k, n)) = shard {
-        data.retain(|(_, d)| shard_of(d.name(), n) == k - 1);
-        if data.is_empty() {
-            // a valid assignment of a job array: nothing to do, said as such (not a table of
-            // means over nothing)
-            println!("shard {k}/{n} holds no sequence of these inputs: nothing to track");
-            if let Some(f) = json_file.as_mut() {
-                let v = json!({"sequences": [], "mean": null, "variants": [], "protocols": {},
-                               "failure_detection": [], "errors": errors,
-                               "set": a.set, "shard": format!("{k}/{n}"), "shard_empty": true});
-                serde_json::to_writer_pretty(&mut *f, &v).context("writing --json")?;
-            }
-            for e in &errors {
-                eprintln!("llnf-track: error: {e}");
-            }
-            return Ok(if errors.is_empty() { 0 } else { 1 });
-        }
-        if !a.quiet {
-            eprintln!(
-                "llnf-track: shard {k}/{n}: {} sequence run(s) of this shard",
-                data.len()
-            );
-        }
+    if let Some(shard) = shard
+        && let Some(code) = keep_shard(&a, shard, &mut data, &errors, json_file.as_mut())?
+    {
+        return Ok(code);
     }
-    // every (variant, data) pair runs each run of the protocols over its sequence
-    let specs: Vec<Vec<RunSpec>> = data
-        .iter()
-        .map(|(_, d)| protocol::runs(&protocols, d.groundtruth(), frame_count(d)))
-        .collect();
-    let jobs: Vec<Job> = (0..variants.len())
-        .flat_map(|v| {
-            let specs = &specs;
-            (0..data.len()).flat_map(move |d| specs[d].iter().map(move |&run| Job { v, d, run }))
-        })
-        .collect();
+    let jobs = job_list(&protocols, &variants, &data);
     let threads = super::threads(a.jobs);
     let outcomes = match run::run_all(&a, &variants, &data, &jobs, threads, &mut errors)? {
         run::Ran::Done(o) => o,
@@ -232,21 +279,10 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
             return Ok(code);
         }
     };
-    let mut results: Vec<JobResult> = outcomes
-        .into_iter()
-        .map(|(job, r)| {
-            let gt = run_groundtruth(&data[job.d].1, &job.run);
-            let r = r.map(|res| {
-                let s = score(gt, &res.reported(), &res.boxes());
-                (res, s)
-            });
-            (job, r)
-        })
-        .collect();
-    results.sort_by_key(|(j, _)| (j.v, j.d, j.run.protocol, j.run.index));
+    let results = score_all(outcomes, &data);
     let tables = summary::tables(&a, &protocols, &variants, &data, &results, &mut errors)?;
     if let Some(dir) = &a.report {
-        summary::report(&a, dir, &variants, &data, &results, &compare, &mut errors)?;
+        report::report(&a, dir, &variants, &data, &results, &compare, &mut errors)?;
     }
     let secs = t_start.elapsed().as_secs_f64();
     println!(
@@ -264,8 +300,5 @@ pub fn eval(a: EvalArgs) -> Result<i32> {
                        "errors": errors, "warnings": warnings, "seconds": secs, "set": a.set});
         serde_json::to_writer_pretty(&mut *f, &v).context("writing --json")?;
     }
-    for e in &errors {
-        eprintln!("llnf-track: error: {e}");
-    }
-    Ok(if errors.is_empty() { 0 } else { 1 })
+    Ok(report_errors(&errors))
 }

@@ -148,6 +148,114 @@ fn paint(buf: &mut [f32], b: &BBox, look: &Look) {
     }
 }
 
+/// Where a scenario puts things in frame `t` of `n`.
+struct Layout {
+    centre: (f32, f32),
+    size: (f32, f32),
+    pan: (i64, i64),
+    occluder: Option<BBox>,
+    distractor: Option<BBox>,
+}
+
+/// The bouncing target of the `fast` scenario: position and velocity, stepped per frame.
+struct Bounce {
+    pos: (f32, f32),
+    vel: (f32, f32),
+}
+
+impl Bounce {
+    fn step(&mut self, (bw, bh): (f32, f32)) -> (f32, f32) {
+        let (fx, fy) = (&mut self.pos.0, &mut self.pos.1);
+        *fx += self.vel.0;
+        *fy += self.vel.1;
+        if *fx < bw || *fx > WIDTH as f32 - bw {
+            self.vel.0 = -self.vel.0;
+            *fx = fx.clamp(bw, WIDTH as f32 - bw);
+        }
+        if *fy < bh || *fy > HEIGHT as f32 - bh {
+            self.vel.1 = -self.vel.1;
+            *fy = fy.clamp(bh, HEIGHT as f32 - bh);
+        }
+        self.pos
+    }
+}
+
+/// Scenario `name`'s layout of frame `t` of `n` (the target `base` size unless it scales).
+fn layout(name: &str, t: usize, n: usize, base: (f32, f32), bounce: &mut Bounce) -> Layout {
+    let tf = t as f32;
+    let mut l = Layout {
+        centre: (0.0, 0.0),
+        size: base,
+        pan: (0, 0),
+        occluder: None,
+        distractor: None,
+    };
+    l.centre = match name {
+        "smooth" | "illumination" | "noise" => (
+            160.0 + 100.0 * (tf / 14.0).sin(),
+            120.0 + 60.0 * (tf / 9.0).sin(),
+        ),
+        "occlusion" => {
+            l.occluder = Some(BBox::new(150.0, 0.0, 56.0, HEIGHT as f32));
+            (40.0 + 3.2 * tf, 110.0 + 10.0 * (tf / 8.0).sin())
+        }
+        "distractor" => {
+            l.distractor = Some(BBox::from_center(
+                300.0 - 3.0 * tf,
+                130.0 + 15.0 * (tf / 10.0).sin(),
+                base.0,
+                base.1,
+            ));
+            (90.0 + 0.8 * tf, 120.0 + 20.0 * (tf / 12.0).sin())
+        }
+        "scale" => {
+            let s = 1.0 + 1.2 * (std::f32::consts::PI * tf / (n as f32 - 1.0)).sin();
+            l.size = (24.0 * s, 32.0 * s);
+            (160.0 + 30.0 * (tf / 20.0).sin(), 120.0)
+        }
+        "fast" => bounce.step(base),
+        "pan" => {
+            l.pan = ((4.0 * tf) as i64, (1.5 * tf) as i64);
+            (
+                140.0 + 20.0 * (tf / 15.0).sin(),
+                120.0 + 10.0 * (tf / 11.0).cos(),
+            )
+        }
+        _ => unreachable!("checked by generate"),
+    };
+    l
+}
+
+/// The noiseless picture of a layout (background, distractor, target, occluder) as RGB
+/// floats, and whether the target is visible (not fully behind the occluder).
+fn picture(world: &World, l: &Layout, b: &BBox, look: &Look, other: &Look) -> (Vec<f32>, bool) {
+    let mut buf = vec![0f32; (WIDTH * HEIGHT * 3) as usize];
+    for y in 0..HEIGHT as i64 {
+        for x in 0..WIDTH as i64 {
+            let c = world.at(x + l.pan.0, y + l.pan.1);
+            let i = 3 * (y * WIDTH as i64 + x) as usize;
+            buf[i..i + 3].copy_from_slice(&c);
+        }
+    }
+    if let Some(d) = l.distractor {
+        paint(&mut buf, &d, other);
+    }
+    paint(&mut buf, b, look);
+    let mut visible = true;
+    if let Some(o) = l.occluder {
+        for y in 0..HEIGHT as i64 {
+            for x in o.x as i64..(o.x + o.w) as i64 {
+                let i = 3 * (y * WIDTH as i64 + x) as usize;
+                let stripe = if (y / 6) % 2 == 0 { 70.0 } else { 95.0 };
+                buf[i..i + 3].copy_from_slice(&[stripe, stripe * 0.9, stripe * 0.8]);
+            }
+        }
+        // fully hidden: absent in the ground truth
+        visible = !(b.x >= o.x && b.x + b.w <= o.x + o.w);
+    }
+    (buf, visible)
+}
+
 /// Generate one scenario. Unknown names give `None`.
 pub fn generate(name: &str, seed: u64) -> Option<SynthSequence> {
     if !SCENARIOS.contains(&name) {
@@ -172,93 +280,27 @@ pub fn generate(name: &str, seed: u64) -> Option<SynthSequence> {
         stripe: col(hue + 0.15, 0.2, 0.9),
     };
     let n = 80usize;
-    let (bw, bh) = (30.0f32, 40.0f32);
+    let base = (30.0f32, 40.0f32);
     let mut frames = Vec::with_capacity(n);
     let mut gt = Vec::with_capacity(n);
-    let (mut fx, mut fy) = (60.0f32, 50.0f32);
-    let (mut vx, mut vy) = (27.0f32, 19.0f32);
+    let mut bounce = Bounce {
+        pos: (60.0, 50.0),
+        vel: (27.0, 19.0),
+    };
     for t in 0..n {
-        let tf = t as f32;
-        let mut pan = (0i64, 0i64);
-        let mut gain = 1.0f32;
-        let mut warm = 0.0f32;
-        let mut size = (bw, bh);
-        let mut occluder: Option<BBox> = None;
-        let mut distractor: Option<BBox> = None;
-        let (cx, cy) = match name {
-            "smooth" | "illumination" | "noise" => (
-                160.0 + 100.0 * (tf / 14.0).sin(),
-                120.0 + 60.0 * (tf / 9.0).sin(),
-            ),
-            "occlusion" => {
-                occluder = Some(BBox::new(150.0, 0.0, 56.0, HEIGHT as f32));
-                (40.0 + 3.2 * tf, 110.0 + 10.0 * (tf / 8.0).sin())
-            }
-            "distractor" => {
-                distractor = Some(BBox::from_center(
-                    300.0 - 3.0 * tf,
-                    130.0 + 15.0 * (tf / 10.0).sin(),
-                    bw,
-                    bh,
-                ));
-                (90.0 + 0.8 * tf, 120.0 + 20.0 * (tf / 12.0).sin())
-            }
-            "scale" => {
-                let s = 1.0 + 1.2 * (std::f32::consts::PI * tf / (n as f32 - 1.0)).sin();
-                size = (24.0 * s, 32.0 * s);
-                (160.0 + 30.0 * (tf / 20.0).sin(), 120.0)
-            }
-            "fast" => {
-                fx += vx;
-                fy += vy;
-                if fx < bw || fx > WIDTH as f32 - bw {
-                    vx = -vx;
-                    fx = fx.clamp(bw, WIDTH as f32 - bw);
-                }
-                if fy < bh || fy > HEIGHT as f32 - bh {
-                    vy = -vy;
-                    fy = fy.clamp(bh, HEIGHT as f32 - bh);
-                }
-                (fx, fy)
-            }
-            "pan" => {
-                pan = ((4.0 * tf) as i64, (1.5 * tf) as i64);
-                (
-                    140.0 + 20.0 * (tf / 15.0).sin(),
-                    120.0 + 10.0 * (tf / 11.0).cos(),
-                )
-            }
-            _ => unreachable!("checked above"),
+        let l = layout(name, t, n, base, &mut bounce);
+        let (gain, warm) = if name == "illumination" {
+            let tf = t as f32;
+            // (the same operation order as the reference sequences were made with)
+            (
+                1.0 - 0.45 * tf / (n as f32 - 1.0),
+                30.0 * tf / (n as f32 - 1.0),
+            )
+        } else {
+            (1.0f32, 0.0f32)
         };
-        if name == "illumination" {
-            gain = 1.0 - 0.45 * tf / (n as f32 - 1.0);
-            warm = 30.0 * tf / (n as f32 - 1.0);
-        }
-        let b = BBox::from_center(cx, cy, size.0, size.1);
-        let mut buf = vec![0f32; (WIDTH * HEIGHT * 3) as usize];
-        for y in 0..HEIGHT as i64 {
-            for x in 0..WIDTH as i64 {
-                let c = world.at(x + pan.0, y + pan.1);
-                let i = 3 * (y * WIDTH as i64 + x) as usize;
-                buf[i..i + 3].copy_from_slice(&c);
-            }
-        }
-        if let Some(d) = distractor {
-            paint(&mut buf, &d, &distractor_look);
-        }
-        paint(&mut buf, &b, &look);
-        let mut visible = true;
-        if let Some(o) = occluder {
-            for y in 0..HEIGHT as i64 {
-                for x in o.x as i64..(o.x + o.w) as i64 {
-                    let i = 3 * (y * WIDTH as i64 + x) as usize;
-                    let stripe = if (y / 6) % 2 == 0 { 70.0 } else { 95.0 };
-                    buf[i..i + 3].copy_from_slice(&[stripe, stripe * 0.9, stripe * 0.8]);
-                }
-            }
-            // fully hidden: absent in the ground truth
-            visible = !(b.x >= o.x && b.x + b.w <= o.x + o.w);
-        }
+        let b = BBox::from_center(l.centre.0, l.centre.1, l.size.0, l.size.1);
+        let (buf, visible) = picture(&world, &l, &b, &look, &distractor_look);
         let noise = if name == "noise" { 22.0 } else { 3.0 };
         let rgb: Vec<u8> = buf
             .chunks(3)

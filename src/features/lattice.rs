@@ -136,7 +136,6 @@ impl LatticeSums {
             let (y0, y1) = ((y - d).max(0), (y + d).min(h - 1));
             // rows are non-decreasing: each frame row is converted once, when first needed
             for r in (y0.max(last_row + 1))..=y1 {
-                let slot = r as usize % slots;
                 // the next row to convert, fetched from memory while this one converts
                 // (the frame is usually cold in cache: rows of a large frame are far apart)
                 let next = if r < y1 {
@@ -150,48 +149,63 @@ impl LatticeSums {
                 if let Some(n) = next {
                     self.prefetch_row(frame, n as usize);
                 }
+                let slot = r as usize % slots;
                 self.convert_row(frame, r as usize, slot, lut, circular);
                 self.ring_row[slot] = r;
             }
             last_row = last_row.max(y1);
-            // vertical sums over the point row's frame rows, a packed row at a time
-            let first = (y0 as usize % slots) * CH * np;
-            self.vsum
-                .copy_from_slice(&self.ring[first..first + CH * np]);
-            for r in y0 + 1..=y1 {
-                let slot = r as usize % slots;
-                debug_assert_eq!(self.ring_row[slot], r);
-                let row = &self.ring[slot * CH * np..(slot + 1) * CH * np];
-                for &c in chans {
-                    let (a, s) = (
-                        &mut self.vsum[c * np..(c + 1) * np],
-                        &row[c * np..(c + 1) * np],
-                    );
-                    for (a, s) in a.iter_mut().zip(s) {
-                        *a += s;
-                    }
+            self.vertical_sums(y0, y1, chans);
+            self.emit_row((y1 - y0 + 1) as f32, circular, &mut emit);
+        }
+    }
+
+    /// The vertical sums over frame rows `y0..=y1` (all in the ring), a packed row at a
+    /// time, into `vsum`.
+    #[inline(always)]
+    fn vertical_sums(&mut self, y0: i64, y1: i64, chans: &[usize]) {
+        let np = self.packed;
+        let slots = self.ring_row.len();
+        let first = (y0 as usize % slots) * CH * np;
+        self.vsum
+            .copy_from_slice(&self.ring[first..first + CH * np]);
+        for r in y0 + 1..=y1 {
+            let slot = r as usize % slots;
+            debug_assert_eq!(self.ring_row[slot], r);
+            let row = &self.ring[slot * CH * np..(slot + 1) * CH * np];
+            for &c in chans {
+                let (a, s) = (
+                    &mut self.vsum[c * np..(c + 1) * np],
+                    &row[c * np..(c + 1) * np],
+                );
+                for (a, s) in a.iter_mut().zip(s) {
+                    *a += s;
                 }
             }
-            // then each column's horizontal sum
-            let n_rows = (y1 - y0 + 1) as f32;
-            let vs = &self.vsum;
-            for &(off, len) in &self.win {
-                let v = |c: usize| -> f32 { vs[c * np + off..c * np + off + len].iter().sum() };
-                let n = n_rows * len as f32;
-                let hue = if circular {
-                    circular_hue(v(3) / n, v(4) / n)
-                } else {
-                    v(3) / n
-                };
-                emit([
-                    v(0) / (255.0 * n),
-                    v(1) / (255.0 * n),
-                    v(2) / (255.0 * n),
-                    hue,
-                    v(5) / n,
-                    v(6) / (255.0 * n),
-                ]);
-            }
+        }
+    }
+
+    /// Each column's horizontal sum of `vsum` over its window (`n_rows` frame rows high):
+    /// the features of one lattice row, in column order.
+    #[inline(always)]
+    fn emit_row(&self, n_rows: f32, circular: bool, emit: &mut impl FnMut(Feature)) {
+        let np = self.packed;
+        let vs = &self.vsum;
+        for &(off, len) in &self.win {
+            let v = |c: usize| -> f32 { vs[c * np + off..c * np + off + len].iter().sum() };
+            let n = n_rows * len as f32;
+            let hue = if circular {
+                circular_hue(v(3) / n, v(4) / n)
+            } else {
+                v(3) / n
+            };
+            emit([
+                v(0) / (255.0 * n),
+                v(1) / (255.0 * n),
+                v(2) / (255.0 * n),
+                hue,
+                v(5) / n,
+                v(6) / (255.0 * n),
+            ]);
         }
     }
 

@@ -26,10 +26,8 @@ use crate::Rng;
 use crate::config::TrackerConfig;
 use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, cpu::CpuEvaluator};
-use crate::features::FeatureParams;
 use crate::frame::Frame;
 use crate::geometry::{BBox, Point};
-use crate::model::llnf::Llnf;
 use correction::ColourCorrection;
 use estimator::{BoxEstimator, Observation, Start};
 use learner::Learner;
@@ -38,6 +36,7 @@ use rand::SeedableRng;
 use refresh::RefreshFrame;
 use state::State;
 
+mod access;
 mod appearance;
 mod centroid;
 mod confidence;
@@ -50,33 +49,9 @@ mod recheck;
 mod refresh;
 mod search;
 mod state;
+mod track;
 
-/// The result of one `update`: "not found" is a result, not an error.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Track {
-    /// The box (held at the last estimate while the target is lost).
-    pub bbox: BBox,
-    /// Whether the target was found in this frame.
-    pub found: bool,
-    /// Confidence: the fused peak (with the correlation filters), the inside-vs-ring
-    /// contrast (search estimator) or the share of object samples (centroid estimator).
-    pub score: f32,
-}
-
-/// What `init` learnt, for reports.
-#[derive(Debug, Clone, Default, serde::Serialize)]
-pub struct InitInfo {
-    /// Rules in the LLNF (non-empty clusters).
-    pub rules: usize,
-    /// Share of the initial samples inside the box.
-    pub inside_share: f32,
-    /// Contrast of the first frame at the given box (search estimator).
-    pub init_score: f32,
-    /// Milliseconds spent on features, clustering, the rest.
-    pub features_ms: f64,
-    pub cluster_ms: f64,
-    pub total_ms: f64,
-}
+pub use track::{InitInfo, Track};
 
 /// A frame's sample points and their LLNF outputs (buffers reused frame to frame).
 #[derive(Default)]
@@ -122,59 +97,6 @@ impl Tracker {
             stats: (InitInfo::default(), 0.0),
             cfg,
         })
-    }
-
-    /// The colour statistics of the frame the next `update`/`prepare` gets, computed by the
-    /// caller ([`ColourStats::of`](crate::colour::ColourStats::of) on that frame, e.g. on the
-    /// thread that decoded it): saves the tracker reading the frame for them. Used once.
-    pub fn hint_colour_stats(&mut self, stats: crate::colour::ColourStats) {
-        self.colour.hint(stats);
-    }
-
-    /// The feature parameters for the current frame (the configuration's, with the
-    /// frame's colour correction): what an external evaluator must use after `prepare`.
-    pub fn feature_params(&self) -> &FeatureParams {
-        self.colour.params()
-    }
-
-    /// The configuration.
-    pub fn config(&self) -> &TrackerConfig {
-        &self.cfg
-    }
-
-    /// The sample points of the last `prepare` (or `update`).
-    pub fn points(&self) -> &[Point] {
-        &self.samples.points
-    }
-
-    /// The learnt model (after `init`).
-    pub fn model(&self) -> &Llnf {
-        self.learner.model()
-    }
-
-    /// What `init` learnt and how long it took.
-    pub fn init_info(&self) -> &InitInfo {
-        &self.stats.0
-    }
-
-    /// Seconds `update` has spent in the evaluator (features + LLNF outputs) so far.
-    pub fn evaluate_secs(&self) -> f64 {
-        self.stats.1
-    }
-
-    /// `"cpu"` or `"gpu"`.
-    pub fn backend_name(&self) -> &'static str {
-        self.eval.backend_name()
-    }
-
-    /// GPU only: buffers, bind groups and pipelines created so far.
-    pub fn resource_creations(&self) -> Option<usize> {
-        self.eval.resource_creations()
-    }
-
-    /// The GPU adapter's name, if any.
-    pub fn adapter(&self) -> Option<String> {
-        self.eval.adapter()
     }
 
     /// Learn the object model from the first frame and the target's box. A box partly
@@ -243,12 +165,7 @@ impl Tracker {
             return Err(Error::NotInitialised);
         }
         let st = &self.state;
-        if frame.width != st.width || frame.height != st.height {
-            return Err(Error::Input(format!(
-                "frame is {}x{}, but the tracker was initialised on {}x{}",
-                frame.width, frame.height, st.width, st.height
-            )));
-        }
+        st.check_size(frame)?;
         self.colour.correct(frame, hint);
         let pred = self.motion.predict(&st.bbox).ok_or(Error::NotInitialised)?;
         let region = st.search_region(&pred, &self.cfg.search, &self.cfg.loss);

@@ -42,6 +42,17 @@ impl State {
         }
     }
 
+    /// A frame of the size the track started on, or an error saying both sizes.
+    pub(super) fn check_size(&self, frame: &Frame) -> Result<()> {
+        if frame.width != self.width || frame.height != self.height {
+            return Err(Error::Input(format!(
+                "frame is {}x{}, but the tracker was initialised on {}x{}",
+                frame.width, frame.height, self.width, self.height
+            )));
+        }
+        Ok(())
+    }
+
     pub(super) fn lost(&self) -> bool {
         self.lost_frames > 0
     }

@@ -174,32 +174,36 @@ impl<W: Write> Server<W> {
         r
     }
 
-    fn session(
-        &mut self,
-        input: &mut impl BufRead,
-        tracking: &mut impl Tracking,
-    ) -> Result<Ended, String> {
-        let hello = Message::new(MessageType::Hello)
+    /// The `hello` this server introduces itself with.
+    fn hello_message(&self) -> Message {
+        Message::new(MessageType::Hello)
             .property("trax.version", "4")
             .property("trax.name", self.hello.name.clone())
             .property("trax.description", self.hello.description.clone())
             .property("trax.family", self.hello.family.clone())
             .property("trax.region", "rectangle;polygon;")
             .property("trax.image", "path;memory;buffer;")
-            .property("trax.channels", "color;");
-        self.send(&hello)?;
-        let mut prefetch = self.prefetch.then(Prefetcher::new);
-        let mut pending: Option<BBox> = None;
-        let mut started = false;
-        let mut frames = 0usize;
-        let mut line_no = 0usize;
+            .property("trax.channels", "color;")
+    }
+
+    fn session(
+        &mut self,
+        input: &mut impl BufRead,
+        tracking: &mut impl Tracking,
+    ) -> Result<Ended, String> {
+        self.send(&self.hello_message())?;
+        let mut s = Session {
+            prefetch: self.prefetch.then(Prefetcher::new),
+            ..Session::default()
+        };
         loop {
             let Some((line, cut)) = read_line(input, message::MAX_LINE)
                 .map_err(|e| format!("cannot read from the client: {e}"))?
             else {
                 return Err("the client closed the connection without quit".into());
             };
-            line_no += 1;
+            s.line_no += 1;
+            let line_no = s.line_no;
             if cut && line.starts_with(message::PREFIX) {
                 return Err(format!(
                     "message {line_no}: longer than {} MiB",
@@ -213,55 +217,9 @@ impl<W: Write> Server<W> {
             };
             match msg.kind {
                 MessageType::Quit => return Ok(Ended::Quit),
-                MessageType::Initialize => match msg.args.len() {
-                    0 => {
-                        tracking.reset();
-                        pending = None;
-                        started = false;
-                    }
-                    1 => {
-                        let region = Region::parse(&msg.args[0])
-                            .map_err(|e| format!("initialize (message {line_no}): {e}"))?;
-                        pending = Some(region.bbox());
-                    }
-                    n => {
-                        return Err(format!(
-                            "initialize (message {line_no}): {n} regions; this tracker follows one object (no trax.multiobject)"
-                        ));
-                    }
-                },
+                MessageType::Initialize => s.initialize(&msg, tracking)?,
                 MessageType::Frame => {
-                    frames += 1;
-                    if msg.args.len() != 1 {
-                        return Err(format!(
-                            "frame {frames} (message {line_no}): {} arguments; expected one image (channels: color)",
-                            msg.args.len()
-                        ));
-                    }
-                    let image = ImageRef::parse(&msg.args[0])
-                        .map_err(|e| format!("frame {frames}: {e}"))?;
-                    let (frame, stats) = match (&image, prefetch.as_mut()) {
-                        (ImageRef::Path(p), Some(pf)) => {
-                            let r = pf.get(p);
-                            if r.is_ok() {
-                                pf.ahead_of(p);
-                            }
-                            r
-                        }
-                        _ => image.load().map(|f| (f, None)),
-                    }
-                    .map_err(|e| format!("frame {frames}: {e}"))?;
-                    let track = if let Some(b) = pending.take() {
-                        started = true;
-                        tracking.start(&frame, b)
-                    } else if started {
-                        tracking.next(&frame, stats)
-                    } else {
-                        return Err(format!(
-                            "frame {frames} (message {line_no}): a frame before initialize"
-                        ));
-                    }
-                    .map_err(|e| format!("frame {frames}: {e}"))?;
+                    let track = s.frame(&msg, tracking)?;
                     self.send(&state(&track))?;
                 }
                 MessageType::Hello | MessageType::State => {
@@ -272,6 +230,77 @@ impl<W: Write> Server<W> {
                 }
             }
         }
+    }
+}
+
+/// Where a session stands: the region of the next frame's initialize, whether tracking
+/// started, how many frames and lines came.
+#[derive(Default)]
+struct Session {
+    prefetch: Option<Prefetcher>,
+    pending: Option<BBox>,
+    started: bool,
+    frames: usize,
+    line_no: usize,
+}
+
+impl Session {
+    /// `initialize` with one region (tracking starts on the next frame) or none (a reset).
+    fn initialize(&mut self, msg: &Message, tracking: &mut impl Tracking) -> Result<(), String> {
+        let line_no = self.line_no;
+        match msg.args.len() {
+            0 => {
+                tracking.reset();
+                self.pending = None;
+                self.started = false;
+            }
+            1 => {
+                let region = Region::parse(&msg.args[0])
+                    .map_err(|e| format!("initialize (message {line_no}): {e}"))?;
+                self.pending = Some(region.bbox());
+            }
+            n => {
+                return Err(format!(
+                    "initialize (message {line_no}): {n} regions; this tracker follows one object (no trax.multiobject)"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// `frame`: the image loaded (or taken from the prefetcher) and tracked.
+    fn frame(&mut self, msg: &Message, tracking: &mut impl Tracking) -> Result<Track, String> {
+        self.frames += 1;
+        let (frames, line_no) = (self.frames, self.line_no);
+        if msg.args.len() != 1 {
+            return Err(format!(
+                "frame {frames} (message {line_no}): {} arguments; expected one image (channels: color)",
+                msg.args.len()
+            ));
+        }
+        let image = ImageRef::parse(&msg.args[0]).map_err(|e| format!("frame {frames}: {e}"))?;
+        let (frame, stats) = match (&image, self.prefetch.as_mut()) {
+            (ImageRef::Path(p), Some(pf)) => {
+                let r = pf.get(p);
+                if r.is_ok() {
+                    pf.ahead_of(p);
+                }
+                r
+            }
+            _ => image.load().map(|f| (f, None)),
+        }
+        .map_err(|e| format!("frame {frames}: {e}"))?;
+        if let Some(b) = self.pending.take() {
+            self.started = true;
+            tracking.start(&frame, b)
+        } else if self.started {
+            tracking.next(&frame, stats)
+        } else {
+            return Err(format!(
+                "frame {frames} (message {line_no}): a frame before initialize"
+            ));
+        }
+        .map_err(|e| format!("frame {frames}: {e}"))
     }
 }
 

@@ -1,0 +1,30 @@
+//! What the tracker returns: a [`Track`] per frame, and what `init` learnt ([`InitInfo`]).
+
+use crate::geometry::BBox;
+
+/// The result of one `update`: "not found" is a result, not an error.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Track {
+    /// The box (held at the last estimate while the target is lost).
+    pub bbox: BBox,
+    /// Whether the target was found in this frame.
+    pub found: bool,
+    /// Confidence: the fused peak (with the correlation filters), the inside-vs-ring
+    /// contrast (search estimator) or the share of object samples (centroid estimator).
+    pub score: f32,
+}
+
+/// What `init` learnt, for reports.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct InitInfo {
+    /// Rules in the LLNF (non-empty clusters).
+    pub rules: usize,
+    /// Share of the initial samples inside the box.
+    pub inside_share: f32,
+    /// Contrast of the first frame at the given box (search estimator).
+    pub init_score: f32,
+    /// Milliseconds spent on features, clustering, the rest.
+    pub features_ms: f64,
+    pub cluster_ms: f64,
+    pub total_ms: f64,
+}
