@@ -33,6 +33,21 @@ pub(super) struct Appearance {
     fused: Vec<f32>,
     /// The reference of the confidence (`cf.confidence.ref_frames > 0`).
     reference: Reference,
+    /// The last frame's filter training, not done yet (see [`Appearance::train_pending`]).
+    pending: Pending,
+}
+
+/// The training a confident frame leaves for later: both filters' samples are already
+/// taken from that frame, so what remains needs no frame and can run after the answer is
+/// out (the TraX server does it while the client reads the answer); it runs before the
+/// filters are next used, so the results are the same whenever it runs.
+#[derive(Debug, Default, Clone, Copy)]
+struct Pending {
+    /// The translation filter learns its last window with the target this many cells off
+    /// its centre.
+    trans: Option<(f32, f32)>,
+    /// The scale filter learns its last pyramid with the target this many steps off.
+    scale: Option<f32>,
 }
 
 /// One window's best position.
@@ -67,6 +82,7 @@ impl Appearance {
             level: 0.0,
             fused: Vec::new(),
             reference: Reference::default(),
+            pending: Pending::default(),
         };
         a.learn(frame, b.cx(), b.cy());
         a
@@ -80,6 +96,18 @@ impl Appearance {
             src_h: self.win.1 * self.factor,
             cells_w: self.trans.cells_w,
             cells_h: self.trans.cells_h,
+        }
+    }
+
+    /// The training the last frame left (both filters' models updated with the samples it
+    /// took); a no-op when none is pending.
+    pub(super) fn train_pending(&mut self) {
+        let p = std::mem::take(&mut self.pending);
+        if let Some((dx, dy)) = p.trans {
+            self.trans.train(self.cfg.learning_rate, dx, dy);
+        }
+        if let Some(d) = p.scale {
+            self.scale.train(self.cfg.scale_learning_rate, d);
         }
     }
 
@@ -190,6 +218,7 @@ impl Appearance {
     /// The fused estimate: (box, confidence, found, jumped: whether the box is still the
     /// re-check's after the fusion).
     pub(super) fn estimate(&mut self, f: &Fusion) -> (BBox, f32, bool, bool) {
+        self.train_pending();
         if self.cfg.confidence.ref_frames > 0 {
             return self.estimate_referenced(f);
         }
@@ -287,8 +316,7 @@ impl Appearance {
             let g = self.geom(f.pred.cx(), f.pred.cy());
             self.trans.observe(f.frame, &g);
         }
-        self.trans
-            .train(self.cfg.learning_rate, best.cells.0, best.cells.1);
+        self.pending.trans = Some(best.cells);
         if self.scale.n > 1 {
             let (w, h) = self.size();
             self.scale.observe(f.frame, cx, cy, w, h);
@@ -297,7 +325,7 @@ impl Appearance {
                 .scale
                 .detect()
                 .clamp(-c.scale_max_step, c.scale_max_step);
-            self.scale.train(self.cfg.scale_learning_rate, d);
+            self.pending.scale = Some(d);
             let lim = (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0);
             self.factor = bounded_factor(&c, self.factor, self.cfg.scale_step, d, lim);
         }
@@ -324,8 +352,7 @@ impl Appearance {
                 let g = self.geom(f.pred.cx(), f.pred.cy());
                 self.trans.observe(f.frame, &g);
             }
-            self.trans
-                .train(self.cfg.learning_rate, best.cells.0, best.cells.1);
+            self.pending.trans = Some(best.cells);
             self.level = if self.level > 0.0 {
                 self.level + self.cfg.level_rate * (best.score - self.level)
             } else {
@@ -338,7 +365,7 @@ impl Appearance {
             let d = self.scale.detect();
             if learn {
                 // the pyramid just seen, with the target `d` steps from its centre
-                self.scale.train(self.cfg.scale_learning_rate, d);
+                self.pending.scale = Some(d);
             }
             let s = self.factor * self.cfg.scale_step.powf(d);
             let lim = (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0);

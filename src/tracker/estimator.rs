@@ -91,9 +91,18 @@ impl BoxEstimator {
         points: &mut Vec<Point>,
         rng: &mut Rng,
     ) {
+        self.train_pending();
         match self {
             BoxEstimator::Centroid(e) => e.lay_out(region, (width, height), points, rng),
             BoxEstimator::Search(e) => e.lay_out(region, (width, height), points),
+        }
+    }
+
+    /// Training the last `estimate` left for later (the fused estimator's filters: what
+    /// remains needs no frame); `lay_out` and `estimate` do it first when it is pending.
+    pub(super) fn train_pending(&mut self) {
+        if let BoxEstimator::Search(e) = self {
+            e.train_pending();
         }
     }
 

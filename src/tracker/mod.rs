@@ -143,6 +143,17 @@ impl Tracker {
     /// Track the target into the next frame: [`prepare`](Self::prepare), the evaluator,
     /// [`finish`](Self::finish).
     pub fn update(&mut self, frame: &Frame) -> Result<Track> {
+        let t = self.update_answer_first(frame);
+        self.train_pending();
+        t
+    }
+
+    /// [`update`](Self::update) that returns as soon as the box is known, leaving the
+    /// correlation filters' training of this frame (which needs no frame: the samples are
+    /// taken) for [`train_pending`](Self::train_pending) — for a caller that can answer
+    /// first, like the TraX server. The next `prepare` trains first if it is still due:
+    /// the boxes are the same either way.
+    pub fn update_answer_first(&mut self, frame: &Frame) -> Result<Track> {
         self.prepare(frame)?;
         let mut ys = std::mem::take(&mut self.samples.ys);
         let t0 = std::time::Instant::now();
@@ -153,6 +164,12 @@ impl Tracker {
         let t = r.and_then(|_| self.finish(frame, &ys));
         self.samples.ys = ys;
         t
+    }
+
+    /// The training the last [`update_answer_first`](Self::update_answer_first) (or
+    /// [`finish`](Self::finish)) left; a no-op when none is pending.
+    pub fn train_pending(&mut self) {
+        self.estimator.train_pending();
     }
 
     /// First half of `update`: predict the box, lay out the sample points of this frame in

@@ -69,6 +69,14 @@ impl Search {
         self.recheck.lay_out(&whole, self.cfg.frame_samples, points);
     }
 
+    /// The correlation filters' training the last estimate left (see
+    /// [`Appearance::train_pending`]).
+    pub(super) fn train_pending(&mut self) {
+        if let Some(app) = self.fused.as_mut() {
+            app.train_pending();
+        }
+    }
+
     pub(super) fn estimate(&mut self, o: &Observation) -> Estimate {
         let (b, contrast, found, jumped) = self.search(o);
         let (bbox, score, found, jumped) = match self.fused.as_mut() {

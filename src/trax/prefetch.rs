@@ -1,82 +1,113 @@
-//! Frames decoded ahead for the server: after answering `…/00000007.jpg` it decodes
-//! `…/00000008.jpg` on a worker thread while the client reads the answer and sends the next
-//! request (the toolkit's frames are numbered files).
+//! Frames decoded ahead for the server: after `…/00000007.jpg` is asked for, a worker thread
+//! decodes `…/00000008.jpg`, `…/00000009.jpg`, … (the toolkit's frames are numbered files)
+//! into a short queue, so that the next request finds its frame ready and the server's
+//! answer waits on no other thread. A request for any other path (a restart elsewhere, a
+//! client that skips frames) drops the queue, is decoded at once, and the read-ahead
+//! restarts after it.
 
 use crate::colour::ColourStats;
 use crate::frame::Frame;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 
 /// A frame decoded ahead on the worker thread.
 type Ahead = (PathBuf, Result<(Frame, ColourStats), String>);
 
-/// The worker that decodes the guessed next frame; dropped (and joined) with the session.
-pub(super) struct Prefetcher {
-    tx: Option<mpsc::Sender<PathBuf>>,
-    rx: mpsc::Receiver<Ahead>,
+/// Frames read ahead at most (bounded memory: 4 decoded frames).
+const DEPTH: usize = 4;
+
+/// The worker reading ahead from one path on; stopped (and joined) when dropped.
+struct Stream {
+    rx: Option<mpsc::Receiver<Ahead>>,
+    /// The path the next frame of the queue is.
+    expect: PathBuf,
+    stop: Arc<AtomicBool>,
     worker: Option<std::thread::JoinHandle<()>>,
-    pending: Option<PathBuf>,
 }
 
-impl Prefetcher {
-    pub(super) fn new() -> Prefetcher {
-        let (tx, jobs) = mpsc::channel::<PathBuf>();
-        let (done, rx) = mpsc::channel();
+impl Stream {
+    fn start(first: PathBuf) -> Stream {
+        let (tx, rx) = mpsc::sync_channel::<Ahead>(DEPTH);
+        let stop = Arc::new(AtomicBool::new(false));
+        let halt = stop.clone();
+        let mut p = first.clone();
         let worker = std::thread::spawn(move || {
-            for p in jobs {
+            while !halt.load(Ordering::Relaxed) && p.is_file() {
                 let r = Frame::load(&p)
                     .map(|f| {
                         let s = ColourStats::of(&f);
                         (f, s)
                     })
                     .map_err(|e| e.to_string());
-                if done.send((p, r)).is_err() {
+                let next = next_path(&p);
+                if tx.send((p, r)).is_err() {
                     return;
+                }
+                match next {
+                    Some(n) => p = n,
+                    None => return,
                 }
             }
         });
-        Prefetcher {
-            tx: Some(tx),
-            rx,
+        Stream {
+            rx: Some(rx),
+            expect: first,
+            stop,
             worker: Some(worker),
-            pending: None,
         }
     }
 
-    /// The frame at `path`: the one decoded ahead when it is that path, else decoded now.
-    pub(super) fn get(&mut self, path: &Path) -> Result<(Frame, Option<ColourStats>), String> {
-        // a guess for another path is received and dropped
-        if let Some(p) = self.pending.take()
-            && let Ok((q, r)) = self.rx.recv()
-            && q == path
-            && p == q
-        {
-            return r.map(|(f, s)| (f, Some(s)));
+    /// The queue's next frame if it is `path`'s (`None`: another path, or the worker
+    /// stopped: the file after the last one did not exist when it looked).
+    fn take(&mut self, path: &Path) -> Option<Result<(Frame, ColourStats), String>> {
+        if self.expect != path {
+            return None;
         }
-        Frame::load(path)
-            .map(|f| (f, None))
-            .map_err(|e| e.to_string())
+        let (q, r) = self.rx.as_ref()?.recv().ok()?;
+        debug_assert_eq!(q, path);
+        self.expect = next_path(&q)?;
+        Some(r)
     }
+}
 
-    /// Start decoding the frame after `path` (its number + 1, same width) if it exists.
-    pub(super) fn ahead_of(&mut self, path: &Path) {
-        let Some(next) = next_path(path).filter(|p| p.is_file()) else {
-            return;
-        };
-        if let Some(tx) = &self.tx
-            && tx.send(next.clone()).is_ok()
-        {
-            self.pending = Some(next);
+impl Drop for Stream {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        // a worker blocked on a full queue gets an error from its send
+        drop(self.rx.take());
+        if let Some(w) = self.worker.take() {
+            let _ = w.join();
         }
     }
 }
 
-impl Drop for Prefetcher {
-    fn drop(&mut self) {
-        drop(self.tx.take());
-        if let Some(w) = self.worker.take() {
-            let _ = w.join();
+/// The read-ahead of a session (none until the first frame by path).
+#[derive(Default)]
+pub(super) struct Prefetcher {
+    stream: Option<Stream>,
+}
+
+impl Prefetcher {
+    pub(super) fn new() -> Prefetcher {
+        Prefetcher::default()
+    }
+
+    /// The frame at `path`: the one read ahead when it is that path, else decoded now (and
+    /// the read-ahead restarted after it).
+    pub(super) fn get(&mut self, path: &Path) -> Result<(Frame, Option<ColourStats>), String> {
+        if let Some(r) = self.stream.as_mut().and_then(|s| s.take(path)) {
+            return r.map(|(f, s)| (f, Some(s)));
         }
+        self.stream = None;
+        let r = Frame::load(path)
+            .map(|f| (f, None))
+            .map_err(|e| e.to_string());
+        if let Some(next) = next_path(path) {
+            self.stream = Some(Stream::start(next));
+        }
+        r
     }
 }
 
@@ -97,4 +128,48 @@ pub fn next_path(path: &Path) -> Option<PathBuf> {
         &name[end..]
     );
     Some(path.with_file_name(next))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Numbered 8×8 PNGs 001..=n, each of one grey level (its number).
+    fn frames(dir: &Path, n: u8) -> Vec<PathBuf> {
+        (1..=n)
+            .map(|k| {
+                let p = dir.join(format!("{k:03}.png"));
+                image::RgbImage::from_pixel(8, 8, image::Rgb([k, k, k]))
+                    .save(&p)
+                    .unwrap();
+                p
+            })
+            .collect()
+    }
+
+    #[test]
+    fn numbered_frames_come_read_ahead_and_a_jump_restarts_the_read_ahead() {
+        let d = tempfile::tempdir().unwrap();
+        let fs = frames(d.path(), 6);
+        let mut pf = Prefetcher::new();
+        let grey = |r: &(Frame, Option<ColourStats>)| r.0.rgb[0];
+        // the first is decoded at once (no statistics); the next two come from the queue
+        let r = pf.get(&fs[0]).unwrap();
+        assert_eq!((grey(&r), r.1.is_some()), (1, false));
+        for k in [1, 2] {
+            let r = pf.get(&fs[k]).unwrap();
+            assert_eq!((grey(&r), r.1.is_some()), (k as u8 + 1, true));
+        }
+        // a skipped frame: decoded at once, then the queue continues after it
+        let r = pf.get(&fs[4]).unwrap();
+        assert_eq!((grey(&r), r.1.is_some()), (5, false));
+        let r = pf.get(&fs[5]).unwrap();
+        assert_eq!((grey(&r), r.1.is_some()), (6, true));
+        // back to an earlier frame (a restart): still that frame
+        let r = pf.get(&fs[1]).unwrap();
+        assert_eq!(grey(&r), 2);
+        // past the last file: an error naming it, not a hang
+        let e = pf.get(&d.path().join("007.png")).unwrap_err();
+        assert!(e.contains("007.png"), "{e}");
+    }
 }

@@ -40,6 +40,9 @@ pub trait Tracking {
     fn next(&mut self, frame: &Frame, stats: Option<ColourStats>) -> crate::Result<Track>;
     /// Forget the target (an empty `initialize`).
     fn reset(&mut self);
+    /// Called after each answer is sent, while the client reads it: work `next` may leave
+    /// for later (the tracker's filter training).
+    fn idle(&mut self) {}
 }
 
 /// [`Tracking`] with the library's [`Tracker`]: a fresh tracker (same configuration, same
@@ -99,7 +102,13 @@ impl Tracking for TrackerSession {
         if let Some(s) = stats {
             t.hint_colour_stats(s);
         }
-        t.update(frame)
+        t.update_answer_first(frame)
+    }
+
+    fn idle(&mut self) {
+        if let Some(t) = self.tracker.as_mut() {
+            t.train_pending();
+        }
     }
 
     fn reset(&mut self) {
@@ -221,6 +230,7 @@ impl<W: Write> Server<W> {
                 MessageType::Frame => {
                     let track = s.frame(&msg, tracking)?;
                     self.send(&state(&track))?;
+                    tracking.idle();
                 }
                 MessageType::Hello | MessageType::State => {
                     return Err(format!(
@@ -280,13 +290,7 @@ impl Session {
         }
         let image = ImageRef::parse(&msg.args[0]).map_err(|e| format!("frame {frames}: {e}"))?;
         let (frame, stats) = match (&image, self.prefetch.as_mut()) {
-            (ImageRef::Path(p), Some(pf)) => {
-                let r = pf.get(p);
-                if r.is_ok() {
-                    pf.ahead_of(p);
-                }
-                r
-            }
+            (ImageRef::Path(p), Some(pf)) => pf.get(p),
             _ => image.load().map(|f| (f, None)),
         }
         .map_err(|e| format!("frame {frames}: {e}"))?;
