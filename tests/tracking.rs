@@ -362,7 +362,7 @@ fn look_alike_crossing_keeps_the_target() {
     let mut off = on.clone();
     off.cf.enabled = false;
     let without = after(&off).unwrap();
-    eprintln!("frames 261-300: mean IoU {with:.2} with the filter, {without:.2} without");
+    eprintln!("frames 261-300: mean IoU {with:.4} with the filter, {without:.4} without");
     assert!(
         with >= LOOK_ALIKE_FLOOR,
         "with the filter: {with:.3} below the floor {LOOK_ALIKE_FLOOR}"
@@ -373,8 +373,9 @@ fn look_alike_crossing_keeps_the_target() {
     );
 }
 
-/// Frames 261–300 of BoBoT-ped-a with the filter: a few points under the measured 0.947.
-const LOOK_ALIKE_FLOOR: f32 = 0.92;
+/// Frames 261–300 of BoBoT-ped-a with the filter: just under the measured 0.946 (the
+/// filter's response weighed at a fifth in the fused score gives 0.921, which must fail).
+const LOOK_ALIKE_FLOOR: f32 = 0.935;
 
 /// While the target is fully hidden the track is flagged lost, and while it is followed
 /// it is not: the found flag is useful for offline processing.
