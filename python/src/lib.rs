@@ -408,7 +408,15 @@ impl MultiTracker {
             threads
         };
         let mut specs = Vec::with_capacity(targets.len());
+        // a repeated id named by the list's indices (the library's error says "line", as
+        // for the command line's --targets file)
+        let mut seen = std::collections::HashMap::new();
         for (i, (id, start, b)) in targets.into_iter().enumerate() {
+            if let Some(j) = seen.insert(id, i) {
+                return Err(value_err(format!(
+                    "targets[{i}]: id {id} is already used by targets[{j}]"
+                )));
+            }
             specs.push(TargetSpec {
                 id,
                 start,
