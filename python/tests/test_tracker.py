@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -154,6 +155,63 @@ def test_two_threads_give_the_sequential_boxes(crossing, bobot):
         t.join()
     for k in range(2):
         np.testing.assert_array_equal(out[k], alone[k])
+
+
+class Counter:
+    """A Python thread that counts while it holds the GIL, yielding it after every count
+    (``time.sleep(0)``). With a switch interval far longer than the test, the main thread
+    gives the GIL up only where it blocks or where Rust releases it: what the counter adds
+    across a call counts only while that call ran without the GIL."""
+
+    def __enter__(self):
+        self.n, self._stop = 0, False
+        self._old = sys.getswitchinterval()
+        sys.setswitchinterval(1000.0)
+        started = threading.Event()
+
+        def count():
+            started.set()
+            while not self._stop:
+                self.n += 1
+                time.sleep(0)
+
+        self._t = threading.Thread(target=count, daemon=True)
+        self._t.start()
+        started.wait()
+        return self
+
+    def during(self, fn, *args):
+        """``fn(*args)`` and how many times the counter counted while it ran."""
+        before = self.n
+        r = fn(*args)
+        return r, self.n - before
+
+    def __exit__(self, *exc):
+        self._stop = True
+        self._t.join()
+        sys.setswitchinterval(self._old)
+
+
+def test_update_and_track_release_the_gil(crossing):
+    frames = frames_of(crossing, 60)
+    box = gt_box0(crossing)
+    t = llnf_track.Tracker(backend="cpu")
+    with Counter() as c:
+        _, n_init = c.during(t.init, frames[0], box)
+        counts = [c.during(t.update, f)[1] for f in frames[1:]]
+        # the whole sequence from its path: decoded and tracked in Rust, in one call
+        (boxes, _, _), n_path = c.during(lambda: llnf_track.track(crossing, backend="cpu"))
+    # another Python thread ran inside init, inside the updates and inside track(path)
+    assert n_init > 0, n_init
+    assert sum(counts) > 0, counts
+    assert n_path > 0, n_path
+    # and the main thread's own Python between the calls ran without it (the counter's
+    # yields were not a way around the GIL): a pure-Python loop adds nothing
+    with Counter() as c:
+        _, n_py = c.during(lambda: sum(range(200_000)))
+    assert n_py == 0, n_py
+    # the boxes are those of a run without the counter
+    np.testing.assert_array_equal(boxes, llnf_track.track(crossing, backend="cpu")[0])
 
 
 def test_config_lists_every_field_with_units_and_ranges():
