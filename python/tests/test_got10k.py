@@ -47,3 +47,25 @@ def test_experiment_otb_scores_as_eval(crossing, cli, tmp_path, monkeypatch):
     cli_boxes = np.loadtxt(tmp_path / "res" / "Crossing.txt", delimiter=",")
     assert np.abs(rec - cli_boxes).max() <= 0.0051
     assert abs(s - auc) < 1e-9, (s, auc)
+
+
+def test_one_based_false_keeps_zero_based_boxes(crossing):
+    """``one_based=False``: a 0-based dataset's box goes to the tracker as it is and the
+    boxes come back 0-based, those of ``Tracker`` on the same pixels; the default
+    (``one_based=True``) shifts by one pixel both ways."""
+    import numpy as np
+
+    import llnf_track
+    from conftest import frames_of, gt_box0
+    from llnf_track.got10k import LLNFTracker
+
+    files = [str(f) for f in sorted((crossing / "img").glob("*.jpg"))[:30]]
+    box0 = np.array(gt_box0(crossing))
+    t = llnf_track.Tracker(backend="cpu")
+    frames = frames_of(crossing, 30)
+    t.init(frames[0], tuple(box0))
+    want = np.array([box0] + [t.update(f)[1] for f in frames[1:]])
+    zero, _ = LLNFTracker(backend="cpu", decoder="llnf", one_based=False).track(files, box0)
+    np.testing.assert_array_equal(zero, want)
+    one, _ = LLNFTracker(backend="cpu", decoder="llnf").track(files, box0 + [1, 1, 0, 0])
+    np.testing.assert_allclose(one - [1, 1, 0, 0], want, rtol=0, atol=1e-9)
