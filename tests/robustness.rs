@@ -45,12 +45,12 @@ fn clip(name: &str, test: &str) -> Option<(Vec<Frame>, Vec<Option<llnf_track::BB
 /// The face turns away (Girl) and the bag deforms (VOT-bag): before the confidence against
 /// a reference, the box slid onto the background and shrank (Girl 15 %) or stayed on the
 /// ground where the bag had been (VOT-bag 29 %), reported found throughout. Seeds 0-4: the
-/// mean over them above its floor, and on Girl within 5 points of each other (measured
-/// 55.3-60.2; VOT-bag still spreads 21.5-44.5, said in docs/results.md, so only its mean
-/// is held).
+/// mean over them above its floor, and on Girl within 4 points of each other (measured
+/// 58.7-61.0, mean 60.1; VOT-bag still spreads 30.6-40.3, mean 35.5, said in
+/// docs/results.md, so only its mean is held).
 #[test]
 fn unseen_clips_hold_their_floors_over_seeds() {
-    for (name, floor, spread) in [("Girl", 55.0, Some(5.0)), ("VOT-bag", 30.0, None)] {
+    for (name, floor, spread) in [("Girl", 58.0, Some(4.0)), ("VOT-bag", 33.0, None)] {
         let Some((frames, gt)) = clip(name, "unseen_clips") else {
             return;
         };
@@ -113,5 +113,6 @@ fn spatial_robustness_floors() {
     }
 }
 
+/// Measured with seed 0: Crossing 69.6 %, Girl 57.1 %.
 const FLOOR_SRE_CROSSING: f64 = 67.0;
-const FLOOR_SRE_GIRL: f64 = 50.0;
+const FLOOR_SRE_GIRL: f64 = 55.0;

@@ -250,6 +250,12 @@ pub struct ConfidenceConfig {
     /// `cf_scale_max`).
     pub scale_min: f32,
     pub scale_max: f32,
+    /// The extent check: a step of the scale filter is taken only when the LLNF's
+    /// inside-vs-ring contrast of the box at the new size is no more than this below the
+    /// contrast at the current size (the contrast is relative to the first frame's), so
+    /// that the box does not grow over background or shrink inside the object; negative =
+    /// no check (`cf_extent_tol`).
+    pub extent_tol: f32,
 }
 
 impl Default for ConfidenceConfig {
@@ -263,6 +269,7 @@ impl Default for ConfidenceConfig {
             scale_max_step: 1.0,
             scale_min: 0.33,
             scale_max: 3.0,
+            extent_tol: 0.06,
         }
     }
 }
@@ -279,6 +286,7 @@ impl ConfidenceConfig {
         scale_max_step: 16.0,
         scale_min: 0.2,
         scale_max: 1e6,
+        extent_tol: -1.0,
     };
 }
 

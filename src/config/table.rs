@@ -316,4 +316,7 @@ pub static FIELDS: &[Field] = &[
     entry!("cf_scale_max", "confidence", Kind::Float(1.0, 1e6), "× first box", Origin::Added,
         "largest size, as a factor of the first box (and of the frame)",
         |c| c.cf.confidence.scale_max, |c, v| c.cf.confidence.scale_max = v as f32),
+    entry!("cf_extent_tol", "confidence", Kind::Float(-1.0, 10.0), "× first contrast", Origin::Added,
+        "a scale step is taken only when the LLNF contrast at the new size is at most this much below the current size's (negative = no check)",
+        |c| c.cf.confidence.extent_tol, |c, v| c.cf.confidence.extent_tol = v as f32),
 ];

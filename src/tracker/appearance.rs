@@ -327,7 +327,14 @@ impl Appearance {
                 .clamp(-c.scale_max_step, c.scale_max_step);
             self.pending.scale = Some(d);
             let lim = (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0);
-            self.factor = bounded_factor(&c, self.factor, self.cfg.scale_step, d, lim);
+            let to = bounded_factor(&c, self.factor, self.cfg.scale_step, d, lim);
+            // the extent check: the LLNF's contrast must not fall at the new size
+            let (nw, nh) = (self.base.0 * to, self.base.1 * to);
+            if c.extent_tol < 0.0
+                || colour_at(f, nw, nh, cx, cy) >= colour_at(f, w, h, cx, cy) - c.extent_tol
+            {
+                self.factor = to;
+            }
         }
     }
 
