@@ -164,9 +164,11 @@ fn pairwise_auc(pairs: &[(f32, bool)]) -> f64 {
 }
 
 /// `confidence_auc` of an OPE run from its box and scores files: equal to what `--merge`
-/// of those files reports, and within rounding of the tracking run's own (its scores
-/// have all their digits; the files keep 4). The ground truth is moved far away after
-/// frame 15, so that there are frames with IoU < 0.5.
+/// of those files alone reports (the run record `seq.run.json` taken away), and within
+/// rounding of the tracking run's own (its scores have all their digits; the files keep 4,
+/// so two frames' scores may tie there); `--merge` of the folder with its record gives the
+/// run's own exactly. The ground truth is moved far away after frame 15, so that there are
+/// frames with IoU < 0.5.
 #[test]
 fn confidence_auc_is_the_rank_statistic_of_the_files() {
     let d = tempfile::tempdir().unwrap();
@@ -191,6 +193,22 @@ fn confidence_auc_is_the_rank_statistic_of_the_files() {
         "--json",
         j.to_str().unwrap(),
     ]));
+    // the files without the record
+    let files = d.path().join("files");
+    std::fs::create_dir(&files).unwrap();
+    for f in ["seq.txt", "seq.scores.csv"] {
+        std::fs::copy(res.join(f), files.join(f)).unwrap();
+    }
+    ok(&run(&[
+        "eval",
+        s,
+        "-q",
+        "--merge",
+        files.to_str().unwrap(),
+        "--json",
+        jm.to_str().unwrap(),
+    ]));
+    let jr = d.path().join("r.json");
     ok(&run(&[
         "eval",
         s,
@@ -198,7 +216,7 @@ fn confidence_auc_is_the_rank_statistic_of_the_files() {
         "--merge",
         res.to_str().unwrap(),
         "--json",
-        jm.to_str().unwrap(),
+        jr.to_str().unwrap(),
     ]));
     let tracks = read_tracks(&res.join("seq.txt"), Some(&res.join("seq.scores.csv"))).unwrap();
     let truth = read_otb_boxes(&gt_path).unwrap();
@@ -214,6 +232,10 @@ fn confidence_auc_is_the_rank_statistic_of_the_files() {
     let tracked = v["sequences"][0]["confidence_auc"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&tracked));
     assert!((tracked - want).abs() < 0.02, "{tracked} vs {want}");
+    assert_eq!(
+        json(&jr)["sequences"][0]["confidence_auc"].as_f64(),
+        Some(tracked)
+    );
     // the same per sequence and overall (one run here), and in the failure detection
     let ope = &v["protocols"]["ope"]["variants"][0];
     assert_eq!(

@@ -123,14 +123,20 @@ pub fn score(gt: &[Option<BBox>], pred: &[Option<BBox>], pred_box_when_lost: &[B
 /// statistic `(#{(p, n): s_p > s_n} + ½ #{(p, n): s_p = s_n}) / (P · N)` over all pairs of a
 /// positive `p` and a negative `n`, computed in one sort (ties grouped, counted in integers).
 /// `None` when there is no positive or no negative. Scores are ordered by `f32::total_cmp`
-/// (a NaN is a value of its own, above every number).
+/// (a NaN is a value of its own, above every number) after −0 is made 0: the two are
+/// equal scores (a file's `-0.0000`, a score rounded from just below 0, ties with `0`).
 pub fn roc_auc(pairs: &mut [(f32, bool)]) -> Option<f64> {
+    for p in pairs.iter_mut() {
+        if p.0 == 0.0 {
+            p.0 = 0.0;
+        }
+    }
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (mut neg_below, mut twice_wins) = (0u128, 0u128);
     let (mut pos_all, mut neg_all) = (0u128, 0u128);
     let mut i = 0;
     while i < pairs.len() {
-        // one group of equal scores (total order: -0 and 0 apart, as are NaNs' payloads)
+        // one group of equal scores (total order: NaNs' payloads apart)
         let mut j = i;
         let (mut p, mut n) = (0u128, 0u128);
         while j < pairs.len() && pairs[j].0.total_cmp(&pairs[i].0).is_eq() {
@@ -175,6 +181,13 @@ pub fn confidence_auc(gt: &[Option<BBox>], boxes: &[BBox], scores: &[f32]) -> Op
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// −0 and 0 are one score: a positive at −0 and a negative at 0 tie (½), either way.
+    #[test]
+    fn negative_zero_ties_with_zero() {
+        assert_eq!(roc_auc(&mut [(-0.0, true), (0.0, false)]), Some(0.5));
+        assert_eq!(roc_auc(&mut [(0.0, true), (-0.0, false)]), Some(0.5));
+    }
 
     /// Hand-made cases: a perfect predictor, a reversed one, all ties, one tie across.
     #[test]
