@@ -11,6 +11,20 @@ use std::process::Command;
 fn track_writes_boxes_scores_and_stats() {
     let d = tempfile::tempdir().unwrap();
     let seq = write_seq(d.path(), 12);
+    // the ground truth after the first frame moved right by 0…70 px (the track follows the
+    // scene's own target): centre errors on both sides of 20 px (22 and 23 px would count
+    // at 25 px), overlaps from 1 to 0, so that the scores below have values to get wrong
+    let gt_path = seq.join("groundtruth_rect.txt");
+    let truth = boxes_of(&gt_path);
+    let shifts = [
+        0.0, 0.0, 3.0, 6.0, 9.0, 13.0, 17.0, 22.0, 23.0, 30.0, 45.0, 70.0,
+    ];
+    let moved: String = truth
+        .iter()
+        .zip(shifts)
+        .map(|(b, dx)| format!("{},{},{},{}\n", b[0] + dx, b[1], b[2], b[3]))
+        .collect();
+    std::fs::write(&gt_path, moved).unwrap();
     let out = d.path().join("res.txt");
     let stats = d.path().join("stats.json");
     let o = run(&[
@@ -63,7 +77,15 @@ fn track_writes_boxes_scores_and_stats() {
         "precision_20px {} vs {p20}",
         got("precision_20px")
     );
-    assert!(mean > 0.9, "the smooth scene is tracked: mean IoU {mean}");
+    assert!(
+        0.05 < p20 && p20 < 0.95 && 0.05 < auc && auc < 0.95,
+        "the moved truth spreads the scores: P@20 {p20}, AUC {auc}"
+    );
+    let (on_target, ..) = expected_scores(&truth, &boxes_of(&out));
+    assert!(
+        on_target > 0.9,
+        "the smooth scene is tracked: mean IoU {on_target}"
+    );
     // not_found counts the frames the scores file flags not found
     let lost = scores
         .lines()
