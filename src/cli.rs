@@ -369,6 +369,7 @@ impl TrackerArgs {
     /// The tracker configuration these flags select.
     pub fn config(&self, seed: u64) -> anyhow::Result<TrackerConfig> {
         let mut cfg = TrackerConfig::preset(self.preset);
+        no_seed_set(&self.set)?;
         apply_sets(&mut cfg, &self.set)?;
         cfg.seed = seed;
         if let Some(c) = self.clusterer {
@@ -380,6 +381,18 @@ impl TrackerArgs {
         cfg.validate()?;
         Ok(cfg)
     }
+}
+
+/// A `--set seed=…` on a command with `--seed`: a usage error, not an override that
+/// `--seed` (default 0) would silently undo.
+pub fn no_seed_set(sets: &[String]) -> anyhow::Result<()> {
+    if let Some(s) = sets
+        .iter()
+        .find(|s| s.split_once('=').is_some_and(|(k, _)| k.trim() == "seed"))
+    {
+        crate::usage!("--set {s}: the seed is the --seed flag here (e.g. --seed 3)");
+    }
+    Ok(())
 }
 
 /// Apply `--set FIELD=VALUE` overrides.

@@ -211,6 +211,26 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
         2,
         &["--set refresh_share=7: must be a number in 0..=1"],
     ),
+    // the seed is --seed: a --set seed would be undone by --seed's default
+    (
+        &["eval", "--synth", "--set", "seed=6", "--results", "{out}"],
+        2,
+        &["--set seed=6: the seed is the --seed flag here"],
+    ),
+    (
+        &[
+            "track",
+            "{good}",
+            "--backend",
+            "cpu",
+            "--set",
+            "seed=6",
+            "-o",
+            "{out}",
+        ],
+        2,
+        &["--set seed=6: the seed is the --seed flag here"],
+    ),
     (
         &["eval", "--synth", "--set", "raduis=2", "--results", "{out}"],
         2,

@@ -8,7 +8,7 @@
 //! renders, report).
 
 use super::create;
-use crate::cli::{EvalArgs, Protocol, apply_sets};
+use crate::cli::{EvalArgs, Protocol, apply_sets, no_seed_set};
 use anyhow::{Context, Result};
 use llnf_track::config::TrackerConfig;
 use llnf_track::eval::metrics::{Scores, score};
@@ -116,6 +116,7 @@ fn plan(a: &EvalArgs) -> Result<Plan> {
                 let mut cfg = base.clone();
                 cfg.clustering.clusterer = c;
                 cfg.features.hue = h;
+                no_seed_set(&a.set)?;
                 apply_sets(&mut cfg, &a.set)?;
                 cfg.validate()?;
                 // the overrides are part of the variant's name (and of its results' file names)
