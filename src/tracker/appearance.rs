@@ -12,6 +12,7 @@
 //! occluder or a look-alike is not learnt.
 
 use super::confidence::{Reference, bounded_factor};
+use crate::cf::Layout;
 use crate::cf::filter::{ScaleFilter, Translation, parabola_offset, signed};
 use crate::cf::hog::PatchGeom;
 use crate::config::CfConfig;
@@ -64,19 +65,12 @@ struct Peak {
 
 impl Appearance {
     pub(super) fn new(cfg: CfConfig, frame: &Frame, b: &BBox) -> Appearance {
-        let avg = 0.5 * (b.w + b.h);
-        let (ww, wh) = (b.w + cfg.padding * avg, b.h + cfg.padding * avg);
-        let cell = (ww * wh).sqrt() / cfg.cells;
-        let even = |v: f32| ((v / 2.0).round() as usize * 2).max(8);
-        let (cw, ch) = (even(ww / cell), even(wh / cell));
-        let sigma = cfg.sigma * ((b.w / cell) * (b.h / cell)).sqrt();
-        let sw = ((cfg.scale_cells * b.w / b.h).sqrt().round() as usize).max(2);
-        let sh = ((cfg.scale_cells / sw as f32).round() as usize).max(2);
+        let l = Layout::new(&cfg, b);
         let mut a = Appearance {
             cfg,
-            trans: Translation::new(cw, ch, sigma.max(0.5), cfg.lambda),
-            scale: ScaleFilter::new(cfg.scale_steps.max(1), cfg.scale_step, sw, sh, cfg.lambda),
-            win: (cw as f32 * cell, ch as f32 * cell),
+            trans: l.translation(&cfg),
+            scale: l.scale(&cfg),
+            win: l.window(),
             base: (b.w, b.h),
             factor: 1.0,
             level: 0.0,
