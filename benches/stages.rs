@@ -12,7 +12,7 @@ mod common;
 use common::ping_pong;
 use criterion::{Criterion, criterion_group, criterion_main};
 use llnf_track::cf::Layout;
-use llnf_track::cf::hog::{self, HogScratch, PatchGeom};
+use llnf_track::cf::hog::{self, GreyPlane, HogScratch, PatchGeom};
 use llnf_track::eval::formats::open_otb;
 use llnf_track::eval::synth;
 use llnf_track::evaluator::Evaluator;
@@ -77,16 +77,25 @@ fn stages(c: &mut Criterion) {
         cells_h: l.cells_h,
     };
     let mut scratch = HogScratch::default();
+    // every stage reads the frame afresh (the plane reset): what one patch costs alone
+    let mut grey = GreyPlane::default();
     let mut feats = Vec::new();
     g.bench_function("hog_translation_window", |bch| {
-        bch.iter(|| hog::features(f1, &geom, &mut scratch, &mut feats))
+        bch.iter(|| {
+            grey.reset();
+            hog::features(f1, &mut grey, &geom, &mut scratch, &mut feats)
+        })
     });
 
     let mut trans = l.translation(&cf);
-    trans.observe(&frames[0], &geom);
+    grey.reset();
+    trans.observe(&frames[0], &mut grey, &geom);
     trans.train(1.0, 0.0, 0.0);
     g.bench_function("translation_observe", |bch| {
-        bch.iter(|| trans.observe(f1, &geom))
+        bch.iter(|| {
+            grey.reset();
+            trans.observe(f1, &mut grey, &geom)
+        })
     });
     g.bench_function("translation_detect", |bch| {
         bch.iter(|| {
@@ -98,10 +107,14 @@ fn stages(c: &mut Criterion) {
     });
 
     let mut scale = l.scale(&cf);
-    scale.observe(&frames[0], b.cx(), b.cy(), b.w, b.h);
+    grey.reset();
+    scale.observe(&frames[0], &mut grey, b.cx(), b.cy(), b.w, b.h);
     scale.train(1.0, 0.0);
     g.bench_function("scale_observe", |bch| {
-        bch.iter(|| scale.observe(f1, b.cx(), b.cy(), b.w, b.h))
+        bch.iter(|| {
+            grey.reset();
+            scale.observe(f1, &mut grey, b.cx(), b.cy(), b.w, b.h)
+        })
     });
     g.bench_function("scale_detect", |bch| {
         bch.iter(|| std::hint::black_box(scale.detect()))

@@ -5,7 +5,7 @@
 //! of target-sized patches (DSST, Danelljan et al., BMVC 2014).
 
 use super::fft::Fft2;
-use super::hog::{self, CHANNELS, HogScratch, PatchGeom};
+use super::hog::{self, CHANNELS, GreyPlane, HogScratch, PatchGeom};
 use crate::frame::Frame;
 use rustfft::num_complex::Complex32;
 use rustfft::{Fft, FftPlanner};
@@ -112,9 +112,9 @@ impl Translation {
 
     /// Extract the windowed features of the patch `g` and take their spectrum (kept for
     /// [`detect`](Self::detect) and [`train`](Self::train)).
-    pub fn observe(&mut self, frame: &Frame, g: &PatchGeom) {
+    pub fn observe(&mut self, frame: &Frame, grey: &mut GreyPlane, g: &PatchGeom) {
         debug_assert!(g.cells_w == self.cells_w && g.cells_h == self.cells_h);
-        hog::features(frame, g, &mut self.scratch, &mut self.feats);
+        hog::features(frame, grey, g, &mut self.scratch, &mut self.feats);
         let nc = self.cells_w * self.cells_h;
         self.buf.clear();
         self.buf.extend(self.feats.chunks_exact(nc).flat_map(|m| {
@@ -249,22 +249,35 @@ impl ScaleFilter {
     }
 
     /// The pyramid around `(cx, cy)` for a target of `w × h` pixels, transformed.
-    pub fn observe(&mut self, frame: &Frame, cx: f32, cy: f32, w: f32, h: f32) {
+    pub fn observe(
+        &mut self,
+        frame: &Frame,
+        grey: &mut GreyPlane,
+        cx: f32,
+        cy: f32,
+        w: f32,
+        h: f32,
+    ) {
         let d = CHANNELS * self.cells_w * self.cells_h;
         let n = self.n;
         self.sample.clear();
         self.sample.resize(d * n, Complex32::ZERO);
-        for k in 0..n {
+        let geom = |k: usize| {
             let s = self.step.powf(k as f32 - (n / 2) as f32);
-            let g = PatchGeom {
+            PatchGeom {
                 cx,
                 cy,
                 src_w: w * s,
                 src_h: h * s,
                 cells_w: self.cells_w,
                 cells_h: self.cells_h,
-            };
-            hog::features(frame, &g, &mut self.scratch, &mut self.feats);
+            }
+        };
+        // the largest patch first: the plane grows once, not once per scale
+        grey.cover(frame, &geom(n - 1));
+        for k in 0..n {
+            let g = geom(k);
+            hog::features(frame, grey, &g, &mut self.scratch, &mut self.feats);
             // the pyramid's index 0 is the current scale: rotate so that k = n/2 goes there
             let at = (k + n - n / 2) % n;
             let wk = self.window[k];
@@ -371,10 +384,18 @@ mod tests {
             cells_w: cw,
             cells_h: chh,
         };
-        t.observe(&scene(80.0, 60.0, 16.0), &g(80.0, 60.0));
+        t.observe(
+            &scene(80.0, 60.0, 16.0),
+            &mut GreyPlane::default(),
+            &g(80.0, 60.0),
+        );
         t.train(1.0, 0.0, 0.0);
         // the target moved by (+8, −4) pixels = (+2, −1) cells
-        t.observe(&scene(88.0, 56.0, 16.0), &g(80.0, 60.0));
+        t.observe(
+            &scene(88.0, 56.0, 16.0),
+            &mut GreyPlane::default(),
+            &g(80.0, 60.0),
+        );
         let r = t.detect().to_vec();
         let (mut bi, mut bv) = (0, f32::NEG_INFINITY);
         for (i, &v) in r.iter().enumerate() {
@@ -388,9 +409,23 @@ mod tests {
     #[test]
     fn the_scale_filter_sees_a_grown_target() {
         let mut s = ScaleFilter::new(15, 1.05, 6, 6, 1e-3);
-        s.observe(&scene(80.0, 60.0, 16.0), 80.0, 60.0, 40.0, 40.0);
+        s.observe(
+            &scene(80.0, 60.0, 16.0),
+            &mut GreyPlane::default(),
+            80.0,
+            60.0,
+            40.0,
+            40.0,
+        );
         s.train(1.0, 0.0);
-        s.observe(&scene(80.0, 60.0, 16.0), 80.0, 60.0, 40.0, 40.0);
+        s.observe(
+            &scene(80.0, 60.0, 16.0),
+            &mut GreyPlane::default(),
+            80.0,
+            60.0,
+            40.0,
+            40.0,
+        );
         assert!(s.detect().abs() < 0.5);
         // the target is 1.05^3 larger: frame after frame, the estimate moves there (the
         // window over the scales makes each step cautious) and stays
@@ -398,7 +433,7 @@ mod tests {
         let mut steps = 0.0;
         for _ in 0..6 {
             let w = 40.0 * 1.05f32.powf(steps);
-            s.observe(&big, 80.0, 60.0, w, w);
+            s.observe(&big, &mut GreyPlane::default(), 80.0, 60.0, w, w);
             steps += s.detect();
         }
         assert!((steps - 3.0).abs() < 0.6, "scale steps {steps}");

@@ -26,6 +26,70 @@ pub struct PatchGeom {
     pub cells_h: usize,
 }
 
+/// The frame's grey levels over a rectangle, computed once per frame and read by every
+/// patch taken from it: the translation window, the second window, the fifteen patches of
+/// the scale pyramid overlap, and each grey level costs three byte loads and a weighted sum.
+/// The values are those [`grey_at`] gives, so the patches are bit for bit the ones sampled
+/// from the frame directly. [`reset`](Self::reset) it when the frame changes.
+#[derive(Debug, Default)]
+pub struct GreyPlane {
+    valid: bool,
+    x0: usize,
+    y0: usize,
+    w: usize,
+    h: usize,
+    data: Vec<f32>,
+}
+
+impl GreyPlane {
+    /// Forget the frame: the next patch computes its rectangle afresh.
+    pub fn reset(&mut self) {
+        self.valid = false;
+    }
+
+    /// Make the plane cover the source pixels of patch `g` (with a margin of two pixels,
+    /// clipped to the frame): nothing when it does already, else the union of what it
+    /// covered and what `g` needs.
+    #[inline(always)]
+    pub fn cover(&mut self, frame: &Frame, g: &PatchGeom) {
+        let (fw, fh) = (frame.width as usize, frame.height as usize);
+        // a patch outside the frame reads its border's last two pixels (clamped indices)
+        let lo = |v: f32, n: usize| ((v.floor() - 2.0).max(0.0) as usize).min(n.saturating_sub(2));
+        let hi = |v: f32, n: usize| ((v.ceil() + 3.0).max(2.0) as usize).min(n);
+        let (x0, y0) = (g.cx - 0.5 * g.src_w, g.cy - 0.5 * g.src_h);
+        let (mut xa, mut ya) = (lo(x0, fw), lo(y0, fh));
+        let (mut xb, mut yb) = (
+            hi(x0 + g.src_w, fw).max(xa + 1),
+            hi(y0 + g.src_h, fh).max(ya + 1),
+        );
+        if self.valid {
+            if xa >= self.x0 && ya >= self.y0 && xb <= self.x0 + self.w && yb <= self.y0 + self.h {
+                return;
+            }
+            xa = xa.min(self.x0);
+            ya = ya.min(self.y0);
+            xb = xb.max(self.x0 + self.w);
+            yb = yb.max(self.y0 + self.h);
+        }
+        (self.x0, self.y0, self.w, self.h) = (xa, ya, xb - xa, yb - ya);
+        self.valid = true;
+        self.data.clear();
+        self.data.resize(self.w * self.h, 0.0);
+        for (y, out) in (ya..yb).zip(self.data.chunks_exact_mut(self.w)) {
+            let row = &frame.rgb[(y * fw + xa) * 3..(y * fw + xb) * 3];
+            for (o, p) in out.iter_mut().zip(row.chunks_exact(3)) {
+                *o = grey_at(p, 0);
+            }
+        }
+    }
+
+    /// Row `y` of the frame from column `x0` on.
+    #[inline(always)]
+    fn row(&self, y: usize) -> &[f32] {
+        &self.data[(y - self.y0) * self.w..][..self.w]
+    }
+}
+
 /// Reused buffers of the extraction.
 #[derive(Debug, Default)]
 pub struct HogScratch {
@@ -49,15 +113,24 @@ fn grey_at(rgb: &[u8], i: usize) -> f32 {
 /// at most 1.5 source pixels; beyond, the mean of `t × t` nearest source pixels spread over
 /// its footprint (`t` up to 3), against aliasing at a cost that does not grow with the
 /// frame's resolution.
+/// The grey levels come from `plane`, made to cover the patch first.
 #[inline(always)]
-pub fn sample_grey(frame: &Frame, g: &PatchGeom, s: &mut HogScratch) -> (usize, usize) {
+pub fn sample_grey(
+    frame: &Frame,
+    plane: &mut GreyPlane,
+    g: &PatchGeom,
+    s: &mut HogScratch,
+) -> (usize, usize) {
     let (ow, oh) = (g.cells_w * CELL, g.cells_h * CELL);
     let (fw, fh) = (frame.width as usize, frame.height as usize);
     let (sx, sy) = (g.src_w / ow as f32, g.src_h / oh as f32);
     let (x0, y0) = (g.cx - 0.5 * g.src_w, g.cy - 0.5 * g.src_h);
     s.grey.clear();
     s.grey.resize(ow * oh, 0.0);
-    let rgb = &frame.rgb;
+    plane.cover(frame, g);
+    let plane = &*plane;
+    // columns are read from the plane's rows, which start at its x0
+    let px = plane.x0;
     if sx <= 1.5 && sy <= 1.5 {
         let lerp_index = |v: f32, n: usize| {
             let v = v.clamp(0.0, (n - 1) as f32);
@@ -67,15 +140,16 @@ pub fn sample_grey(frame: &Frame, g: &PatchGeom, s: &mut HogScratch) -> (usize, 
         };
         s.xs.clear();
         for i in 0..ow {
-            s.xs.push(lerp_index(x0 + (i as f32 + 0.5) * sx - 0.5, fw));
+            let (c0, c1, fx) = lerp_index(x0 + (i as f32 + 0.5) * sx - 0.5, fw);
+            s.xs.push((c0 - px, c1 - px, fx));
         }
         for j in 0..oh {
             let (r0, r1, fy) = lerp_index(y0 + (j as f32 + 0.5) * sy - 0.5, fh);
-            let (a, b) = (&rgb[r0 * fw * 3..][..fw * 3], &rgb[r1 * fw * 3..][..fw * 3]);
+            let (a, b) = (plane.row(r0), plane.row(r1));
             let out = &mut s.grey[j * ow..][..ow];
             for (o, &(c0, c1, fx)) in out.iter_mut().zip(&s.xs) {
-                let top = grey_at(a, c0) * (1.0 - fx) + grey_at(a, c1) * fx;
-                let bot = grey_at(b, c0) * (1.0 - fx) + grey_at(b, c1) * fx;
+                let top = a[c0] * (1.0 - fx) + a[c1] * fx;
+                let bot = b[c0] * (1.0 - fx) + b[c1] * fx;
                 *o = top * (1.0 - fy) + bot * fy;
             }
         }
@@ -91,7 +165,7 @@ pub fn sample_grey(frame: &Frame, g: &PatchGeom, s: &mut HogScratch) -> (usize, 
     s.xs.clear();
     for i in 0..ow {
         for k in 0..tx {
-            s.xs.push((at(i, k, tx, x0, sx, fw), 0, 0.0));
+            s.xs.push((at(i, k, tx, x0, sx, fw) - px, 0, 0.0));
         }
     }
     let norm = 1.0 / (tx * ty) as f32;
@@ -99,11 +173,11 @@ pub fn sample_grey(frame: &Frame, g: &PatchGeom, s: &mut HogScratch) -> (usize, 
         let out = &mut s.grey[j * ow..][..ow];
         for k in 0..ty {
             let r = at(j, k, ty, y0, sy, fh);
-            let row = &rgb[r * fw * 3..][..fw * 3];
+            let row = plane.row(r);
             for (o, taps) in out.iter_mut().zip(s.xs.chunks_exact(tx)) {
                 let mut v = 0.0;
                 for &(c, _, _) in taps {
-                    v += grey_at(row, c);
+                    v += row[c];
                 }
                 *o += v * norm;
             }
@@ -138,15 +212,27 @@ fn orientation(gy: f32, gx: f32) -> f32 {
 }
 
 /// The features of patch `g`: `CHANNELS` maps of `cells_w × cells_h`, channel-major, into
-/// `out`.
-pub fn features(frame: &Frame, g: &PatchGeom, s: &mut HogScratch, out: &mut Vec<f32>) {
-    crate::simd::dispatch(|| features_body(frame, g, s, out))
+/// `out`; the grey levels read through `plane` (reset it when the frame changes).
+pub fn features(
+    frame: &Frame,
+    plane: &mut GreyPlane,
+    g: &PatchGeom,
+    s: &mut HogScratch,
+    out: &mut Vec<f32>,
+) {
+    crate::simd::dispatch(|| features_body(frame, plane, g, s, out))
 }
 
 /// [`features`]' code, compiled twice (no FMA: the same operations either way).
 #[inline(always)]
-fn features_body(frame: &Frame, g: &PatchGeom, s: &mut HogScratch, out: &mut Vec<f32>) {
-    let (pw, ph) = sample_grey(frame, g, s);
+fn features_body(
+    frame: &Frame,
+    plane: &mut GreyPlane,
+    g: &PatchGeom,
+    s: &mut HogScratch,
+    out: &mut Vec<f32>,
+) {
+    let (pw, ph) = sample_grey(frame, plane, g, s);
     let (cw, ch) = (g.cells_w, g.cells_h);
     let nc = cw * ch;
     s.hist.clear();
@@ -163,16 +249,29 @@ fn features_body(frame: &Frame, g: &PatchGeom, s: &mut HogScratch, out: &mut Vec
         // the row's gradients in a loop without stores to the histogram (it vectorises);
         // then the scatter into the cells
         let (lo, hi, bin) = (&mut s.lo[..pw], &mut s.hi[..pw], &mut s.bin[..pw]);
-        for x in 0..pw {
-            let gx = row[(x + 1).min(pw - 1)] - row[x.saturating_sub(1)];
-            let gy = dn[x] - up[x];
+        let pixel = |gx: f32, gy: f32| {
             let m = (gx * gx + gy * gy).sqrt();
             let t = orientation(gy, gx) * bin_scale;
             let b0 = ((t as u32) as f32).min((BINS - 1) as f32);
             let f = t - b0;
-            lo[x] = m * (1.0 - f);
-            hi[x] = m * f;
-            bin[x] = b0 as u32;
+            (m * (1.0 - f), m * f, b0 as u32)
+        };
+        // the border columns (their neighbour repeated), then the interior as zipped
+        // slices without index clamps, which vectorises
+        for x in [0, pw - 1] {
+            let gx = row[(x + 1).min(pw - 1)] - row[x.saturating_sub(1)];
+            (lo[x], hi[x], bin[x]) = pixel(gx, dn[x] - up[x]);
+        }
+        if pw > 2 {
+            let n = pw - 2;
+            let outs = lo[1..pw - 1].iter_mut().zip(&mut hi[1..pw - 1]);
+            let ins = row[2..]
+                .iter()
+                .zip(&row[..n])
+                .zip(dn[1..].iter().zip(&up[1..]));
+            for ((l, h), (b, ((&r, &q), (&d, &u)))) in outs.zip(bin[1..].iter_mut().zip(ins)) {
+                (*l, *h, *b) = pixel(r - q, d - u);
+            }
         }
         let cells = &mut s.hist[(y / CELL) * cw * BINS..][..cw * BINS];
         for x in 0..pw {
@@ -230,6 +329,48 @@ mod tests {
         }
     }
 
+    /// A plane reused across patches of one frame (grown to their union, patches half or
+    /// wholly outside the frame, bilinear and multi-tap sampling) gives the features a fresh
+    /// plane gives, bit for bit.
+    #[test]
+    fn a_shared_grey_plane_gives_the_features_of_a_fresh_one() {
+        let (w, h) = (97u32, 71u32);
+        let mut v = 7u32;
+        let rgb = (0..w * h * 3)
+            .map(|_| {
+                v = v.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+                (v >> 16) as u8
+            })
+            .collect();
+        let f = Frame::from_rgb(w, h, rgb).unwrap();
+        let patches = [
+            (48.0, 35.0, 40.0, 30.0, 8, 6),
+            (50.3, 33.7, 90.0, 80.0, 6, 8),
+            (2.0, 70.0, 20.0, 16.0, 4, 4),
+            (-40.0, -30.0, 10.0, 12.0, 2, 2),
+            (140.0, 90.0, 9.0, 9.0, 3, 2),
+            (96.5, 0.5, 33.0, 7.0, 5, 3),
+        ];
+        let mut shared = GreyPlane::default();
+        let (mut s, mut a, mut b) = (HogScratch::default(), Vec::new(), Vec::new());
+        for &(cx, cy, src_w, src_h, cells_w, cells_h) in &patches {
+            let g = PatchGeom {
+                cx,
+                cy,
+                src_w,
+                src_h,
+                cells_w,
+                cells_h,
+            };
+            features(&f, &mut shared, &g, &mut s, &mut a);
+            features(&f, &mut GreyPlane::default(), &g, &mut s, &mut b);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b), "patch at ({cx}, {cy})");
+        }
+        // the plane grew to the union of what the patches read: the whole frame here
+        assert_eq!((shared.w, shared.h), (w as usize, h as usize));
+    }
+
     #[test]
     fn a_vertical_edge_fills_the_horizontal_gradient_bin() {
         // left half black, right half white: gradients along x, orientation 0
@@ -252,7 +393,7 @@ mod tests {
         };
         let mut s = HogScratch::default();
         let mut out = Vec::new();
-        features(&f, &g, &mut s, &mut out);
+        features(&f, &mut GreyPlane::default(), &g, &mut s, &mut out);
         let nc = 64;
         // the cells on the edge (columns 3 and 4) have all their energy in bin 0
         let c = 4 * 8 + 4;

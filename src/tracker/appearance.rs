@@ -14,7 +14,7 @@
 use super::confidence::{Reference, bounded_factor};
 use crate::cf::Layout;
 use crate::cf::filter::{ScaleFilter, Translation, parabola_offset, signed};
-use crate::cf::hog::PatchGeom;
+use crate::cf::hog::{GreyPlane, PatchGeom};
 use crate::config::CfConfig;
 use crate::frame::Frame;
 use crate::geometry::BBox;
@@ -36,6 +36,8 @@ pub(super) struct Appearance {
     reference: Reference,
     /// The last frame's filter training, not done yet (see [`Appearance::train_pending`]).
     pending: Pending,
+    /// The frame's grey levels that this frame's patches read (reset per frame).
+    grey: GreyPlane,
 }
 
 /// The training a confident frame leaves for later: both filters' samples are already
@@ -77,6 +79,7 @@ impl Appearance {
             fused: Vec::new(),
             reference: Reference::default(),
             pending: Pending::default(),
+            grey: GreyPlane::default(),
         };
         a.learn(frame, b.cx(), b.cy());
         a
@@ -119,11 +122,11 @@ impl Appearance {
     /// filters are the frame's).
     fn learn(&mut self, frame: &Frame, cx: f32, cy: f32) {
         let g = self.geom(cx, cy);
-        self.trans.observe(frame, &g);
+        self.trans.observe(frame, &mut self.grey, &g);
         self.trans.train(self.cfg.learning_rate, 0.0, 0.0);
         if self.scale.n > 1 {
             let (w, h) = self.size();
-            self.scale.observe(frame, cx, cy, w, h);
+            self.scale.observe(frame, &mut self.grey, cx, cy, w, h);
             self.scale.train(self.cfg.scale_learning_rate, 0.0);
         }
     }
@@ -132,7 +135,7 @@ impl Appearance {
     /// normalised LLNF contrast of a box of the current size centred there.
     fn peak(&mut self, frame: &Frame, cx: f32, cy: f32, colour: &dyn Fn(f32, f32) -> f32) -> Peak {
         let g = self.geom(cx, cy);
-        self.trans.observe(frame, &g);
+        self.trans.observe(frame, &mut self.grey, &g);
         let (cw, ch) = (self.trans.cells_w, self.trans.cells_h);
         let (px, py) = (g.src_w / cw as f32, g.src_h / ch as f32);
         let merge = self.cfg.merge;
@@ -213,6 +216,7 @@ impl Appearance {
     /// re-check's after the fusion).
     pub(super) fn estimate(&mut self, f: &Fusion) -> (BBox, f32, bool, bool) {
         self.train_pending();
+        self.grey.reset();
         if self.cfg.confidence.ref_frames > 0 {
             return self.estimate_referenced(f);
         }
@@ -308,12 +312,12 @@ impl Appearance {
     fn learn_at(&mut self, f: &Fusion, best: &Peak, (cx, cy): (f32, f32), observed: bool) {
         if !observed {
             let g = self.geom(f.pred.cx(), f.pred.cy());
-            self.trans.observe(f.frame, &g);
+            self.trans.observe(f.frame, &mut self.grey, &g);
         }
         self.pending.trans = Some(best.cells);
         if self.scale.n > 1 {
             let (w, h) = self.size();
-            self.scale.observe(f.frame, cx, cy, w, h);
+            self.scale.observe(f.frame, &mut self.grey, cx, cy, w, h);
             let c = self.cfg.confidence;
             let d = self
                 .scale
@@ -351,7 +355,7 @@ impl Appearance {
             // label: the filter is shift-equivariant, so no second extraction)
             if !observed {
                 let g = self.geom(f.pred.cx(), f.pred.cy());
-                self.trans.observe(f.frame, &g);
+                self.trans.observe(f.frame, &mut self.grey, &g);
             }
             self.pending.trans = Some(best.cells);
             self.level = if self.level > 0.0 {
@@ -362,7 +366,7 @@ impl Appearance {
         }
         // the extent: the scale filter at the new centre
         if self.scale.n > 1 {
-            self.scale.observe(f.frame, cx, cy, w, h);
+            self.scale.observe(f.frame, &mut self.grey, cx, cy, w, h);
             let d = self.scale.detect();
             if learn {
                 // the pyramid just seen, with the target `d` steps from its centre
