@@ -53,6 +53,21 @@ struct Pending {
     scale: Option<f32>,
 }
 
+/// The fused estimate of one frame.
+pub(super) struct Fused {
+    pub bbox: BBox,
+    /// What the decisions read: the fused peak (against its level), or in reference mode
+    /// the filter's peak over the reference.
+    pub score: f32,
+    /// What the frame reports as its confidence: in reference mode the weaker of the two
+    /// cues at the peak, the filter's (peak over reference) and the LLNF's (contrast over
+    /// the first frame's); else `score`.
+    pub confidence: f32,
+    pub found: bool,
+    /// The box is still the re-check's after the fusion.
+    pub jumped: bool,
+}
+
 /// One window's best position.
 struct Peak {
     cx: f32,
@@ -212,9 +227,8 @@ fn colour_at(f: &Fusion, w: f32, h: f32, x: f32, y: f32) -> f32 {
 }
 
 impl Appearance {
-    /// The fused estimate: (box, confidence, found, jumped: whether the box is still the
-    /// re-check's after the fusion).
-    pub(super) fn estimate(&mut self, f: &Fusion) -> (BBox, f32, bool, bool) {
+    /// The fused estimate.
+    pub(super) fn estimate(&mut self, f: &Fusion) -> Fused {
         self.train_pending();
         self.grey.reset();
         if self.cfg.confidence.ref_frames > 0 {
@@ -256,15 +270,23 @@ impl Appearance {
             self.follow(f, &best, (cx, cy), level, observed);
         }
         let (nw, nh) = self.size();
-        (BBox::from_center(cx, cy, nw, nh), best.score, found, jumped)
+        Fused {
+            bbox: BBox::from_center(cx, cy, nw, nh),
+            score: best.score,
+            confidence: best.score,
+            found,
+            jumped,
+        }
     }
 
     /// The fused estimate with the confidence against the reference
     /// ([`super::confidence`]): the filter's peak over the reference is the score; a far
     /// window replaces the one at the prediction only when that one is weak and the far one
     /// is confirmed by both cues; the filters learn, and the scale changes (bounded), only
-    /// on confident frames.
-    fn estimate_referenced(&mut self, f: &Fusion) -> (BBox, f32, bool, bool) {
+    /// on confident frames. The reported confidence is the weaker cue: a peak the filter
+    /// finds where the LLNF sees little of the target's colours (an occluder with the
+    /// target's texture, a drifted box) is not a confident frame, nor the reverse.
+    fn estimate_referenced(&mut self, f: &Fusion) -> Fused {
         let c = self.cfg.confidence;
         let (w, h) = self.size();
         let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
@@ -304,7 +326,17 @@ impl Appearance {
             }
         }
         let (nw, nh) = self.size();
-        (BBox::from_center(cx, cy, nw, nh), conf, found, jumped)
+        Fused {
+            bbox: BBox::from_center(cx, cy, nw, nh),
+            score: conf,
+            confidence: if self.cfg.merge > 0.0 {
+                conf.min(best.colour)
+            } else {
+                conf
+            },
+            found,
+            jumped,
+        }
     }
 
     /// A confident frame (reference mode): both filters learn it, and the scale filter moves
@@ -411,6 +443,33 @@ mod tests {
         }
     }
 
+    /// The reported confidence is the weaker cue: with the LLNF seeing the target as on the
+    /// first frame it is the filter's (peak over reference); with the LLNF seeing none of
+    /// it, it is that, while found/lost and the box still follow the filter.
+    #[test]
+    fn the_confidence_is_the_weaker_of_the_two_cues() {
+        let f = frame();
+        let target = BBox::new(50.0, 50.0, 20.0, 20.0);
+        let run = |contrast: &dyn Fn(&BBox) -> f32| {
+            let mut a = Appearance::new(CfConfig::default(), &f, &target);
+            (0..3)
+                .map(|_| a.estimate(&fusion(&f, target, contrast)))
+                .last()
+                .unwrap()
+        };
+        let (as_first, none) = (run(&|_: &BBox| 1.0), run(&|_: &BBox| 0.0));
+        assert!(as_first.found && none.found);
+        assert!(
+            as_first.score > 0.5 && as_first.score <= 1.0,
+            "{}",
+            as_first.score
+        );
+        // the LLNF term is read back from the fused peak: 1 within rounding
+        assert!((as_first.confidence - as_first.score).abs() < 1e-5);
+        assert!(none.score > 0.5, "the filter alone: {}", none.score);
+        assert!(none.confidence.abs() < 1e-5, "{}", none.confidence);
+    }
+
     #[test]
     fn the_fused_peak_recentres_on_the_learnt_target_and_sets_the_level() {
         let f = frame();
@@ -419,8 +478,13 @@ mod tests {
         assert_eq!(a.level(), 0.0);
         // predicted 5 px right and 3 px down of the target; no LLNF contrast anywhere
         let flat = |_: &BBox| 0.0;
-        let (b, score, found, jumped) =
-            a.estimate(&fusion(&f, BBox::new(55.0, 53.0, 20.0, 20.0), &flat));
+        let Fused {
+            bbox: b,
+            score,
+            found,
+            jumped,
+            ..
+        } = a.estimate(&fusion(&f, BBox::new(55.0, 53.0, 20.0, 20.0), &flat));
         assert!(found && !jumped && score > 0.0);
         // at least half of the 5.8 px offset undone (the texture repeats every 6 rows, so
         // the vertical shift is the less certain)
@@ -445,7 +509,12 @@ mod tests {
         let mut fu = fusion(&f, target, &flat);
         fu.llnf_box = BBox::new(5.0, 5.0, 20.0, 20.0);
         fu.jumped = true;
-        let (b, _, found, jumped) = a.estimate(&fu);
+        let Fused {
+            bbox: b,
+            found,
+            jumped,
+            ..
+        } = a.estimate(&fu);
         assert!(found && !jumped);
         assert!((b.cx() - 60.0).abs() < 1.5, "{b}");
     }

@@ -65,6 +65,7 @@ impl Centroid {
         let mut e = Estimate {
             bbox: o.last,
             score,
+            confidence: score,
             found: false,
             jumped: false,
             level: None,

@@ -37,8 +37,11 @@ pub(super) struct Observation<'a> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Estimate {
     pub bbox: BBox,
-    /// The confidence (see [`crate::tracker::Track::score`]).
+    /// What the found/lost decisions, the re-check and the refresh read.
     pub score: f32,
+    /// What the frame reports (see [`crate::tracker::Track::score`]): `score`, except
+    /// where the fused estimate reports the weaker of its two cues.
+    pub confidence: f32,
     pub found: bool,
     /// The box is a re-detection away from the track (the swarm restarts there).
     pub jumped: bool,

@@ -242,7 +242,7 @@ impl Tracker {
         Ok(Track {
             bbox: self.state.bbox,
             found: e.found,
-            score: e.score,
+            score: e.confidence,
         })
     }
 }

@@ -76,6 +76,7 @@ mod tests {
         Estimate {
             bbox: b,
             score: 1.0,
+            confidence: 1.0,
             found: true,
             jumped: false,
             level: None,

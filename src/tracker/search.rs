@@ -13,7 +13,7 @@
 //! and with the correlation filters the fused estimate ([`Appearance`]), whose peak is then
 //! the confidence.
 
-use super::appearance::{Appearance, Fusion};
+use super::appearance::{Appearance, Fused, Fusion};
 use super::estimator::{Estimate, Observation, Start};
 use super::grid::{Grid, contrast_of};
 use super::recheck::Recheck;
@@ -79,8 +79,14 @@ impl Search {
 
     pub(super) fn estimate(&mut self, o: &Observation) -> Estimate {
         let (b, contrast, found, jumped) = self.search(o);
-        let (bbox, score, found, jumped) = match self.fused.as_mut() {
-            None => (b, contrast, found, jumped),
+        let f = match self.fused.as_mut() {
+            None => Fused {
+                bbox: b,
+                score: contrast,
+                confidence: contrast,
+                found,
+                jumped,
+            },
             Some(app) => {
                 let (grid, ring) = (&self.grid, self.cfg.ring_scale);
                 app.estimate(&Fusion {
@@ -104,12 +110,13 @@ impl Search {
             Some(a) if a.level() > 0.0 => a.level(),
             _ => self.init_score,
         };
-        self.recheck.settle(found, o.lost, score, level);
+        self.recheck.settle(f.found, o.lost, f.score, level);
         Estimate {
-            bbox,
-            score,
-            found,
-            jumped,
+            bbox: f.bbox,
+            score: f.score,
+            confidence: f.confidence,
+            found: f.found,
+            jumped: f.jumped,
             level: Some(level),
         }
     }

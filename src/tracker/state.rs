@@ -132,6 +132,7 @@ mod tests {
         let lost = Estimate {
             bbox: pred,
             score: 0.0,
+            confidence: 0.0,
             found: false,
             jumped: false,
             level: None,
@@ -163,6 +164,7 @@ mod tests {
         let e = Estimate {
             bbox: BBox::new(0.0, 0.0, 1.0, 1.0),
             score: 0.0,
+            confidence: 0.0,
             found: false,
             jumped: false,
             level: None,

@@ -9,8 +9,10 @@ pub struct Track {
     pub bbox: BBox,
     /// Whether the target was found in this frame.
     pub found: bool,
-    /// Confidence: the fused peak (with the correlation filters), the inside-vs-ring
-    /// contrast (search estimator) or the share of object samples (centroid estimator).
+    /// Confidence: with the correlation filters the weaker of the filter's peak over its
+    /// reference and the LLNF contrast over the first frame's (`cf_ref_frames = 0`: the
+    /// fused peak), else the inside-vs-ring contrast (search estimator) or the share of
+    /// object samples (centroid estimator).
     pub score: f32,
 }
 
