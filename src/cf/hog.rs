@@ -223,6 +223,38 @@ pub fn features(
     crate::simd::dispatch(|| features_body(frame, plane, g, s, out))
 }
 
+/// One row's gradients (`rows`: the row above, the row, the row below; the border columns
+/// repeat their neighbour): per pixel the magnitude's shares of its two nearest orientation
+/// bins (`lo`, `hi`) and the lower bin. No stores to the histogram here: the interior, as
+/// zipped slices without index clamps, vectorises.
+#[inline(always)]
+fn row_gradients([up, row, dn]: [&[f32]; 3], lo: &mut [f32], hi: &mut [f32], bin: &mut [u32]) {
+    let pw = row.len();
+    let bin_scale = BINS as f32 / std::f32::consts::PI;
+    let pixel = |gx: f32, gy: f32| {
+        let m = (gx * gx + gy * gy).sqrt();
+        let t = orientation(gy, gx) * bin_scale;
+        let b0 = ((t as u32) as f32).min((BINS - 1) as f32);
+        let f = t - b0;
+        (m * (1.0 - f), m * f, b0 as u32)
+    };
+    for x in [0, pw - 1] {
+        let gx = row[(x + 1).min(pw - 1)] - row[x.saturating_sub(1)];
+        (lo[x], hi[x], bin[x]) = pixel(gx, dn[x] - up[x]);
+    }
+    if pw > 2 {
+        let n = pw - 2;
+        let outs = lo[1..pw - 1].iter_mut().zip(&mut hi[1..pw - 1]);
+        let ins = row[2..]
+            .iter()
+            .zip(&row[..n])
+            .zip(dn[1..].iter().zip(&up[1..]));
+        for ((l, h), (b, ((&r, &q), (&d, &u)))) in outs.zip(bin[1..].iter_mut().zip(ins)) {
+            (*l, *h, *b) = pixel(r - q, d - u);
+        }
+    }
+}
+
 /// [`features`]' code, compiled twice (no FMA: the same operations either way).
 #[inline(always)]
 fn features_body(
@@ -238,7 +270,6 @@ fn features_body(
     s.hist.clear();
     s.hist.resize(nc * BINS, 0.0);
     let grey = &s.grey;
-    let bin_scale = BINS as f32 / std::f32::consts::PI;
     s.lo.resize(pw, 0.0);
     s.hi.resize(pw, 0.0);
     s.bin.resize(pw, 0);
@@ -246,33 +277,9 @@ fn features_body(
         let (ym, yp) = (y.saturating_sub(1), (y + 1).min(ph - 1));
         let row = &grey[y * pw..][..pw];
         let (up, dn) = (&grey[ym * pw..][..pw], &grey[yp * pw..][..pw]);
-        // the row's gradients in a loop without stores to the histogram (it vectorises);
-        // then the scatter into the cells
+        // the row's gradients, then their scatter into the cells
         let (lo, hi, bin) = (&mut s.lo[..pw], &mut s.hi[..pw], &mut s.bin[..pw]);
-        let pixel = |gx: f32, gy: f32| {
-            let m = (gx * gx + gy * gy).sqrt();
-            let t = orientation(gy, gx) * bin_scale;
-            let b0 = ((t as u32) as f32).min((BINS - 1) as f32);
-            let f = t - b0;
-            (m * (1.0 - f), m * f, b0 as u32)
-        };
-        // the border columns (their neighbour repeated), then the interior as zipped
-        // slices without index clamps, which vectorises
-        for x in [0, pw - 1] {
-            let gx = row[(x + 1).min(pw - 1)] - row[x.saturating_sub(1)];
-            (lo[x], hi[x], bin[x]) = pixel(gx, dn[x] - up[x]);
-        }
-        if pw > 2 {
-            let n = pw - 2;
-            let outs = lo[1..pw - 1].iter_mut().zip(&mut hi[1..pw - 1]);
-            let ins = row[2..]
-                .iter()
-                .zip(&row[..n])
-                .zip(dn[1..].iter().zip(&up[1..]));
-            for ((l, h), (b, ((&r, &q), (&d, &u)))) in outs.zip(bin[1..].iter_mut().zip(ins)) {
-                (*l, *h, *b) = pixel(r - q, d - u);
-            }
-        }
+        row_gradients([up, row, dn], lo, hi, bin);
         let cells = &mut s.hist[(y / CELL) * cw * BINS..][..cw * BINS];
         for x in 0..pw {
             let h = &mut cells[(x / CELL) * BINS..][..BINS];

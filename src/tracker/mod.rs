@@ -42,6 +42,7 @@ mod centroid;
 mod confidence;
 mod correction;
 mod estimator;
+mod fusion;
 mod grid;
 mod learner;
 mod motion;

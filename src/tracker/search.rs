@@ -13,8 +13,9 @@
 //! and with the correlation filters the fused estimate ([`Appearance`]), whose peak is then
 //! the confidence.
 
-use super::appearance::{Appearance, Fused, Fusion};
+use super::appearance::Appearance;
 use super::estimator::{Estimate, Observation, Start};
+use super::fusion::{Fused, Fusion};
 use super::grid::{Grid, contrast_of};
 use super::recheck::Recheck;
 use crate::config::{CfConfig, LossConfig, SearchConfig, TrackerConfig};
