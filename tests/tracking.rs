@@ -389,3 +389,48 @@ fn failure_detection_on_occlusion() {
     assert!(s.lost_recall.unwrap() >= 0.8, "{:?}", s.lost_recall);
     assert!(s.false_lost.unwrap() <= 0.1, "{:?}", s.false_lost);
 }
+
+/// A look-ahead (`Tracker::look_ahead`) that is not taken changes nothing: whatever frame
+/// comes next instead gives what it gives without the look-ahead, with the default's grid
+/// and with the centroid estimator's random sample points (its random state must be put
+/// back; the paper preset itself loses this scene at once, so it would not show it).
+#[test]
+fn a_look_ahead_not_taken_changes_no_result() {
+    let s = synth::generate("smooth", 1).unwrap();
+    let b = s.groundtruth[0].unwrap();
+    let mut centroid = TrackerConfig::preset(Preset::Default);
+    centroid.set("estimator", "centroid").unwrap();
+    centroid.set("cf", "0").unwrap();
+    for (name, cfg) in [
+        ("default", TrackerConfig::preset(Preset::Default)),
+        ("centroid", centroid),
+    ] {
+        let (mut plain, mut ahead) = (
+            Tracker::new(cfg.clone()).unwrap(),
+            Tracker::new(cfg).unwrap(),
+        );
+        plain.init(&s.frames[0], b).unwrap();
+        ahead.init(&s.frames[0], b).unwrap();
+        // frames 1..12 in order, each request preceded by a look-ahead at another frame
+        // (the one after it), and one look-ahead that is taken
+        for k in 1..12 {
+            let want = plain.update(&s.frames[k]).unwrap();
+            ahead.look_ahead(&s.frames[k + 1]).unwrap();
+            let got = if k == 6 {
+                ahead.look_ahead(&s.frames[k]).unwrap();
+                ahead.finish_ahead(&s.frames[k]).unwrap()
+            } else {
+                ahead.update_answer_first(&s.frames[k]).unwrap()
+            };
+            assert_eq!(
+                (got.bbox, got.found, got.score.to_bits()),
+                (want.bbox, want.found, want.score.to_bits()),
+                "{name}, frame {k}"
+            );
+        }
+        assert!(
+            ahead.finish_ahead(&s.frames[1]).is_err(),
+            "no look-ahead pending"
+        );
+    }
+}

@@ -249,6 +249,53 @@ fn reinitialisation_restarts_and_images_of_every_kind_agree() {
     assert_eq!(m[0].get("trax.channels"), Some("color;"));
 }
 
+/// Between an answer and the next request the server starts on the next numbered file
+/// (the look-ahead). A client that asks for another frame (a skip, a repeat, a jump back)
+/// gets what it gets without the look-ahead: the same frames sent as memory images, which
+/// are never looked ahead at, give the same states.
+#[test]
+fn a_frame_other_than_the_one_looked_ahead_at_tracks_as_without_it() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = common::write_seq(d.path(), 8);
+    let s = llnf_track::eval::formats::open_sequence(&seq, None).unwrap();
+    let init = s.groundtruth[0].unwrap();
+    let frames = seq_frames(&seq);
+    let order = [0, 1, 2, 4, 3, 3, 5, 1, 2, 6, 7];
+    let urls: Vec<String> = order.iter().map(|&k| file_url(&frames[k])).collect();
+    let memory: Vec<String> = order
+        .iter()
+        .map(|&k| {
+            let f = llnf_track::Frame::load(&frames[k]).unwrap();
+            format!(
+                "image:{};{};rgb;{}",
+                f.width,
+                f.height,
+                base64_encode(&f.rgb)
+            )
+        })
+        .collect();
+    // the default, and the paper preset (whose sample points are random draws)
+    for preset in ["default", "paper"] {
+        let states = |input: String| {
+            let args = ["--backend", "cpu", "--seed", "3", "--preset", preset];
+            let r = trax(&args, input.as_bytes());
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            r.states()
+                .iter()
+                .map(|m| m.to_line())
+                .collect::<Vec<String>>()
+        };
+        let (paths, images) = (
+            states(session(&init, &urls)),
+            states(session(&init, &memory)),
+        );
+        assert_eq!(paths.len(), order.len());
+        for (k, (a, b)) in paths.iter().zip(&images).enumerate() {
+            assert_eq!(a, b, "{preset}: request {} (frame {})", k + 1, order[k] + 1);
+        }
+    }
+}
+
 #[test]
 fn a_polygon_starts_on_its_axis_aligned_box() {
     let d = tempfile::tempdir().unwrap();

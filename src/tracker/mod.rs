@@ -75,6 +75,8 @@ pub struct Tracker {
     samples: Samples,
     /// What `init` learnt, and the seconds `update` has spent in the evaluator.
     stats: (InitInfo, f64),
+    /// A [`look_ahead`](Self::look_ahead) not finished yet: the random state before it.
+    ahead: Option<Rng>,
 }
 
 impl Tracker {
@@ -96,6 +98,7 @@ impl Tracker {
             state: State::default(),
             samples: Samples::default(),
             stats: (InitInfo::default(), 0.0),
+            ahead: None,
             cfg,
         })
     }
@@ -106,6 +109,7 @@ impl Tracker {
     pub fn init(&mut self, frame: &Frame, bbox: BBox) -> Result<()> {
         let t0 = std::time::Instant::now();
         let b = state::init_box(frame, &bbox)?;
+        self.ahead = None;
         self.rng = Rng::seed_from_u64(self.cfg.seed);
         self.colour.start(frame);
         let learnt = self.learner.learn(
@@ -167,6 +171,49 @@ impl Tracker {
         t
     }
 
+    /// The first half of the update of a frame that has not been asked for yet but probably
+    /// will be (the next numbered file, while the client reads the last answer): the pending
+    /// training, `prepare` and the evaluation, kept for [`finish_ahead`](Self::finish_ahead).
+    /// Any other call that prepares a frame (`update`, `prepare`, `update_answer_first`)
+    /// first undoes it, so a look-ahead changes no result. An error leaves nothing pending.
+    pub fn look_ahead(&mut self, frame: &Frame) -> Result<()> {
+        self.train_pending();
+        let rng = self.rng.clone();
+        let r = self.prepare(frame).map(|_| ()).and_then(|_| {
+            let mut ys = std::mem::take(&mut self.samples.ys);
+            let t0 = std::time::Instant::now();
+            let r = self
+                .eval
+                .evaluate(frame, &self.samples.points, self.colour.params(), &mut ys);
+            self.stats.1 += t0.elapsed().as_secs_f64();
+            self.samples.ys = ys;
+            r
+        });
+        match r {
+            Ok(()) => self.ahead = Some(rng),
+            Err(_) => {
+                self.rng = rng;
+                self.state.pending = None;
+            }
+        }
+        r
+    }
+
+    /// The update of the frame [`look_ahead`](Self::look_ahead) prepared (the same frame:
+    /// the caller knows it by its path), its training left pending as in
+    /// [`update_answer_first`](Self::update_answer_first).
+    pub fn finish_ahead(&mut self, frame: &Frame) -> Result<Track> {
+        if self.ahead.take().is_none() {
+            return Err(Error::Api(
+                "finish_ahead() without a look_ahead() before it".into(),
+            ));
+        }
+        let ys = std::mem::take(&mut self.samples.ys);
+        let t = self.finish(frame, &ys);
+        self.samples.ys = ys;
+        t
+    }
+
     /// The training the last [`update_answer_first`](Self::update_answer_first) (or
     /// [`finish`](Self::finish)) left; a no-op when none is pending.
     pub fn train_pending(&mut self) {
@@ -178,6 +225,10 @@ impl Tracker {
     /// [`model`](Self::model)), e.g. many trackers in one GPU batch, then call
     /// [`finish`](Self::finish) with the outputs.
     pub fn prepare(&mut self, frame: &Frame) -> Result<&[Point]> {
+        // a look-ahead not taken: as if it had not run (the rest of what it set is set again)
+        if let Some(r) = self.ahead.take() {
+            self.rng = r;
+        }
         let hint = self.colour.take_hint();
         if !self.motion.started() {
             return Err(Error::NotInitialised);

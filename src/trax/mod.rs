@@ -29,6 +29,7 @@ pub mod message;
 mod prefetch;
 pub mod region;
 pub mod server;
+mod session;
 
 pub use message::{Message, MessageType};
 pub use region::Region;

@@ -15,6 +15,10 @@ use std::sync::mpsc;
 /// A frame decoded ahead on the worker thread.
 type Ahead = (PathBuf, Result<(Frame, ColourStats), String>);
 
+/// A frame as the session gets it: decoded (with its colour statistics when they were
+/// computed ahead), or why it could not be read.
+pub(super) type Read = Result<(Frame, Option<ColourStats>), String>;
+
 /// Frames read ahead at most (bounded memory: 4 decoded frames).
 const DEPTH: usize = 4;
 
@@ -94,9 +98,19 @@ impl Prefetcher {
         Prefetcher::default()
     }
 
+    /// The queue's next frame taken now, with its path (or why it could not be read), for a
+    /// look-ahead; `None` when nothing is read ahead or the worker stopped (the next file did
+    /// not exist when it looked). The queue then continues after it.
+    pub(super) fn ahead(&mut self) -> Option<(PathBuf, Read)> {
+        let s = self.stream.as_mut()?;
+        let p = s.expect.clone();
+        let r = s.take(&p)?;
+        Some((p, r.map(|(f, st)| (f, Some(st)))))
+    }
+
     /// The frame at `path`: the one read ahead when it is that path, else decoded now (and
     /// the read-ahead restarted after it).
-    pub(super) fn get(&mut self, path: &Path) -> Result<(Frame, Option<ColourStats>), String> {
+    pub(super) fn get(&mut self, path: &Path) -> Read {
         if let Some(r) = self.stream.as_mut().and_then(|s| s.take(path)) {
             return r.map(|(f, s)| (f, Some(s)));
         }

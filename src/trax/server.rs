@@ -20,10 +20,9 @@
 //! the next request (the toolkit's frames are numbered files), as `track` decodes ahead.
 //! A request for another path discards the guess.
 
-use super::image::ImageRef;
 use super::message::{self, Message, MessageType, read_line};
-use super::prefetch::Prefetcher;
-use super::region::{Region, format_rectangle};
+use super::region::format_rectangle;
+use super::session::Session;
 use crate::TrackerConfig;
 use crate::colour::ColourStats;
 use crate::evaluator::{self, Backend, Evaluator};
@@ -43,6 +42,16 @@ pub trait Tracking {
     /// Called after each answer is sent, while the client reads it: work `next` may leave
     /// for later (the tracker's filter training).
     fn idle(&mut self) {}
+    /// Also while the client reads: start on `frame`, probably the next one asked for
+    /// (`false`: nothing started). Its request then goes to [`next_ahead`](Self::next_ahead);
+    /// any other call must give what it gives without the look-ahead.
+    fn look_ahead(&mut self, _frame: &Frame, _stats: Option<ColourStats>) -> bool {
+        false
+    }
+    /// The frame `look_ahead` started on, asked for.
+    fn next_ahead(&mut self, frame: &Frame) -> crate::Result<Track> {
+        self.next(frame, None)
+    }
 }
 
 /// [`Tracking`] with the library's [`Tracker`]: a fresh tracker (same configuration, same
@@ -109,6 +118,21 @@ impl Tracking for TrackerSession {
         if let Some(t) = self.tracker.as_mut() {
             t.train_pending();
         }
+    }
+
+    fn look_ahead(&mut self, frame: &Frame, stats: Option<ColourStats>) -> bool {
+        let Some(t) = self.tracker.as_mut() else {
+            return false;
+        };
+        if let Some(s) = stats {
+            t.hint_colour_stats(s);
+        }
+        t.look_ahead(frame).is_ok()
+    }
+
+    fn next_ahead(&mut self, frame: &Frame) -> crate::Result<Track> {
+        let t = self.tracker.as_mut().ok_or(crate::Error::NotInitialised)?;
+        t.finish_ahead(frame)
     }
 
     fn reset(&mut self) {
@@ -201,10 +225,7 @@ impl<W: Write> Server<W> {
         tracking: &mut impl Tracking,
     ) -> Result<Ended, String> {
         self.send(&self.hello_message())?;
-        let mut s = Session {
-            prefetch: self.prefetch.then(Prefetcher::new),
-            ..Session::default()
-        };
+        let mut s = Session::new(self.prefetch);
         loop {
             let Some((line, cut)) = read_line(input, message::MAX_LINE)
                 .map_err(|e| format!("cannot read from the client: {e}"))?
@@ -231,6 +252,7 @@ impl<W: Write> Server<W> {
                     let track = s.frame(&msg, tracking)?;
                     self.send(&state(&track))?;
                     tracking.idle();
+                    s.look_ahead(tracking);
                 }
                 MessageType::Hello | MessageType::State => {
                     return Err(format!(
@@ -240,71 +262,6 @@ impl<W: Write> Server<W> {
                 }
             }
         }
-    }
-}
-
-/// Where a session stands: the region of the next frame's initialize, whether tracking
-/// started, how many frames and lines came.
-#[derive(Default)]
-struct Session {
-    prefetch: Option<Prefetcher>,
-    pending: Option<BBox>,
-    started: bool,
-    frames: usize,
-    line_no: usize,
-}
-
-impl Session {
-    /// `initialize` with one region (tracking starts on the next frame) or none (a reset).
-    fn initialize(&mut self, msg: &Message, tracking: &mut impl Tracking) -> Result<(), String> {
-        let line_no = self.line_no;
-        match msg.args.len() {
-            0 => {
-                tracking.reset();
-                self.pending = None;
-                self.started = false;
-            }
-            1 => {
-                let region = Region::parse(&msg.args[0])
-                    .map_err(|e| format!("initialize (message {line_no}): {e}"))?;
-                self.pending = Some(region.bbox());
-            }
-            n => {
-                return Err(format!(
-                    "initialize (message {line_no}): {n} regions; this tracker follows one object (no trax.multiobject)"
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    /// `frame`: the image loaded (or taken from the prefetcher) and tracked.
-    fn frame(&mut self, msg: &Message, tracking: &mut impl Tracking) -> Result<Track, String> {
-        self.frames += 1;
-        let (frames, line_no) = (self.frames, self.line_no);
-        if msg.args.len() != 1 {
-            return Err(format!(
-                "frame {frames} (message {line_no}): {} arguments; expected one image (channels: color)",
-                msg.args.len()
-            ));
-        }
-        let image = ImageRef::parse(&msg.args[0]).map_err(|e| format!("frame {frames}: {e}"))?;
-        let (frame, stats) = match (&image, self.prefetch.as_mut()) {
-            (ImageRef::Path(p), Some(pf)) => pf.get(p),
-            _ => image.load().map(|f| (f, None)),
-        }
-        .map_err(|e| format!("frame {frames}: {e}"))?;
-        if let Some(b) = self.pending.take() {
-            self.started = true;
-            tracking.start(&frame, b)
-        } else if self.started {
-            tracking.next(&frame, stats)
-        } else {
-            return Err(format!(
-                "frame {frames} (message {line_no}): a frame before initialize"
-            ));
-        }
-        .map_err(|e| format!("frame {frames}: {e}"))
     }
 }
 
