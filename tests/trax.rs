@@ -113,6 +113,17 @@ fn file_url(p: &Path) -> String {
     format!("file://{}", p.canonicalize().unwrap().display())
 }
 
+/// The frame at `p` as a TraX memory image (`image:W;H;rgb;<base64 rows>`).
+fn memory_image(p: &Path) -> String {
+    let f = llnf_track::Frame::load(p).unwrap();
+    format!(
+        "image:{};{};rgb;{}",
+        f.width,
+        f.height,
+        base64_encode(&f.rgb)
+    )
+}
+
 /// `initialize` on `init`, then every frame, then `quit`.
 fn session(init: &BBox, frames: &[String]) -> String {
     let mut s = Message::new(MessageType::Initialize)
@@ -209,18 +220,7 @@ fn reinitialisation_restarts_and_images_of_every_kind_agree() {
     let init = s.groundtruth[0].unwrap();
     let frames = seq_frames(&seq);
     let urls: Vec<String> = frames.iter().map(|p| file_url(p)).collect();
-    let memory: Vec<String> = frames
-        .iter()
-        .map(|p| {
-            let f = llnf_track::Frame::load(p).unwrap();
-            format!(
-                "image:{};{};rgb;{}",
-                f.width,
-                f.height,
-                base64_encode(&f.rgb)
-            )
-        })
-        .collect();
+    let memory: Vec<String> = frames.iter().map(|p| memory_image(p)).collect();
     let buffer: Vec<String> = frames
         .iter()
         .map(|p| {
@@ -262,19 +262,9 @@ fn a_frame_other_than_the_one_looked_ahead_at_tracks_as_without_it() {
     let frames = seq_frames(&seq);
     let order = [0, 1, 2, 4, 3, 3, 5, 1, 2, 6, 7];
     let urls: Vec<String> = order.iter().map(|&k| file_url(&frames[k])).collect();
-    let memory: Vec<String> = order
-        .iter()
-        .map(|&k| {
-            let f = llnf_track::Frame::load(&frames[k]).unwrap();
-            format!(
-                "image:{};{};rgb;{}",
-                f.width,
-                f.height,
-                base64_encode(&f.rgb)
-            )
-        })
-        .collect();
-    // the default, and the paper preset (whose sample points are random draws)
+    let memory: Vec<String> = order.iter().map(|&k| memory_image(&frames[k])).collect();
+    // the default, and the paper preset through the same session path (it loses this
+    // scene at once, so the undo of its random draws is checked in tests/tracking.rs)
     for preset in ["default", "paper"] {
         let states = |input: String| {
             let args = ["--backend", "cpu", "--seed", "3", "--preset", preset];

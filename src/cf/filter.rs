@@ -409,31 +409,21 @@ mod tests {
     #[test]
     fn the_scale_filter_sees_a_grown_target() {
         let mut s = ScaleFilter::new(15, 1.05, 6, 6, 1e-3);
-        s.observe(
-            &scene(80.0, 60.0, 16.0),
-            &mut GreyPlane::default(),
-            80.0,
-            60.0,
-            40.0,
-            40.0,
-        );
+        // a fresh grey plane each time: each observation is of its own frame
+        let observe = |s: &mut ScaleFilter, f: &Frame, w: f32| {
+            s.observe(f, &mut GreyPlane::default(), 80.0, 60.0, w, w)
+        };
+        let small = scene(80.0, 60.0, 16.0);
+        observe(&mut s, &small, 40.0);
         s.train(1.0, 0.0);
-        s.observe(
-            &scene(80.0, 60.0, 16.0),
-            &mut GreyPlane::default(),
-            80.0,
-            60.0,
-            40.0,
-            40.0,
-        );
+        observe(&mut s, &small, 40.0);
         assert!(s.detect().abs() < 0.5);
         // the target is 1.05^3 larger: frame after frame, the estimate moves there (the
         // window over the scales makes each step cautious) and stays
         let big = scene(80.0, 60.0, 16.0 * 1.05f32.powi(3));
         let mut steps = 0.0;
         for _ in 0..6 {
-            let w = 40.0 * 1.05f32.powf(steps);
-            s.observe(&big, &mut GreyPlane::default(), 80.0, 60.0, w, w);
+            observe(&mut s, &big, 40.0 * 1.05f32.powf(steps));
             steps += s.detect();
         }
         assert!((steps - 3.0).abs() < 0.6, "scale steps {steps}");

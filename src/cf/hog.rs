@@ -73,7 +73,7 @@ impl GreyPlane {
         }
         (self.x0, self.y0, self.w, self.h) = (xa, ya, xb - xa, yb - ya);
         self.valid = true;
-        self.data.clear();
+        // every entry is written below: no clear first, so only a grown part is zero-filled
         self.data.resize(self.w * self.h, 0.0);
         for (y, out) in (ya..yb).zip(self.data.chunks_exact_mut(self.w)) {
             let row = &frame.rgb[(y * fw + xa) * 3..(y * fw + xb) * 3];
@@ -113,6 +113,7 @@ fn grey_at(rgb: &[u8], i: usize) -> f32 {
 /// at most 1.5 source pixels; beyond, the mean of `t × t` nearest source pixels spread over
 /// its footprint (`t` up to 3), against aliasing at a cost that does not grow with the
 /// frame's resolution.
+///
 /// The grey levels come from `plane`, made to cover the patch first.
 #[inline(always)]
 pub fn sample_grey(

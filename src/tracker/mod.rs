@@ -160,13 +160,26 @@ impl Tracker {
     /// the boxes are the same either way.
     pub fn update_answer_first(&mut self, frame: &Frame) -> Result<Track> {
         self.prepare(frame)?;
+        self.evaluate_samples(frame)?;
+        self.finish_samples(frame)
+    }
+
+    /// The evaluator on the points `prepare` laid out, into `samples.ys` (timed).
+    fn evaluate_samples(&mut self, frame: &Frame) -> Result<()> {
         let mut ys = std::mem::take(&mut self.samples.ys);
         let t0 = std::time::Instant::now();
         let r = self
             .eval
             .evaluate(frame, &self.samples.points, self.colour.params(), &mut ys);
         self.stats.1 += t0.elapsed().as_secs_f64();
-        let t = r.and_then(|_| self.finish(frame, &ys));
+        self.samples.ys = ys;
+        r
+    }
+
+    /// [`finish`](Self::finish) with the outputs `evaluate_samples` left.
+    fn finish_samples(&mut self, frame: &Frame) -> Result<Track> {
+        let ys = std::mem::take(&mut self.samples.ys);
+        let t = self.finish(frame, &ys);
         self.samples.ys = ys;
         t
     }
@@ -177,18 +190,12 @@ impl Tracker {
     /// Any other call that prepares a frame (`update`, `prepare`, `update_answer_first`)
     /// first undoes it, so a look-ahead changes no result. An error leaves nothing pending.
     pub fn look_ahead(&mut self, frame: &Frame) -> Result<()> {
-        self.train_pending();
+        // (prepare trains what the last frame left first)
         let rng = self.rng.clone();
-        let r = self.prepare(frame).map(|_| ()).and_then(|_| {
-            let mut ys = std::mem::take(&mut self.samples.ys);
-            let t0 = std::time::Instant::now();
-            let r = self
-                .eval
-                .evaluate(frame, &self.samples.points, self.colour.params(), &mut ys);
-            self.stats.1 += t0.elapsed().as_secs_f64();
-            self.samples.ys = ys;
-            r
-        });
+        let r = self
+            .prepare(frame)
+            .map(|_| ())
+            .and_then(|_| self.evaluate_samples(frame));
         match r {
             Ok(()) => self.ahead = Some(rng),
             Err(_) => {
@@ -208,10 +215,7 @@ impl Tracker {
                 "finish_ahead() without a look_ahead() before it".into(),
             ));
         }
-        let ys = std::mem::take(&mut self.samples.ys);
-        let t = self.finish(frame, &ys);
-        self.samples.ys = ys;
-        t
+        self.finish_samples(frame)
     }
 
     /// The training the last [`update_answer_first`](Self::update_answer_first) (or

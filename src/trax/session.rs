@@ -12,7 +12,7 @@ use crate::tracker::Track;
 use std::path::PathBuf;
 
 /// Where a session stands: the region of the next frame's initialize, whether tracking
-/// started, how many frames and lines came.
+/// started, the frame looked ahead at, how many frames and lines came.
 #[derive(Default)]
 pub(super) struct Session {
     prefetch: Option<Prefetcher>,
@@ -107,9 +107,7 @@ impl Session {
         }
         .map_err(|e| format!("frame {frames}: {e}"))
     }
-}
 
-impl Session {
     /// After an answer: the next numbered frame, when the read-ahead has it, taken from it
     /// and started on (only while tracking and with no initialize pending).
     pub(super) fn look_ahead(&mut self, tracking: &mut impl Tracking) {
