@@ -15,20 +15,29 @@ pub fn avx2() -> bool {
     })
 }
 
-/// Run `body` compiled for AVX2 where the CPU has it ([`avx2`]), else as the crate is
-/// built: the one run-time dispatch of the hot loops. `body` is a closure that calls an
-/// `#[inline(always)]` function holding the loop, so that the loop is compiled into both
-/// copies (the AVX2 one is a `#[target_feature]` function the closure is inlined into).
-#[inline(always)]
-pub fn dispatch<R>(body: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    if avx2() {
-        #[target_feature(enable = "avx2")]
-        fn with_avx2<R>(body: impl FnOnce() -> R) -> R {
-            body()
+/// The body of a hot function, compiled for AVX2 where the CPU has it ([`avx2`]) and as the
+/// crate is built elsewhere: the one run-time dispatch of the hot loops. Written as a
+/// signature and an expression (a call of the `#[inline(always)]` function holding the
+/// loop): `dispatch!(fn(a: A, b: B) -> R { body(a, b) })`, the last statement of the
+/// function whose arguments `a`, `b` are. The expression is compiled twice, once in a
+/// `#[target_feature(enable = "avx2")]` function (the `inline(always)` body is inlined
+/// into it, so its loops use AVX2) and once as it stands.
+///
+/// (Passing a closure to one function that calls it on both paths does not do this: the
+/// closure has two call sites and, when large, LLVM inlines it into neither, so the AVX2
+/// copy was a jump to the baseline code. Objdump showed it; the signature here avoids it.)
+macro_rules! dispatch {
+    (fn($($a:ident: $t:ty),* $(,)?) -> $r:ty { $body:expr }) => {{
+        #[cfg(target_arch = "x86_64")]
+        if $crate::simd::avx2() {
+            #[target_feature(enable = "avx2")]
+            fn with_avx2($($a: $t),*) -> $r {
+                $body
+            }
+            // SAFETY: the CPU has AVX2 (checked at run time)
+            return unsafe { with_avx2($($a),*) };
         }
-        // SAFETY: the CPU has AVX2 (checked at run time)
-        return unsafe { with_avx2(body) };
-    }
-    body()
+        $body
+    }};
 }
+pub(crate) use dispatch;

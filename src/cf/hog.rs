@@ -221,7 +221,15 @@ pub fn features(
     s: &mut HogScratch,
     out: &mut Vec<f32>,
 ) {
-    crate::simd::dispatch(|| features_body(frame, plane, g, s, out))
+    crate::simd::dispatch!(fn(
+        frame: &Frame,
+        plane: &mut GreyPlane,
+        g: &PatchGeom,
+        s: &mut HogScratch,
+        out: &mut Vec<f32>,
+    ) -> () {
+        features_body(frame, plane, g, s, out)
+    })
 }
 
 /// One row's gradients (`rows`: the row above, the row, the row below; the border columns
@@ -374,6 +382,9 @@ mod tests {
             features(&f, &mut GreyPlane::default(), &g, &mut s, &mut b);
             let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&a), bits(&b), "patch at ({cx}, {cy})");
+            // the baseline build gives what the dispatched (AVX2 where the CPU has it) one does
+            features_body(&f, &mut GreyPlane::default(), &g, &mut s, &mut b);
+            assert_eq!(bits(&a), bits(&b), "baseline build, patch at ({cx}, {cy})");
         }
         // the plane grew to the union of what the patches read: the whole frame here
         assert_eq!((shared.w, shared.h), (w as usize, h as usize));

@@ -95,7 +95,10 @@ impl LatticeSums {
     /// Compiled for AVX2 too (the same operations in the same order: the same bits), used
     /// where the CPU has it.
     pub fn features(&mut self, job: &Lattice, emit: impl FnMut(Feature)) {
-        crate::simd::dispatch(|| self.features_body(job, emit))
+        let sums = self;
+        crate::simd::dispatch!(fn(sums: &mut LatticeSums, job: &Lattice, emit: impl FnMut(Feature)) -> () {
+            sums.features_body(job, emit)
+        })
     }
 
     #[inline(always)]

@@ -254,7 +254,7 @@ impl Query<'_> {
 /// boxes whose ring lies wholly on the grid are scored (at the frame's border a clipped
 /// ring would flatter a box).
 fn search_grid(g: &mut Grid, s: &Query) -> (f32, BBox, f32) {
-    crate::simd::dispatch(|| search_grid_body(g, s))
+    crate::simd::dispatch!(fn(g: &mut Grid, s: &Query) -> (f32, BBox, f32) { search_grid_body(g, s) })
 }
 
 /// [`search_grid`]'s code (compiled twice: the same IEEE operations, the same bits).

@@ -46,7 +46,8 @@ impl LlnfSoa {
     /// per instruction instead of four); IEEE operations in the same order, no fused
     /// multiply-add, so the same bits either way.
     pub fn eval(&self, x: &Feature) -> f32 {
-        crate::simd::dispatch(|| self.eval_body(x))
+        let m = self;
+        crate::simd::dispatch!(fn(m: &LlnfSoa, x: &Feature) -> f32 { m.eval_body(x) })
     }
 
     #[inline(always)]
