@@ -95,6 +95,8 @@ impl GreyPlane {
 pub struct HogScratch {
     grey: Vec<f32>,
     xs: Vec<(usize, usize, f32)>,
+    /// Beyond bilinear: per output column its source columns (`t` each), from the plane's x0.
+    taps: Vec<u32>,
     hist: Vec<f32>,
     energy: Vec<f32>,
     /// One row's gradients: the two bins' shares and the lower bin.
@@ -163,28 +165,38 @@ pub fn sample_grey(
         let v = o + (i as f32 + (k as f32 + 0.5) / t as f32) * scale;
         (v.max(0.0) as usize).min(n - 1)
     };
-    s.xs.clear();
+    s.taps.clear();
     for i in 0..ow {
         for k in 0..tx {
-            s.xs.push((at(i, k, tx, x0, sx, fw) - px, 0, 0.0));
+            s.taps.push((at(i, k, tx, x0, sx, fw) - px) as u32);
         }
     }
     let norm = 1.0 / (tx * ty) as f32;
     for j in 0..oh {
         let out = &mut s.grey[j * ow..][..ow];
         for k in 0..ty {
-            let r = at(j, k, ty, y0, sy, fh);
-            let row = plane.row(r);
-            for (o, taps) in out.iter_mut().zip(s.xs.chunks_exact(tx)) {
-                let mut v = 0.0;
-                for &(c, _, _) in taps {
-                    v += row[c];
-                }
-                *o += v * norm;
+            let row = plane.row(at(j, k, ty, y0, sy, fh));
+            match tx {
+                1 => add_taps::<1>(out, row, &s.taps, norm),
+                2 => add_taps::<2>(out, row, &s.taps, norm),
+                _ => add_taps::<3>(out, row, &s.taps, norm),
             }
         }
     }
     (ow, oh)
+}
+
+/// One source row's share of a row of output pixels: per pixel the sum of its `T` taps
+/// (columns of `row`), times `norm`, added on. `T` a constant: the taps' loop unrolled.
+#[inline(always)]
+fn add_taps<const T: usize>(out: &mut [f32], row: &[f32], taps: &[u32], norm: f32) {
+    for (o, taps) in out.iter_mut().zip(taps.chunks_exact(T)) {
+        let mut v = 0.0;
+        for &c in taps {
+            v += row[c as usize];
+        }
+        *o += v * norm;
+    }
 }
 
 /// `atan2(y, x)` folded to `[0, π)` (unsigned orientation), within about 0.01 rad.
@@ -243,8 +255,9 @@ fn row_gradients([up, row, dn]: [&[f32]; 3], lo: &mut [f32], hi: &mut [f32], bin
     let pixel = |gx: f32, gy: f32| {
         let m = (gx * gx + gy * gy).sqrt();
         let t = orientation(gy, gx) * bin_scale;
-        let b0 = ((t as u32) as f32).min((BINS - 1) as f32);
-        let f = t - b0;
+        // t ∈ [0, 9]: through i32, the conversion vectorises (AVX2 has no f32 → u32)
+        let b0 = (t as i32).min(BINS as i32 - 1);
+        let f = t - b0 as f32;
         (m * (1.0 - f), m * f, b0 as u32)
     };
     for x in [0, pw - 1] {
@@ -290,11 +303,18 @@ fn features_body(
         let (lo, hi, bin) = (&mut s.lo[..pw], &mut s.hi[..pw], &mut s.bin[..pw]);
         row_gradients([up, row, dn], lo, hi, bin);
         let cells = &mut s.hist[(y / CELL) * cw * BINS..][..cw * BINS];
-        for x in 0..pw {
-            let h = &mut cells[(x / CELL) * BINS..][..BINS];
-            let b0 = bin[x] as usize;
-            h[b0] += lo[x];
-            h[if b0 + 1 == BINS { 0 } else { b0 + 1 }] += hi[x];
+        // a cell's CELL pixels of the row into its bins, in the row's order
+        let px = lo.chunks_exact(CELL).zip(hi.chunks_exact(CELL));
+        for ((h, (lo, hi)), bin) in cells
+            .chunks_exact_mut(BINS)
+            .zip(px)
+            .zip(bin.chunks_exact(CELL))
+        {
+            for k in 0..CELL {
+                let b0 = bin[k] as usize;
+                h[b0] += lo[k];
+                h[if b0 + 1 == BINS { 0 } else { b0 + 1 }] += hi[k];
+            }
         }
     }
     s.energy.clear();
