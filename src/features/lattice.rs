@@ -69,8 +69,6 @@ pub struct LatticeSums {
     runs: Vec<(usize, usize, usize)>,
     /// Packed width: the pixels of a row the windows cover.
     packed: usize,
-    /// Per packed pixel: its byte offset in a frame row.
-    src: Vec<u32>,
     /// One packed row's mapped r, g, b.
     rgb: [Vec<u8>; 3],
     /// The ring of `2d + 1` converted packed rows: slot-major, then channel (see [`CH`]).
@@ -240,10 +238,6 @@ impl LatticeSums {
             }
         }
         self.packed = packed;
-        self.src.clear();
-        for &(x0, len, _) in &self.runs {
-            self.src.extend((x0..x0 + len).map(|x| (3 * x) as u32));
-        }
     }
 
     /// Ask for the cache lines of frame row `y`'s runs (a hint; no effect on the result).
@@ -282,23 +276,26 @@ impl LatticeSums {
         let row = &frame.rgb[y * fw * 3..(y + 1) * fw * 3];
         let [rr, gg, bb] = &mut self.rgb;
         let (r, g, b) = (&mut rr[..np], &mut gg[..np], &mut bb[..np]);
-        // one loop over the packed pixels (the runs are short where the grid is sparse)
-        let src = &self.src[..np];
-        match lut {
-            Some(l) => {
-                for k in 0..np {
-                    let o = src[k] as usize;
-                    let p = &row[o..o + 3];
-                    r[k] = l.0[0][p[0] as usize];
-                    g[k] = l.0[1][p[1] as usize];
-                    b[k] = l.0[2][p[2] as usize];
+        // run by run: a run's pixels are contiguous in the frame row and in the packed row
+        // (no index per pixel, no bounds check per pixel)
+        for &(x0, len, off) in &self.runs {
+            let px = row[3 * x0..3 * (x0 + len)].chunks_exact(3);
+            let outs = r[off..off + len]
+                .iter_mut()
+                .zip(&mut g[off..off + len])
+                .zip(&mut b[off..off + len]);
+            match lut {
+                Some(l) => {
+                    for (((r, g), b), p) in outs.zip(px) {
+                        *r = l.0[0][p[0] as usize];
+                        *g = l.0[1][p[1] as usize];
+                        *b = l.0[2][p[2] as usize];
+                    }
                 }
-            }
-            None => {
-                for k in 0..np {
-                    let o = src[k] as usize;
-                    let p = &row[o..o + 3];
-                    (r[k], g[k], b[k]) = (p[0], p[1], p[2]);
+                None => {
+                    for (((r, g), b), p) in outs.zip(px) {
+                        (*r, *g, *b) = (p[0], p[1], p[2]);
+                    }
                 }
             }
         }
