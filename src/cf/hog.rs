@@ -188,12 +188,24 @@ pub fn sample_grey(
 
 /// One source row's share of a row of output pixels: per pixel the sum of its `T` taps
 /// (columns of `row`), times `norm`, added on. `T` a constant: the taps' loop unrolled.
+///
+/// The taps are non-decreasing (a later output column's footprint lies further right), so
+/// the last one bounds them all: checked once here, the loads need no check each, and the
+/// loop vectorises (AVX2 gathers).
 #[inline(always)]
 fn add_taps<const T: usize>(out: &mut [f32], row: &[f32], taps: &[u32], norm: f32) {
+    let taps = &taps[..out.len() * T];
+    debug_assert!(taps.windows(2).all(|w| w[0] <= w[1]));
+    let Some(&last) = taps.last() else { return };
+    assert!(
+        (last as usize) < row.len(),
+        "HOG taps outside the grey plane's row"
+    );
     for (o, taps) in out.iter_mut().zip(taps.chunks_exact(T)) {
         let mut v = 0.0;
         for &c in taps {
-            v += row[c as usize];
+            // SAFETY: c ≤ last < row.len() (non-decreasing taps, checked above)
+            v += unsafe { *row.get_unchecked(c as usize) };
         }
         *o += v * norm;
     }
