@@ -154,9 +154,10 @@ impl ColourStats {
         let (mut s, mut ss, mut n) = ([0u64; 3], [0u64; 3], 0u64);
         for y in (step / 2..h).step_by(step) {
             let row = &rgb[y * w * 3..(y + 1) * w * 3];
-            for x in (step / 2..w).step_by(step) {
+            // pixels as 3-byte chunks: no index arithmetic or bounds check per byte
+            for p in row.chunks_exact(3).skip(step / 2).step_by(step) {
                 for c in 0..3 {
-                    let v = row[3 * x + c] as u64;
+                    let v = p[c] as u64;
                     s[c] += v;
                     ss[c] += v * v;
                 }
