@@ -256,6 +256,11 @@ pub struct EvalArgs {
     /// Also evaluate the built-in synthetic set (generated in memory with the run's seed).
     #[arg(long)]
     pub synth: bool,
+    /// Generate the synthetic set with this seed for every run instead of each run's own
+    /// (its sequences are then named `synth-<scene>-scene<N>`), so that a `--seed` range
+    /// varies the tracker's random draws alone, on the same scenes.
+    #[arg(long, value_name = "N", requires = "synth")]
+    pub synth_seed: Option<u64>,
     /// Presets to compare, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "default", value_parser = choice::<Preset>(PRESETS))]
     pub preset: Vec<Preset>,

@@ -353,6 +353,39 @@ fn shards_cover_the_corpus_and_merge_back() {
     );
 }
 
+/// `--synth-seed N` generates the synthetic scenes with N whatever the run's seed: with
+/// `--seed N` too the scores are the plain run's (same scenes, same draws), with another
+/// scene seed they are not; the sequences are named after their scene seed.
+#[test]
+fn synth_seed_fixes_the_scenes() {
+    let d = tempfile::tempdir().unwrap();
+    let eval = |name: &str, more: &[&str]| {
+        let js = d.path().join(name);
+        let mut args = vec!["eval", "--synth", "--seed", "1", "--backend", "cpu", "-q"];
+        args.extend_from_slice(more);
+        args.extend_from_slice(&["--json", js.to_str().unwrap()]);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        json(&js)["sequences"].as_array().unwrap().clone()
+    };
+    let plain = eval("plain.json", &[]);
+    let same = eval("same.json", &["--synth-seed", "1"]);
+    let other = eval("other.json", &["--synth-seed", "2"]);
+    assert_eq!(plain.len(), 8);
+    let mut differ = 0;
+    for ((p, s), o) in plain.iter().zip(&same).zip(&other) {
+        let name = p["name"].as_str().unwrap();
+        assert_eq!(s["name"].as_str().unwrap(), format!("{name}-scene1"));
+        assert_eq!(o["name"].as_str().unwrap(), format!("{name}-scene2"));
+        assert_eq!(p["mean_iou"], s["mean_iou"], "{name}: same scene and seed");
+        differ += usize::from(p["mean_iou"] != o["mean_iou"]);
+    }
+    assert!(
+        differ >= 4,
+        "only {differ} of 8 scenes changed with the scene seed"
+    );
+}
+
 /// A shard holding no sequence says so (not a table of means over nothing), and `--set`
 /// overrides are recorded in the variant's name and the JSON.
 #[test]

@@ -150,7 +150,7 @@ pub(super) struct Loaded {
 /// cannot be read is an error of its own; the others go on.
 pub(super) fn load(a: &crate::cli::EvalArgs) -> Result<Loaded> {
     use llnf_track::eval::formats::open_sequence;
-    use llnf_track::eval::synth::{self, SCENARIOS};
+    use llnf_track::eval::synth::SCENARIOS;
     let mut errors = Vec::new();
     let mut disk = Vec::new();
     let mut videos = Vec::new();
@@ -193,6 +193,13 @@ pub(super) fn load(a: &crate::cli::EvalArgs) -> Result<Loaded> {
         }
     }
     let mut data: Vec<(u64, std::sync::Arc<Data>)> = Vec::new();
+    let fixed: Vec<_> = match (a.synth, a.synth_seed) {
+        (true, Some(n)) => SCENARIOS
+            .iter()
+            .map(|name| synth_data(name, n, format!("synth-{name}-scene{n}")))
+            .collect(),
+        _ => Vec::new(),
+    };
     for &seed in &a.seed {
         for s in &disk {
             data.push((seed, std::sync::Arc::new(Data::Disk(s.clone()))));
@@ -201,16 +208,14 @@ pub(super) fn load(a: &crate::cli::EvalArgs) -> Result<Loaded> {
             data.push((seed, std::sync::Arc::new(Data::Video(s.clone()))));
         }
         if a.synth {
-            for name in SCENARIOS {
-                let s = synth::generate(name, seed).expect("known");
-                data.push((
-                    seed,
-                    std::sync::Arc::new(Data::Memory(
-                        format!("synth-{name}"),
-                        s.frames,
-                        s.groundtruth,
-                    )),
-                ));
+            match a.synth_seed {
+                // the same scenes for every seed: generated once, shared
+                Some(_) => data.extend(fixed.iter().map(|s| (seed, s.clone()))),
+                None => data.extend(
+                    SCENARIOS
+                        .iter()
+                        .map(|name| (seed, synth_data(name, seed, format!("synth-{name}")))),
+                ),
             }
         }
     }
@@ -219,4 +224,10 @@ pub(super) fn load(a: &crate::cli::EvalArgs) -> Result<Loaded> {
         errors,
         warnings,
     })
+}
+
+/// Synthetic scene `name` generated with `seed`, as the in-memory sequence `label`.
+fn synth_data(name: &str, seed: u64, label: String) -> std::sync::Arc<Data> {
+    let s = llnf_track::eval::synth::generate(name, seed).expect("known");
+    std::sync::Arc::new(Data::Memory(label, s.frames, s.groundtruth))
 }
