@@ -1,5 +1,5 @@
 //! Many targets in one video (`MultiTracker`, `track --targets`): 1, 4, 16 and 64 targets
-//! on a 640×480 and a 1920×1080 synthetic video, one frame per iteration, the frame read
+//! on a 640×480, a 1280×720 and a 1920×1080 synthetic video, one frame per iteration, the frame read
 //! from its JPEG file in every row (as `track` reads a folder). Throughput is in target
 //! updates per second. Rows:
 //!
@@ -86,7 +86,7 @@ fn targets(c: &mut Criterion) {
         }
     };
     eprintln!("CPU threads for cpu_all_cores and gpu: {cores}");
-    for (w, h) in [(640u32, 480u32), (1920, 1080)] {
+    for (w, h) in [(640u32, 480u32), (1280, 720), (1920, 1080)] {
         let (paths, boxes) = video(dir.path(), w, h);
         let first = Frame::load(&paths[0]).unwrap();
         let mut g = c.benchmark_group(format!("targets_{w}x{h}"));

@@ -96,7 +96,21 @@ pub fn nearest_all<'a>(
     (&s.best_j, &s.best_d2)
 }
 
+/// Compiled for AVX2 too (vectorised across samples, each sample's sum in the same order:
+/// the same bits), used where the CPU has it.
 fn nearest_all_into(feats: &[Feature], centres: &[Feature], circ: bool, s: &mut Scratch) {
+    crate::simd::dispatch!(fn(
+        feats: &[Feature],
+        centres: &[Feature],
+        circ: bool,
+        s: &mut Scratch,
+    ) -> () {
+        nearest_all_body(feats, centres, circ, s)
+    })
+}
+
+#[inline(always)]
+fn nearest_all_body(feats: &[Feature], centres: &[Feature], circ: bool, s: &mut Scratch) {
     let n = feats.len();
     for d in 0..FEAT_DIM {
         let col = &mut s.soa[d];
