@@ -146,6 +146,14 @@ fn seq_frames(seq: &Path) -> Vec<PathBuf> {
         .frames
 }
 
+/// A written test sequence of `n` frames in `dir`: its folder, first ground-truth box and
+/// frame files.
+fn test_seq(dir: &Path, n: usize) -> (PathBuf, BBox, Vec<PathBuf>) {
+    let seq = common::write_seq(dir, n);
+    let s = llnf_track::eval::formats::open_sequence(&seq, None).unwrap();
+    (seq, s.groundtruth[0].unwrap(), s.frames)
+}
+
 /// `track`'s boxes (OTB lines) for `seq` with these flags.
 fn track_lines(seq: &Path, flags: &[&str]) -> Vec<String> {
     let o = bin()
@@ -215,10 +223,7 @@ fn boxes_equal_track_on_the_gpu() {
 #[test]
 fn reinitialisation_restarts_and_images_of_every_kind_agree() {
     let d = tempfile::tempdir().unwrap();
-    let seq = common::write_seq(d.path(), 8);
-    let s = llnf_track::eval::formats::open_sequence(&seq, None).unwrap();
-    let init = s.groundtruth[0].unwrap();
-    let frames = seq_frames(&seq);
+    let (_, init, frames) = test_seq(d.path(), 8);
     let urls: Vec<String> = frames.iter().map(|p| file_url(p)).collect();
     let memory: Vec<String> = frames.iter().map(|p| memory_image(p)).collect();
     let buffer: Vec<String> = frames
@@ -256,10 +261,7 @@ fn reinitialisation_restarts_and_images_of_every_kind_agree() {
 #[test]
 fn a_frame_other_than_the_one_looked_ahead_at_tracks_as_without_it() {
     let d = tempfile::tempdir().unwrap();
-    let seq = common::write_seq(d.path(), 8);
-    let s = llnf_track::eval::formats::open_sequence(&seq, None).unwrap();
-    let init = s.groundtruth[0].unwrap();
-    let frames = seq_frames(&seq);
+    let (_, init, frames) = test_seq(d.path(), 8);
     let order = [0, 1, 2, 4, 3, 3, 5, 1, 2, 6, 7];
     let urls: Vec<String> = order.iter().map(|&k| file_url(&frames[k])).collect();
     let memory: Vec<String> = order.iter().map(|&k| memory_image(&frames[k])).collect();
@@ -289,9 +291,7 @@ fn a_frame_other_than_the_one_looked_ahead_at_tracks_as_without_it() {
 #[test]
 fn a_polygon_starts_on_its_axis_aligned_box() {
     let d = tempfile::tempdir().unwrap();
-    let seq = common::write_seq(d.path(), 2);
-    let s = llnf_track::eval::formats::open_sequence(&seq, None).unwrap();
-    let b = s.groundtruth[0].unwrap();
+    let (_, b, frames) = test_seq(d.path(), 2);
     // a diamond inside the box touching its four sides
     let poly = format!(
         "{},{},{},{},{},{},{},{}",
@@ -306,7 +306,7 @@ fn a_polygon_starts_on_its_axis_aligned_box() {
     );
     let input = format!(
         "@@TRAX:initialize \"{poly}\"\n@@TRAX:frame \"{}\"\n@@TRAX:quit\n",
-        file_url(&s.frames[0])
+        file_url(&frames[0])
     );
     let r = trax(&["--backend", "cpu"], input.as_bytes());
     assert_eq!(r.code, Some(0), "{}", r.stderr);
@@ -397,12 +397,11 @@ fn garbage_ends_in_quit_and_a_non_zero_exit() {
 #[test]
 fn socket_transport_and_bad_socket_values() {
     let d = tempfile::tempdir().unwrap();
-    let seq = common::write_seq(d.path(), 3);
-    let s = llnf_track::eval::formats::open_sequence(&seq, None).unwrap();
-    let urls: Vec<String> = s.frames.iter().map(|p| file_url(p)).collect();
+    let (_, init, frames) = test_seq(d.path(), 3);
+    let urls: Vec<String> = frames.iter().map(|p| file_url(p)).collect();
     let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let port = listener.local_addr().unwrap().port().to_string();
-    let input = session(&s.groundtruth[0].unwrap(), &urls);
+    let input = session(&init, &urls);
     let server = std::thread::spawn(move || {
         let (mut conn, _) = listener.accept().unwrap();
         conn.set_read_timeout(Some(HANG)).unwrap();
