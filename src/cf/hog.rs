@@ -190,8 +190,9 @@ pub fn sample_grey(
 /// (columns of `row`), times `norm`, added on. `T` a constant: the taps' loop unrolled.
 ///
 /// The taps are non-decreasing (a later output column's footprint lies further right), so
-/// the last one bounds them all: checked once here, the loads need no check each, and the
-/// loop vectorises (AVX2 gathers).
+/// the last one bounds them all: checked once here, and the loads need no check each (the
+/// loop stays scalar: no gathers; unrolled and branch-free it still took the window's HOG
+/// from 140 to 94 µs).
 #[inline(always)]
 fn add_taps<const T: usize>(out: &mut [f32], row: &[f32], taps: &[u32], norm: f32) {
     let taps = &taps[..out.len() * T];
