@@ -116,3 +116,50 @@ fn spatial_robustness_floors() {
 /// Measured with seed 0: Crossing 69.6 %, Girl 57.1 %.
 const FLOOR_SRE_CROSSING: f64 = 67.0;
 const FLOOR_SRE_GIRL: f64 = 55.0;
+
+/// Crossing from SRE's 0.8× first box (`sre08`, seed 0): the track is lost at frame 33 and,
+/// before `cf_reacquire_inside`, was found again at frame 48 on a box centred on the frame's
+/// top edge (half of it outside, its evidence read from replicated border rows), 140 px from
+/// the walker, and reported found there on and off to the end. Now no frame is reported
+/// found on a box less than `cf_reacquire_inside` inside the frame, nor found with IoU 0;
+/// with the gate off (`cf_reacquire_inside=0`) the same run has both.
+#[test]
+fn a_candidate_half_outside_the_frame_is_not_taken() {
+    let Some((frames, gt)) = clip("Crossing", "reacquire_inside") else {
+        return;
+    };
+    let (w, h) = (frames[0].width, frames[0].height);
+    // (frames found on a box mostly outside, frames found with IoU 0)
+    let outcome = |inside: f32| {
+        let mut cfg = TrackerConfig::default();
+        cfg.cf.confidence.reacquire_inside = inside;
+        let opts = RunOptions {
+            backend: Backend::Cpu,
+            strict: true,
+            quiet: true,
+        };
+        let first = llnf_track::BBox::new(206.0, 155.0, 14.0, 40.0);
+        let r = run(&cfg, first, FrameSource::memory(&frames), opts, |_| {}).unwrap();
+        let found: Vec<_> = r.tracks.iter().zip(&gt).filter(|(t, _)| t.found).collect();
+        let outside = found
+            .iter()
+            .filter(|(t, _)| t.bbox.clip_to(w, h).area() < 0.75 * t.bbox.area())
+            .count();
+        let wrong = found
+            .iter()
+            .filter(|(t, g)| g.is_some_and(|g| t.bbox.iou(&g) == 0.0))
+            .count();
+        eprintln!(
+            "cf_reacquire_inside={inside}: found {} frames, {outside} mostly outside, {wrong} with IoU 0",
+            found.len()
+        );
+        (outside, wrong)
+    };
+    assert_eq!(
+        outcome(0.75),
+        (0, 0),
+        "found on a box mostly outside the frame or off the walker"
+    );
+    let (outside, wrong) = outcome(0.0);
+    assert!(outside > 0 && wrong > 0, "the gate made no difference");
+}

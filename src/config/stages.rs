@@ -256,6 +256,10 @@ pub struct ConfidenceConfig {
     /// that the box does not grow over background or shrink inside the object; negative =
     /// no check (`cf_extent_tol`).
     pub extent_tol: f32,
+    /// A far or re-acquired candidate is taken only when at least this share of its box
+    /// lies inside the frame: a filter peak or a contrast read on a box mostly outside is
+    /// computed from replicated border pixels (0: no check; `cf_reacquire_inside`).
+    pub reacquire_inside: f32,
 }
 
 impl Default for ConfidenceConfig {
@@ -270,6 +274,7 @@ impl Default for ConfidenceConfig {
             scale_min: 0.33,
             scale_max: 3.0,
             extent_tol: 0.06,
+            reacquire_inside: 0.75,
         }
     }
 }
@@ -287,6 +292,7 @@ impl ConfidenceConfig {
         scale_min: 0.2,
         scale_max: 1e6,
         extent_tol: -1.0,
+        reacquire_inside: 0.0,
     };
 }
 

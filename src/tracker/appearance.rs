@@ -258,7 +258,14 @@ impl Appearance {
         // a far candidate never replaces a near one on score alone
         if f.lost || jumped || (far && weak) {
             let other = self.peak(f.frame, llnf_box.cx(), llnf_box.cy(), &colour);
-            if other.score > best.score && other.filter >= c.reacquire * refv && other.colour > 0.0
+            let inside = BBox::from_center(other.cx, other.cy, w, h)
+                .clip_to(f.width, f.height)
+                .area()
+                >= c.reacquire_inside * w * h;
+            if other.score > best.score
+                && other.filter >= c.reacquire * refv
+                && other.colour > 0.0
+                && inside
             {
                 best = other;
             } else {
