@@ -434,3 +434,40 @@ fn a_look_ahead_not_taken_changes_no_result() {
         );
     }
 }
+
+/// Fast motion started mid-sequence (the TRE run from frame 7 of the seed-0 scene): the
+/// target bounces off a wall three frames in, the box carries on and settles on the
+/// background, where the translation filter (its window learnt that background) finds
+/// 1.0-1.7 of its reference while the LLNF's cue is 0.3. With the far window opened by
+/// the filter's cue alone (`cf_weak_colour=-1`) the box sat there, reported found (60
+/// found frames at IoU 0, mean IoU 18 %); opened by either cue, the LLNF's best box is
+/// looked at and the target taken back at once.
+#[test]
+fn a_weak_llnf_cue_looks_for_the_target_elsewhere() {
+    let s = synth::generate("fast", 0).unwrap();
+    let (frames, gt) = (&s.frames[6..], &s.groundtruth[6..]);
+    let outcome = |weak_colour: f32| {
+        let mut cfg = TrackerConfig::default();
+        cfg.cf.confidence.weak_colour = weak_colour;
+        let r = track(&cfg, frames, gt[0].unwrap());
+        let wrong = r
+            .tracks
+            .iter()
+            .zip(gt)
+            .filter(|(t, g)| t.found && g.is_some_and(|g| t.bbox.iou(&g) == 0.0))
+            .count();
+        let m = 100.0 * score(gt, &r.reported(), &r.boxes()).mean_iou;
+        eprintln!("cf_weak_colour={weak_colour}: {wrong} found frames at IoU 0, mean IoU {m:.1} %");
+        (wrong, m)
+    };
+    let (wrong, m) = outcome(TrackerConfig::default().cf.confidence.weak_colour);
+    assert!(
+        wrong == 0 && m >= 90.0,
+        "{wrong} found frames at IoU 0, {m:.1} %"
+    );
+    let (wrong, m) = outcome(-1.0);
+    assert!(
+        wrong >= 20 && m < 30.0,
+        "the far window made no difference: {wrong}, {m:.1} %"
+    );
+}

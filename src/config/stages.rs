@@ -260,6 +260,10 @@ pub struct ConfidenceConfig {
     /// lies inside the frame: a filter peak or a contrast read on a box mostly outside is
     /// computed from replicated border pixels (0: no check; `cf_reacquire_inside`).
     pub reacquire_inside: f32,
+    /// The near window's peak is also weak (so a far candidate is looked at) when the
+    /// LLNF's cue there, its contrast over the first frame's, is below this: either cue
+    /// in doubt puts the peak in doubt (−1: the filter's cue alone; `cf_weak_colour`).
+    pub weak_colour: f32,
 }
 
 impl Default for ConfidenceConfig {
@@ -275,6 +279,7 @@ impl Default for ConfidenceConfig {
             scale_max: 3.0,
             extent_tol: 0.06,
             reacquire_inside: 0.75,
+            weak_colour: 0.5,
         }
     }
 }
@@ -293,6 +298,7 @@ impl ConfidenceConfig {
         scale_max: 1e6,
         extent_tol: -1.0,
         reacquire_inside: 0.0,
+        weak_colour: -1.0,
     };
 }
 

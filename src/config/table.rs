@@ -322,4 +322,7 @@ pub static FIELDS: &[Field] = &[
     entry!("cf_reacquire_inside", "confidence", Kind::Float(0.0, 1.0), "share of the box", Origin::Added,
         "a far or re-acquired candidate is taken only when this share of its box is inside the frame (0: no check)",
         |c| c.cf.confidence.reacquire_inside, |c, v| c.cf.confidence.reacquire_inside = v as f32),
+    entry!("cf_weak_colour", "confidence", Kind::Float(-1.0, 1.5), "× first contrast", Origin::Added,
+        "a far candidate is also looked at when the LLNF's cue at the near peak is below this (-1: only when the filter's is weak)",
+        |c| c.cf.confidence.weak_colour, |c, v| c.cf.confidence.weak_colour = v as f32),
 ];

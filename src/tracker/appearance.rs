@@ -254,7 +254,11 @@ impl Appearance {
         let g = self.geom(pred.cx(), pred.cy());
         let far = (llnf_box.cx() - pred.cx()).abs() > 0.25 * g.src_w
             || (llnf_box.cy() - pred.cy()).abs() > 0.25 * g.src_h;
-        let weak = best.filter < c.lost * refv;
+        // the near peak is in doubt when either cue is: the filter's window also learns the
+        // background around the target, and on it the filter can keep its reference while
+        // the LLNF sees none of the target's colours
+        let weak =
+            best.filter < c.lost * refv || (self.cfg.merge > 0.0 && best.colour < c.weak_colour);
         // a far candidate never replaces a near one on score alone
         if f.lost || jumped || (far && weak) {
             let other = self.peak(f.frame, llnf_box.cx(), llnf_box.cy(), &colour);
