@@ -471,3 +471,37 @@ fn a_weak_llnf_cue_looks_for_the_target_elsewhere() {
         "the far window made no difference: {wrong}, {m:.1} %"
     );
 }
+
+/// The tracker's own seed spread on a fixed fast-motion scene (scene seed 1, tracker seeds
+/// 0-9, as `eval --synth-seed 1 --seed 0-9` runs it): 8.5 points with the far window opened
+/// by the filter's cue alone (`cf_weak_colour=-1`, one seed losing the target at a bounce),
+/// 0.4 now.
+#[test]
+fn fast_motion_does_not_depend_on_the_seed() {
+    let s = synth::generate("fast", 1).unwrap();
+    let spread = |weak_colour: f32| {
+        let v: Vec<f64> = (0..10)
+            .map(|seed| {
+                let mut cfg = TrackerConfig {
+                    seed,
+                    ..TrackerConfig::default()
+                };
+                cfg.cf.confidence.weak_colour = weak_colour;
+                let r = track(&cfg, &s.frames, s.groundtruth[0].unwrap());
+                100.0 * score(&s.groundtruth, &r.reported(), &r.boxes()).mean_iou
+            })
+            .collect();
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        eprintln!("cf_weak_colour={weak_colour}: {lo:.1}-{hi:.1} % over seeds 0-9");
+        hi - lo
+    };
+    let now = spread(TrackerConfig::default().cf.confidence.weak_colour);
+    assert!(now <= 2.0, "seeds spread {now:.1} points");
+    let before = spread(-1.0);
+    assert!(
+        before >= 5.0,
+        "without the far window the spread was {before:.1}"
+    );
+}
