@@ -163,3 +163,32 @@ fn a_candidate_half_outside_the_frame_is_not_taken() {
     let (outside, wrong) = outcome(0.0);
     assert!(outside > 0 && wrong > 0, "the gate made no difference");
 }
+
+/// VOT-bag from SRE's 0.8× first box (`sre08`), seed 3: the near peak's weak LLNF cue opens
+/// the far window (`cf_weak_colour`), and a far peak the LLNF barely sees (its cue above 0,
+/// below `cf_weak_colour`) took the box off the bag for good (19.4 %, 96 frames at IoU 0).
+/// A far peak looked at only for the LLNF's doubt must have the LLNF see the target there:
+/// 46.9 %.
+#[test]
+fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
+    let Some((frames, gt)) = clip("VOT-bag", "far_peak_llnf") else {
+        return;
+    };
+    let cfg = TrackerConfig {
+        seed: 3,
+        ..TrackerConfig::default()
+    };
+    let opts = RunOptions {
+        backend: Backend::Cpu,
+        strict: true,
+        quiet: true,
+    };
+    let first = llnf_track::BBox::new(307.0, 142.0, 117.0, 106.0);
+    let r = run(&cfg, first, FrameSource::memory(&frames), opts, |_| {}).unwrap();
+    let m = 100.0 * score(&gt, &r.reported(), &r.boxes()).mean_iou;
+    eprintln!("VOT-bag sre08 seed 3: {m:.1} %");
+    assert!(
+        m >= 42.0,
+        "{m:.1} % (19.4 % when any far peak with a positive contrast was taken)"
+    );
+}

@@ -257,9 +257,11 @@ impl Appearance {
         // the near peak is in doubt when either cue is: the filter's window also learns the
         // background around the target, and on it the filter can keep its reference while
         // the LLNF sees none of the target's colours
-        let weak =
-            best.filter < c.lost * refv || (self.cfg.merge > 0.0 && best.colour < c.weak_colour);
-        // a far candidate never replaces a near one on score alone
+        let filter_weak = best.filter < c.lost * refv;
+        let weak = filter_weak || (self.cfg.merge > 0.0 && best.colour < c.weak_colour);
+        // a far candidate never replaces a near one on score alone; one looked at only for
+        // the near peak's weak LLNF cue must have the LLNF see the target where it is
+        let colour_only = !(f.lost || jumped || filter_weak);
         if f.lost || jumped || (far && weak) {
             let other = self.peak(f.frame, llnf_box.cx(), llnf_box.cy(), &colour);
             let inside = BBox::from_center(other.cx, other.cy, w, h)
@@ -270,6 +272,7 @@ impl Appearance {
                 && other.filter >= c.reacquire * refv
                 && other.colour > 0.0
                 && inside
+                && (!colour_only || other.colour >= c.weak_colour)
             {
                 best = other;
             } else {
