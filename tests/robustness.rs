@@ -7,9 +7,19 @@ mod common;
 
 use llnf_track::eval::formats::open_otb;
 use llnf_track::eval::metrics::score;
-use llnf_track::eval::runner::{FrameSource, RunOptions, run};
+use llnf_track::eval::runner::{FrameSource, RunOptions, RunResult, run};
 use llnf_track::frame::Frame;
 use llnf_track::{Backend, TrackerConfig};
+
+/// The CPU run of `cfg` from the box `first` over `frames`.
+fn track_from(cfg: &TrackerConfig, first: llnf_track::BBox, frames: &[Frame]) -> RunResult {
+    let opts = RunOptions {
+        backend: Backend::Cpu,
+        strict: true,
+        quiet: true,
+    };
+    run(cfg, first, FrameSource::memory(frames), opts, |_| {}).unwrap()
+}
 
 /// Mean IoU % of the default with `seed` on a shared clip.
 fn ope(name: &str, frames: &[Frame], gt: &[Option<llnf_track::BBox>], seed: u64) -> f64 {
@@ -17,19 +27,7 @@ fn ope(name: &str, frames: &[Frame], gt: &[Option<llnf_track::BBox>], seed: u64)
         seed,
         ..TrackerConfig::default()
     };
-    let opts = RunOptions {
-        backend: Backend::Cpu,
-        strict: true,
-        quiet: true,
-    };
-    let r = run(
-        &cfg,
-        gt[0].unwrap(),
-        FrameSource::memory(frames),
-        opts,
-        |_| {},
-    )
-    .unwrap();
+    let r = track_from(&cfg, gt[0].unwrap(), frames);
     let s = score(gt, &r.reported(), &r.boxes());
     eprintln!("{name} seed {seed}: {:.1} %", 100.0 * s.mean_iou);
     100.0 * s.mean_iou
@@ -133,13 +131,11 @@ fn a_candidate_half_outside_the_frame_is_not_taken() {
     let outcome = |inside: f32| {
         let mut cfg = TrackerConfig::default();
         cfg.cf.confidence.reacquire_inside = inside;
-        let opts = RunOptions {
-            backend: Backend::Cpu,
-            strict: true,
-            quiet: true,
-        };
-        let first = llnf_track::BBox::new(206.0, 155.0, 14.0, 40.0);
-        let r = run(&cfg, first, FrameSource::memory(&frames), opts, |_| {}).unwrap();
+        let r = track_from(
+            &cfg,
+            llnf_track::BBox::new(206.0, 155.0, 14.0, 40.0),
+            &frames,
+        );
         let found: Vec<_> = r.tracks.iter().zip(&gt).filter(|(t, _)| t.found).collect();
         let outside = found
             .iter()
@@ -178,13 +174,11 @@ fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
         seed: 3,
         ..TrackerConfig::default()
     };
-    let opts = RunOptions {
-        backend: Backend::Cpu,
-        strict: true,
-        quiet: true,
-    };
-    let first = llnf_track::BBox::new(307.0, 142.0, 117.0, 106.0);
-    let r = run(&cfg, first, FrameSource::memory(&frames), opts, |_| {}).unwrap();
+    let r = track_from(
+        &cfg,
+        llnf_track::BBox::new(307.0, 142.0, 117.0, 106.0),
+        &frames,
+    );
     let m = 100.0 * score(&gt, &r.reported(), &r.boxes()).mean_iou;
     eprintln!("VOT-bag sre08 seed 3: {m:.1} %");
     assert!(
