@@ -182,7 +182,7 @@ fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
     let m = 100.0 * score(&gt, &r.reported(), &r.boxes()).mean_iou;
     eprintln!("VOT-bag sre08 seed 3: {m:.1} %");
     assert!(
-        m >= 42.0,
+        m >= 45.0,
         "{m:.1} % (19.4 % when any far peak with a positive contrast was taken)"
     );
 }

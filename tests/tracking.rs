@@ -462,7 +462,7 @@ fn a_weak_llnf_cue_looks_for_the_target_elsewhere() {
     };
     let (wrong, m) = outcome(TrackerConfig::default().cf.confidence.weak_colour);
     assert!(
-        wrong == 0 && m >= 90.0,
+        wrong == 0 && m >= 94.0,
         "{wrong} found frames at IoU 0, {m:.1} %"
     );
     let (wrong, m) = outcome(-1.0);
@@ -473,7 +473,7 @@ fn a_weak_llnf_cue_looks_for_the_target_elsewhere() {
 }
 
 /// The tracker's own seed spread on a fixed fast-motion scene (scene seed 1, tracker seeds
-/// 0-9, as `eval --synth-seed 1 --seed 0-9` runs it): 8.5 points with the far window opened
+/// 0-9, as `eval --synth-seed 1 --seed 0-9` runs it), held at 1 point: 8.5 points with the far window opened
 /// by the filter's cue alone (`cf_weak_colour=-1`, one seed losing the target at a bounce),
 /// 0.4 now.
 #[test]
@@ -498,7 +498,7 @@ fn fast_motion_does_not_depend_on_the_seed() {
         hi - lo
     };
     let now = spread(TrackerConfig::default().cf.confidence.weak_colour);
-    assert!(now <= 2.0, "seeds spread {now:.1} points");
+    assert!(now <= 1.0, "seeds spread {now:.1} points");
     let before = spread(-1.0);
     assert!(
         before >= 5.0,

@@ -256,9 +256,10 @@ pub struct ConfidenceConfig {
     /// that the box does not grow over background or shrink inside the object; negative =
     /// no check (`cf_extent_tol`).
     pub extent_tol: f32,
-    /// A far or re-acquired candidate is taken only when at least this share of its box
-    /// lies inside the frame: a filter peak or a contrast read on a box mostly outside is
-    /// computed from replicated border pixels (0: no check; `cf_reacquire_inside`).
+    /// A peak replaces the near one, or ends a loss (near or far window), only when at
+    /// least this share of its box lies inside the frame: a filter peak or a contrast read
+    /// on a box mostly outside is computed from replicated border pixels (0: no check;
+    /// `cf_reacquire_inside`).
     pub reacquire_inside: f32,
     /// The near window's peak is also weak (so a far candidate is looked at) when the
     /// LLNF's cue there, its contrast over the first frame's, is below this: either cue

@@ -320,7 +320,7 @@ pub static FIELDS: &[Field] = &[
         "a scale step is taken only when the LLNF contrast at the new size is at most this much below the current size's (negative = no check)",
         |c| c.cf.confidence.extent_tol, |c, v| c.cf.confidence.extent_tol = v as f32),
     entry!("cf_reacquire_inside", "confidence", Kind::Float(0.0, 1.0), "share of the box", Origin::Added,
-        "a far or re-acquired candidate is taken only when this share of its box is inside the frame (0: no check)",
+        "a far candidate, or any peak ending a loss, is taken only when this share of its box is inside the frame (0: no check)",
         |c| c.cf.confidence.reacquire_inside, |c, v| c.cf.confidence.reacquire_inside = v as f32),
     entry!("cf_weak_colour", "confidence", Kind::Float(-1.0, 1.5), "× first contrast", Origin::Added,
         "a far candidate is also looked at when the LLNF's cue at the near peak is below this (-1: only when the filter's is weak)",

@@ -262,16 +262,20 @@ impl Appearance {
         // a far candidate never replaces a near one on score alone; one looked at only for
         // the near peak's weak LLNF cue must have the LLNF see the target where it is
         let colour_only = !(f.lost || jumped || filter_weak);
-        if f.lost || jumped || (far && weak) {
-            let other = self.peak(f.frame, llnf_box.cx(), llnf_box.cy(), &colour);
-            let inside = BBox::from_center(other.cx, other.cy, w, h)
+        // evidence read on a box mostly outside the frame comes from replicated border
+        // pixels: such a peak neither replaces the near one nor ends a loss
+        let inside = |p: &Peak| {
+            BBox::from_center(p.cx, p.cy, w, h)
                 .clip_to(f.width, f.height)
                 .area()
-                >= c.reacquire_inside * w * h;
+                >= c.reacquire_inside * w * h
+        };
+        if f.lost || jumped || (far && weak) {
+            let other = self.peak(f.frame, llnf_box.cx(), llnf_box.cy(), &colour);
             if other.score > best.score
                 && other.filter >= c.reacquire * refv
                 && other.colour > 0.0
-                && inside
+                && inside(&other)
                 && (!colour_only || other.colour >= c.weak_colour)
             {
                 best = other;
@@ -282,7 +286,12 @@ impl Appearance {
         }
         let establishing = self.reference.establishing(&c);
         let conf = best.filter / refv;
-        let found = establishing || conf >= if f.lost { c.reacquire } else { c.lost };
+        let found = establishing
+            || if f.lost {
+                conf >= c.reacquire && inside(&best)
+            } else {
+                conf >= c.lost
+            };
         let (cx, cy) = (
             best.cx.clamp(0.0, f.width as f32),
             best.cy.clamp(0.0, f.height as f32),
