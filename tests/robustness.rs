@@ -44,11 +44,11 @@ fn clip(name: &str, test: &str) -> Option<(Vec<Frame>, Vec<Option<llnf_track::BB
 /// a reference, the box slid onto the background and shrank (Girl 15 %) or stayed on the
 /// ground where the bag had been (VOT-bag 29 %), reported found throughout. Seeds 0-4: the
 /// mean over them above its floor, and on Girl within 4 points of each other (measured
-/// 58.7-61.0, mean 60.1; VOT-bag still spreads 30.6-40.3, mean 35.5, said in
+/// 58.7-61.0, mean 60.1; VOT-bag still spreads 30.6-67.0, mean 52.3, said in
 /// docs/results.md, so only its mean is held).
 #[test]
 fn unseen_clips_hold_their_floors_over_seeds() {
-    for (name, floor, spread) in [("Girl", 58.0, Some(4.0)), ("VOT-bag", 33.0, None)] {
+    for (name, floor, spread) in [("Girl", 58.0, Some(4.0)), ("VOT-bag", 50.0, None)] {
         let Some((frames, gt)) = clip(name, "unseen_clips") else {
             return;
         };
@@ -164,16 +164,19 @@ fn a_candidate_half_outside_the_frame_is_not_taken() {
 /// the far window (`cf_weak_colour`), and a far peak the LLNF barely sees (its cue above 0,
 /// below `cf_weak_colour`) took the box off the bag for good (19.4 %, 96 frames at IoU 0).
 /// A far peak looked at only for the LLNF's doubt must have the LLNF see the target there:
-/// 46.9 %.
+/// 46.9 %. Measured with the size search that ends a loss off (`cf_reacquire_scales=0`, the
+/// default when this rule came in): with it on, this run loses the bag elsewhere (36.0 %,
+/// 36.7 % without the rule), and the rule is what this test holds.
 #[test]
 fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
     let Some((frames, gt)) = clip("VOT-bag", "far_peak_llnf") else {
         return;
     };
-    let cfg = TrackerConfig {
+    let mut cfg = TrackerConfig {
         seed: 3,
         ..TrackerConfig::default()
     };
+    cfg.cf.confidence.reacquire_scales = 0;
     let r = track_from(
         &cfg,
         llnf_track::BBox::new(307.0, 142.0, 117.0, 106.0),
@@ -184,5 +187,54 @@ fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
     assert!(
         m >= 45.0,
         "{m:.1} % (19.4 % when any far peak with a positive contrast was taken)"
+    );
+}
+
+/// VOT-bag, seeds 0-4: the track is lost while the bag blows away and shrinks (146 × 132
+/// on the first frame, about 50 × 60 at frame 60), so the size is not followed; before the
+/// size search that ends a loss (`cf_reacquire_scales`), the box found again kept the old
+/// size to the end (mean 35.5 %, the box's area a median 2.35× the bag's over the second
+/// half). Searching sizes up to 2× either way on the frames that end a loss, where both cues
+/// agree, takes the bag's size again: mean 52.3 %, area 1.52×. Which seeds gain is a tipping
+/// point (61.8, 30.6, 66.1, 36.2, 67.0 against 33.6, 30.6, 35.2, 37.7, 40.3), so the test
+/// holds the mean over seeds and the pooled size.
+#[test]
+fn a_loss_ends_with_a_search_over_sizes() {
+    let Some((frames, gt)) = clip("VOT-bag", "reacquire_scales") else {
+        return;
+    };
+    let run = |scales: usize| {
+        let (mut sum, mut ratio) = (0.0, Vec::new());
+        for seed in 0..5 {
+            let mut cfg = TrackerConfig {
+                seed,
+                ..TrackerConfig::default()
+            };
+            cfg.cf.confidence.reacquire_scales = scales;
+            let r = track_from(&cfg, gt[0].unwrap(), &frames);
+            let boxes = r.boxes();
+            sum += 100.0 * score(&gt, &r.reported(), &boxes).mean_iou / 5.0;
+            ratio.extend(
+                (frames.len() / 2..frames.len())
+                    .filter_map(|i| gt[i].map(|g| boxes[i].area() / g.area())),
+            );
+        }
+        ratio.sort_by(f32::total_cmp);
+        let median = ratio[ratio.len() / 2];
+        eprintln!(
+            "cf_reacquire_scales={scales}: mean {sum:.1} %, area / truth {median:.2} (median, 2nd half)"
+        );
+        (sum, median)
+    };
+    let (on, off) = (run(3), run(0));
+    assert!(
+        on.0 >= 50.0,
+        "mean {:.1} % (35.5 % without the search)",
+        on.0
+    );
+    assert!(on.1 <= 1.8, "the box is {:.2}× the bag's area", on.1);
+    assert!(
+        off.0 <= 40.0 && off.1 >= 2.0,
+        "without the search the box stays too large: {off:?}"
     );
 }

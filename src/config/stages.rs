@@ -265,6 +265,23 @@ pub struct ConfidenceConfig {
     /// LLNF's cue there, its contrast over the first frame's, is below this: either cue
     /// in doubt puts the peak in doubt (−1: the filter's cue alone; `cf_weak_colour`).
     pub weak_colour: f32,
+    /// When a loss ends, the size is searched again: on each of the first
+    /// `reacquire_scale_frames` found frames, the fused peak at the found centre is read at
+    /// `reacquire_scales` sizes either side of the current one, spaced evenly in log scale
+    /// up to `reacquire_scale_range ×` bigger and smaller. Another size is taken where its
+    /// fused peak is the highest and both cues agree: the filter's peak at least
+    /// `1 + reacquire_scale_gain` times the current size's, the LLNF's contrast at least
+    /// `reacquire_scale_colour_gain` (of the first frame's) above it. While lost the size
+    /// was not followed, and a target that shrank or grew meanwhile is beyond the reach of
+    /// the scale filter's pyramid; a target coming back into view is first seen in part, so
+    /// the search goes on for a few frames (0 sizes: no search; `cf_reacquire_scales`,
+    /// `cf_reacquire_scale_range`, `cf_reacquire_scale_gain`,
+    /// `cf_reacquire_scale_colour_gain`, `cf_reacquire_scale_frames`).
+    pub reacquire_scales: usize,
+    pub reacquire_scale_range: f32,
+    pub reacquire_scale_gain: f32,
+    pub reacquire_scale_colour_gain: f32,
+    pub reacquire_scale_frames: u32,
 }
 
 impl Default for ConfidenceConfig {
@@ -281,6 +298,11 @@ impl Default for ConfidenceConfig {
             extent_tol: 0.06,
             reacquire_inside: 0.75,
             weak_colour: 0.5,
+            reacquire_scales: 3,
+            reacquire_scale_range: 2.0,
+            reacquire_scale_gain: 0.05,
+            reacquire_scale_colour_gain: 0.1,
+            reacquire_scale_frames: 10,
         }
     }
 }
@@ -300,6 +322,11 @@ impl ConfidenceConfig {
         extent_tol: -1.0,
         reacquire_inside: 0.0,
         weak_colour: -1.0,
+        reacquire_scales: 0,
+        reacquire_scale_range: 2.0,
+        reacquire_scale_gain: 0.05,
+        reacquire_scale_colour_gain: 0.1,
+        reacquire_scale_frames: 1,
     };
 }
 
