@@ -41,7 +41,7 @@ pub(super) struct Appearance {
     pending: Pending,
     /// The frame's grey levels that this frame's patches read (reset per frame).
     grey: GreyPlane,
-    /// Frames left in which the size is searched again (see [`Appearance::rescale`]).
+    /// Frames left in which the size is searched again (`rescale.rs`).
     resize_left: u32,
 }
 
