@@ -63,7 +63,13 @@ pub(super) fn bounded_factor(
     lim: f32,
 ) -> f32 {
     let d = d.clamp(-c.scale_max_step, c.scale_max_step);
-    (factor * step.powf(d)).clamp(c.scale_min, lim.min(c.scale_max).max(c.scale_min))
+    let (lo, hi) = factor_bounds(c, lim);
+    (factor * step.powf(d)).clamp(lo, hi)
+}
+
+/// The smallest and largest size factor: `scale_min`… `min(scale_max, lim)` of the first box.
+pub(super) fn factor_bounds(c: &ConfidenceConfig, lim: f32) -> (f32, f32) {
+    (c.scale_min, lim.min(c.scale_max).max(c.scale_min))
 }
 
 #[cfg(test)]

@@ -117,6 +117,23 @@ impl Appearance {
         }
     }
 
+    /// The largest size factor the frame allows: the first box's shorter side scaled to
+    /// the frame's shorter side (at least 1).
+    fn frame_limit(&self, f: &Fusion) -> f32 {
+        (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0)
+    }
+
+    /// Whether at least `reacquire_inside` of a box of the current size at `p` lies inside
+    /// the frame: evidence read on a box mostly outside comes from replicated border pixels,
+    /// so such a peak neither replaces the near one, nor ends a loss, nor sets a new size.
+    fn inside(&self, f: &Fusion, p: &Peak) -> bool {
+        let (w, h) = self.size();
+        BBox::from_center(p.cx, p.cy, w, h)
+            .clip_to(f.width, f.height)
+            .area()
+            >= self.cfg.confidence.reacquire_inside * w * h
+    }
+
     /// The running level of the fused confidence (0 until the first confident update).
     pub(super) fn level(&self) -> f32 {
         self.level
@@ -271,20 +288,13 @@ impl Appearance {
         // a far candidate never replaces a near one on score alone; one looked at only for
         // the near peak's weak LLNF cue must have the LLNF see the target where it is
         let colour_only = !(f.lost || jumped || filter_weak);
-        // evidence read on a box mostly outside the frame comes from replicated border
-        // pixels: such a peak neither replaces the near one nor ends a loss
-        let inside = |p: &Peak| {
-            BBox::from_center(p.cx, p.cy, w, h)
-                .clip_to(f.width, f.height)
-                .area()
-                >= c.reacquire_inside * w * h
-        };
+        // a peak mostly outside the frame neither replaces the near one nor ends a loss
         if f.lost || jumped || (far && weak) {
             let other = self.peak(f.frame, llnf_box.cx(), llnf_box.cy(), &colour);
             if other.score > best.score
                 && other.filter >= c.reacquire * refv
                 && other.colour > 0.0
-                && inside(&other)
+                && self.inside(f, &other)
                 && (!colour_only || other.colour >= c.weak_colour)
             {
                 best = other;
@@ -297,7 +307,7 @@ impl Appearance {
         let mut conf = best.filter / refv;
         let found = establishing
             || if f.lost {
-                conf >= c.reacquire && inside(&best)
+                conf >= c.reacquire && self.inside(f, &best)
             } else {
                 conf >= c.lost
             };
@@ -347,8 +357,7 @@ impl Appearance {
                 .detect()
                 .clamp(-c.scale_max_step, c.scale_max_step);
             self.pending.scale = Some(d);
-            let lim = (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0);
-            let to = bounded_factor(&c, self.factor, self.cfg.scale_step, d, lim);
+            let to = bounded_factor(&c, self.factor, self.cfg.scale_step, d, self.frame_limit(f));
             // the extent check: the LLNF's contrast must not fall at the new size
             let (nw, nh) = (self.base.0 * to, self.base.1 * to);
             if c.extent_tol < 0.0
@@ -396,8 +405,7 @@ impl Appearance {
                 self.pending.scale = Some(d);
             }
             let s = self.factor * self.cfg.scale_step.powf(d);
-            let lim = (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0);
-            self.factor = s.clamp(0.2, lim);
+            self.factor = s.clamp(0.2, self.frame_limit(f));
         }
     }
 }

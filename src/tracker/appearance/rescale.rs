@@ -4,6 +4,7 @@
 //! like the filters it reads: a handful of filter windows on the frames that end a loss.
 
 use super::{Appearance, Peak};
+use crate::tracker::confidence::factor_bounds;
 use crate::tracker::fusion::{Fusion, colour_at};
 
 impl Appearance {
@@ -33,7 +34,8 @@ impl Appearance {
 
     /// The size search: the fused peak in a window at `found`'s centre, read at the current
     /// size and at `reacquire_scale_range^(k/n)` of it for `k = ±1…±n`
-    /// (`n = reacquire_scales`, within the size bounds). Another size is taken where its
+    /// (`n = reacquire_scales`, within the size bounds). Another size, its box at least
+    /// `reacquire_inside` in the frame as any peak that ends a loss, is taken where its
     /// fused peak is the highest and both cues agree it is better: the filter's peak at
     /// least `1 + reacquire_scale_gain` times the current size's, the LLNF's contrast
     /// `reacquire_scale_colour_gain` above it (a box shrunk onto the part of a target coming
@@ -42,8 +44,7 @@ impl Appearance {
     /// so the frame learns from it.
     fn rescale(&mut self, f: &Fusion, found: &Peak) -> Peak {
         let c = self.cfg.confidence;
-        let lim = (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0);
-        let (lo, hi) = (c.scale_min, lim.min(c.scale_max).max(c.scale_min));
+        let (lo, hi) = factor_bounds(&c, self.frame_limit(f));
         let n = c.reacquire_scales as i32;
         let f0 = self.factor;
         let range = c.reacquire_scale_range;
@@ -51,9 +52,11 @@ impl Appearance {
             a.factor = to;
             let (w, h) = a.size();
             let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
-            a.peak(f.frame, found.cx, found.cy, &colour)
+            let p = a.peak(f.frame, found.cx, found.cy, &colour);
+            let inside = a.inside(f, &p);
+            (p, inside)
         };
-        let cur = read(self, f0);
+        let (cur, _) = read(self, f0);
         let (cur_filter, cur_colour) = (cur.filter, cur.colour);
         let (mut best, mut at, mut last) = (cur, f0, f0);
         for k in (-n..=n).filter(|&k| k != 0) {
@@ -61,9 +64,10 @@ impl Appearance {
             if to == last || to == f0 {
                 continue;
             }
-            let p = read(self, to);
+            let (p, inside) = read(self, to);
             last = to;
-            if p.score > best.score
+            if inside
+                && p.score > best.score
                 && p.filter >= (1.0 + c.reacquire_scale_gain) * cur_filter
                 && p.colour >= cur_colour + c.reacquire_scale_colour_gain
             {
@@ -79,7 +83,7 @@ impl Appearance {
             return *found;
         }
         if last != at {
-            best = read(self, at);
+            best = read(self, at).0;
         }
         best
     }
