@@ -16,6 +16,7 @@ fn frame() -> Frame {
 }
 
 fn fusion<'a>(frame: &'a Frame, pred: BBox, contrast: &'a dyn Fn(&BBox) -> f32) -> Fusion<'a> {
+    let (width, height) = (frame.width, frame.height);
     Fusion {
         frame,
         pred,
@@ -25,8 +26,8 @@ fn fusion<'a>(frame: &'a Frame, pred: BBox, contrast: &'a dyn Fn(&BBox) -> f32) 
         lost: false,
         jumped: false,
         ratio: 0.4,
-        width: 120,
-        height: 120,
+        width,
+        height,
     }
 }
 
@@ -104,4 +105,89 @@ fn a_jump_the_filter_does_not_confirm_is_dropped() {
     } = a.estimate(&fu);
     assert!(found && !jumped);
     assert!((b.cx() - 60.0).abs() < 1.5, "{b}");
+}
+
+/// A grey 240×240 frame with a `side × side` target centred at (120, 120): the same pattern
+/// at every side, scaled with it.
+fn target_of_side(side: usize) -> (Frame, BBox) {
+    let mut px = vec![90u8; 240 * 240 * 3];
+    let x0 = 120 - side / 2;
+    for y in x0..x0 + side {
+        for x in x0..x0 + side {
+            // a smooth pattern, in units of the target's side
+            let (u, v) = ((x - x0) as f32 / side as f32, (y - x0) as f32 / side as f32);
+            let tau = std::f32::consts::TAU;
+            let c = (128.0 + 100.0 * (tau * 2.5 * u).sin() * (tau * 1.5 * v).cos()) as u8;
+            let k = (y * 240 + x) * 3;
+            px[k..k + 3].copy_from_slice(&[c, c / 2, 255 - c]);
+        }
+    }
+    let b = BBox::new(x0 as f32, x0 as f32, side as f32, side as f32);
+    (Frame::from_rgb(240, 240, px).unwrap(), b)
+}
+
+/// The target learnt at 40 × 40, the reference set, then one frame lost and the target
+/// back at `side` on the next ones (the LLNF's contrast standing in as the box's overlap
+/// with the target): the boxes of the frames from the one that ends the loss.
+fn after_a_loss(cfg: CfConfig, side: usize) -> Vec<Fused> {
+    let (first, b0) = target_of_side(40);
+    let (later, b) = target_of_side(side);
+    let mut a = Appearance::new(cfg, &first, &b0);
+    let seen = |t: BBox| move |x: &BBox| 1.5 * x.iou(&t);
+    for _ in 0..cfg.confidence.ref_frames + 2 {
+        a.estimate(&fusion(&first, b0, &seen(b0)));
+    }
+    let back = seen(b);
+    (0..4)
+        .map(|k| {
+            let mut fu = fusion(&later, b0, &back);
+            fu.lost = k == 0;
+            a.estimate(&fu)
+        })
+        .collect()
+}
+
+fn search_off(mut cfg: CfConfig) -> CfConfig {
+    cfg.confidence.reacquire_scales = 0;
+    cfg
+}
+
+/// A loss ending on a target whose size has not changed: no other size wins, and every
+/// box, score and flag is the one without the search, bit for bit (the search's windows
+/// must not become the frame's peak or what the filter learns).
+#[test]
+fn a_size_search_that_finds_no_better_size_changes_nothing() {
+    let cfg = CfConfig::default();
+    let (on, off) = (after_a_loss(cfg, 40), after_a_loss(search_off(cfg), 40));
+    assert!(on[0].found, "the loss ends");
+    for (a, b) in on.iter().zip(&off) {
+        assert_eq!(
+            (a.bbox, a.score, a.confidence, a.found),
+            (b.bbox, b.score, b.confidence, b.found)
+        );
+    }
+}
+
+/// A loss ending on a target that shrank from 40 to 24 px while lost, beyond the scale
+/// filter's ±32 %: the search takes a size near 24 (0.63×: the filter's peak 1.9× the old
+/// size's, the contrast +0.79) on the frame that ends the loss and keeps it; without it the
+/// box keeps the old size.
+#[test]
+fn a_loss_ends_at_the_size_the_target_has_now() {
+    let mut cfg = CfConfig::default();
+    // at the old size the filter's peak on the shrunk target is low: found at any level
+    (cfg.confidence.reacquire, cfg.confidence.lost) = (0.0, 0.0);
+    let (on, off) = (after_a_loss(cfg, 24), after_a_loss(search_off(cfg), 24));
+    let w = |v: &[Fused]| v.iter().map(|f| f.bbox.w).collect::<Vec<_>>();
+    assert!(on.iter().all(|f| f.found) && off.iter().all(|f| f.found));
+    assert!(
+        on.iter().all(|f| (f.bbox.w - 24.0).abs() < 3.0),
+        "with the search: {:?}",
+        w(&on)
+    );
+    assert!(
+        off.iter().all(|f| f.bbox.w > 36.0),
+        "without it: {:?}",
+        w(&off)
+    );
 }
