@@ -232,7 +232,7 @@ fn a_loss_ends_with_a_search_over_sizes() {
         "mean {:.1} % (35.5 % without the search)",
         on.0
     );
-    assert!(on.1 <= 1.8, "the box is {:.2}× the bag's area", on.1);
+    assert!(on.1 <= 1.7, "the box is {:.2}× the bag's area", on.1);
     assert!(
         off.0 <= 40.0 && off.1 >= 2.0,
         "without the search the box stays too large: {off:?}"

@@ -326,7 +326,7 @@ impl ConfidenceConfig {
         reacquire_scale_range: 2.0,
         reacquire_scale_gain: 0.05,
         reacquire_scale_colour_gain: 0.1,
-        reacquire_scale_frames: 1,
+        reacquire_scale_frames: 10,
     };
 }
 
