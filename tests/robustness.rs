@@ -193,7 +193,7 @@ fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
 /// VOT-bag, seeds 0-4: the track is lost while the bag blows away and shrinks (146 × 132
 /// on the first frame, about 50 × 60 at frame 60), so the size is not followed; before the
 /// size search that ends a loss (`cf_reacquire_scales`), the box found again kept the old
-/// size to the end (mean 35.5 %, the box's area a median 2.35× the bag's over the second
+/// size to the end (mean 35.5 %, the box's area a median 2.36× the bag's over the second
 /// half). Searching sizes up to 2× either way on the frames that end a loss, where both cues
 /// agree, takes the bag's size again: mean 52.3 %, area 1.52×. Which seeds gain is a tipping
 /// point (61.8, 30.6, 66.1, 36.2, 67.0 against 33.6, 30.6, 35.2, 37.7, 40.3), so the test
