@@ -44,11 +44,11 @@ fn clip(name: &str, test: &str) -> Option<(Vec<Frame>, Vec<Option<llnf_track::BB
 /// a reference, the box slid onto the background and shrank (Girl 15 %) or stayed on the
 /// ground where the bag had been (VOT-bag 29 %), reported found throughout. Seeds 0-4: the
 /// mean over them above its floor, and on Girl within 4 points of each other (measured
-/// 58.7-61.0, mean 60.1; VOT-bag still spreads 30.6-67.0, mean 52.3, said in
+/// 58.7-62.6, mean 60.7; VOT-bag still spreads 30.6-61.8, mean 53.8, said in
 /// docs/results.md, so only its mean is held).
 #[test]
 fn unseen_clips_hold_their_floors_over_seeds() {
-    for (name, floor, spread) in [("Girl", 58.0, Some(4.0)), ("VOT-bag", 50.0, None)] {
+    for (name, floor, spread) in [("Girl", 59.0, Some(4.0)), ("VOT-bag", 51.0, None)] {
         let Some((frames, gt)) = clip(name, "unseen_clips") else {
             return;
         };
@@ -111,9 +111,9 @@ fn spatial_robustness_floors() {
     }
 }
 
-/// Measured with seed 0: Crossing 69.6 %, Girl 57.1 %.
+/// Measured with seed 0: Crossing 69.6 %, Girl 57.9 % (57.1 before `cf_lost_scales`).
 const FLOOR_SRE_CROSSING: f64 = 67.0;
-const FLOOR_SRE_GIRL: f64 = 55.0;
+const FLOOR_SRE_GIRL: f64 = 56.0;
 
 /// Crossing from SRE's 0.8× first box (`sre08`, seed 0): the track is lost at frame 33 and,
 /// before `cf_reacquire_inside`, was found again at frame 48 on a box centred on the frame's
@@ -164,9 +164,10 @@ fn a_candidate_half_outside_the_frame_is_not_taken() {
 /// the far window (`cf_weak_colour`), and a far peak the LLNF barely sees (its cue above 0,
 /// below `cf_weak_colour`) took the box off the bag for good (19.4 %, 96 frames at IoU 0).
 /// A far peak looked at only for the LLNF's doubt must have the LLNF see the target there:
-/// 46.9 %. Measured with the size search that ends a loss off (`cf_reacquire_scales=0`, the
-/// default when this rule came in): with it on, this run loses the bag elsewhere (36.0 %,
-/// 36.7 % without the rule), and the rule is what this test holds.
+/// 46.9 %. Measured with the size searches around a loss off (`cf_reacquire_scales=0
+/// cf_lost_scales=0`, the default when this rule came in): with them on, this run loses the
+/// bag elsewhere (36.0 %, 36.7 % without the rule, with the first alone; 30.4 % with both),
+/// and the rule is what this test holds.
 #[test]
 fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
     let Some((frames, gt)) = clip("VOT-bag", "far_peak_llnf") else {
@@ -177,6 +178,7 @@ fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
         ..TrackerConfig::default()
     };
     cfg.cf.confidence.reacquire_scales = 0;
+    cfg.cf.confidence.lost_scales = 0;
     let r = track_from(
         &cfg,
         llnf_track::BBox::new(307.0, 142.0, 117.0, 106.0),
@@ -197,7 +199,10 @@ fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
 /// half). Searching sizes up to 2× either way on the frames that end a loss, where both cues
 /// agree, takes the bag's size again: mean 52.3 %, area 1.52×. Which seeds gain is a tipping
 /// point (61.8, 30.6, 66.1, 36.2, 67.0 against 33.6, 30.6, 35.2, 37.7, 40.3), so the test
-/// holds the mean over seeds and the pooled size.
+/// holds the mean over seeds and the pooled size. Both runs without the size search of the
+/// lost frames (`cf_lost_scales=0`), which also ends some of these losses at the bag's size
+/// (with it and without this search: 39.7 %, 2.09×): this test holds the search that ends
+/// a loss.
 #[test]
 fn a_loss_ends_with_a_search_over_sizes() {
     let Some((frames, gt)) = clip("VOT-bag", "reacquire_scales") else {
@@ -211,6 +216,7 @@ fn a_loss_ends_with_a_search_over_sizes() {
                 ..TrackerConfig::default()
             };
             cfg.cf.confidence.reacquire_scales = scales;
+            cfg.cf.confidence.lost_scales = 0;
             let r = track_from(&cfg, gt[0].unwrap(), &frames);
             let boxes = r.boxes();
             sum += 100.0 * score(&gt, &r.reported(), &boxes).mean_iou / 5.0;
@@ -237,4 +243,36 @@ fn a_loss_ends_with_a_search_over_sizes() {
         off.0 <= 40.0 && off.1 >= 2.0,
         "without the search the box stays too large: {off:?}"
     );
+}
+
+/// Girl from frame 152 (TRE's `tre06`), seeds 0-2: the face turns away at frame 176 and
+/// the track is lost; it comes back closer to the camera (36 px wide against the 23 of the
+/// box held while lost), where the filter at the old size stays under `cf_reacquire`, so
+/// the loss went on for about 200 frames (mean IoU 43.3 / 47.8 / 40.1 %). A lost frame
+/// that also reads other sizes (`cf_lost_scales`) ends the loss at frame ~200 at the face's
+/// size: 69.0 / 70.4 / 71.3 %.
+#[test]
+fn a_lost_target_is_found_again_at_another_size() {
+    let Some((frames, gt)) = clip("Girl", "lost_scales") else {
+        return;
+    };
+    let start = 151;
+    let run = |scales: usize| {
+        let v: Vec<f64> = (0..3)
+            .map(|seed| {
+                let mut cfg = TrackerConfig {
+                    seed,
+                    ..TrackerConfig::default()
+                };
+                cfg.cf.confidence.lost_scales = scales;
+                let r = track_from(&cfg, gt[start].unwrap(), &frames[start..]);
+                100.0 * score(&gt[start..], &r.reported(), &r.boxes()).mean_iou
+            })
+            .collect();
+        eprintln!("cf_lost_scales={scales}: {v:.1?}");
+        v
+    };
+    let (on, off) = (run(3), run(0));
+    assert!(on.iter().all(|&m| m >= 62.0), "{on:.1?}");
+    assert!(off.iter().all(|&m| m <= 52.0), "without: {off:.1?}");
 }

@@ -282,6 +282,12 @@ pub struct ConfidenceConfig {
     pub reacquire_scale_gain: f32,
     pub reacquire_scale_colour_gain: f32,
     pub reacquire_scale_frames: u32,
+    /// While lost, the loss can also end at another size: on a lost frame whose peaks at
+    /// the current size do not end it, the fused peak at the LLNF's best box is read at
+    /// `lost_scales` sizes either side (the range of `reacquire_scale_range`), and the
+    /// highest one with both cues at their thresholds (the filter's at `reacquire`, the
+    /// LLNF's at `weak_colour`) ends the loss at its size (0: none; `cf_lost_scales`).
+    pub lost_scales: usize,
 }
 
 impl Default for ConfidenceConfig {
@@ -303,6 +309,7 @@ impl Default for ConfidenceConfig {
             reacquire_scale_gain: 0.05,
             reacquire_scale_colour_gain: 0.1,
             reacquire_scale_frames: 10,
+            lost_scales: 3,
         }
     }
 }
@@ -327,6 +334,7 @@ impl ConfidenceConfig {
         reacquire_scale_gain: 0.05,
         reacquire_scale_colour_gain: 0.1,
         reacquire_scale_frames: 10,
+        lost_scales: 0,
     };
 }
 

@@ -340,4 +340,7 @@ pub static FIELDS: &[Field] = &[
     entry!("cf_reacquire_scale_frames", "confidence", Kind::Int(1, 10_000), "frames", Origin::Added,
         "the size search runs on this many found frames from the one that ends a loss (a target coming back into view is first seen in part)",
         |c| c.cf.confidence.reacquire_scale_frames, |c, v| c.cf.confidence.reacquire_scale_frames = v as u32),
+    entry!("cf_lost_scales", "confidence", Kind::Int(0, 16), "sizes each side", Origin::Added,
+        "while lost, the fused peak at the LLNF's best box is also read at this many sizes bigger and as many smaller (up to cf_reacquire_scale_range): a target that changed size while lost is found again (0: only the current size)",
+        |c| c.cf.confidence.lost_scales, |c, v| c.cf.confidence.lost_scales = v as usize),
 ];

@@ -289,8 +289,11 @@ impl Appearance {
         // the near peak's weak LLNF cue must have the LLNF see the target where it is
         let colour_only = !(f.lost || jumped || filter_weak);
         // a peak mostly outside the frame neither replaces the near one nor ends a loss
+        // the peak at the LLNF's best box at the current size, when read
+        let mut at_llnf = None;
         if f.lost || jumped || (far && weak) {
             let other = self.peak(f.frame, llnf_box.cx(), llnf_box.cy(), &colour);
+            at_llnf = Some(other);
             if other.score > best.score
                 && other.filter >= c.reacquire * refv
                 && other.colour > 0.0
@@ -305,12 +308,17 @@ impl Appearance {
         }
         let establishing = self.reference.establishing(&c);
         let mut conf = best.filter / refv;
-        let found = establishing
+        let mut found = establishing
             || if f.lost {
                 conf >= c.reacquire && self.inside(f, &best)
             } else {
                 conf >= c.lost
             };
+        if f.lost && !found {
+            if let Some(p) = self.lost_size(f, refv, at_llnf) {
+                (best, observed, conf, found) = (p, true, p.filter / refv, true);
+            }
+        }
         if let Some(p) = self.resize(f, &best, found, found && f.lost && !establishing) {
             (best, observed, conf) = (p, true, p.filter / refv);
         }

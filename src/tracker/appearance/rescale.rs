@@ -1,9 +1,13 @@
-//! The size search that ends a loss (`cf_reacquire_scales`, [`crate::config::ConfidenceConfig`]):
-//! while the target was lost its size was not followed, and a target that shrank or grew
-//! meanwhile is beyond the reach of the scale filter's pyramid (±7 steps of 4 %). CPU only,
-//! like the filters it reads: a handful of filter windows on the frames that end a loss.
+//! The size when a loss ends. While the target was lost its size was not followed, and a
+//! target that shrank or grew meanwhile is beyond the reach of the scale filter's pyramid
+//! (±7 steps of 4 %): the frames that end a loss search the size again
+//! (`cf_reacquire_scales`), and a lost frame whose peaks at the old size do not end the
+//! loss looks for the target at other sizes too (`cf_lost_scales`;
+//! [`crate::config::ConfidenceConfig`]). CPU only, like the filters it reads: a handful of
+//! filter windows on those frames, none on the others.
 
 use super::{Appearance, Peak};
+use crate::cf::filter::signed;
 use crate::tracker::confidence::factor_bounds;
 use crate::tracker::fusion::{Fusion, colour_at};
 
@@ -86,5 +90,95 @@ impl Appearance {
             best = read(self, at).0;
         }
         best
+    }
+
+    /// A lost frame whose peaks at the current size do not end the loss (`cf_lost_scales`):
+    /// a target that came closer or went away while lost is no longer seen by the filter
+    /// at the old size. The fused peak in a window at the LLNF's best box is read at
+    /// `lost_scales` sizes either side of the current one (spaced as the size search's,
+    /// within the size bounds). The highest that would end a loss at the current size —
+    /// its box `reacquire_inside` in the frame, its filter peak at least `reacquire` of the
+    /// reference `refv`, its LLNF contrast at least `weak_colour` — and that both cues say
+    /// is better than the current size there (`at_llnf`, the frame's peak at the LLNF's box
+    /// at the current size, when it was read; the size search's two margins) ends the loss
+    /// at its size. None: the size stays and `None` is returned. Cost: `2·lost_scales`
+    /// filter windows on such a frame, none on the others.
+    pub(super) fn lost_size(
+        &mut self,
+        f: &Fusion,
+        refv: f32,
+        at_llnf: Option<Peak>,
+    ) -> Option<Peak> {
+        let c = self.cfg.confidence;
+        if c.lost_scales == 0 {
+            return None;
+        }
+        let (lo, hi) = factor_bounds(&c, self.frame_limit(f));
+        let n = c.lost_scales as i32;
+        let f0 = self.factor;
+        let (cx, cy) = (f.llnf_box.cx(), f.llnf_box.cy());
+        let cur = at_llnf.unwrap_or_else(|| {
+            let (w, h) = self.size();
+            let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
+            self.peak(f.frame, cx, cy, &colour)
+        });
+        let mut best: Option<(Peak, f32)> = None;
+        let mut last = f0;
+        for k in (-n..=n).filter(|&k| k != 0) {
+            let to = (f0 * c.reacquire_scale_range.powf(k as f32 / n as f32)).clamp(lo, hi);
+            if to == last || to == f0 {
+                continue;
+            }
+            last = to;
+            self.factor = to;
+            let (w, h) = self.size();
+            let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
+            // the LLNF's cue of every cell of the window, without the filter's (a lookup
+            // each): where none reaches the thresholds, no peak of the window can
+            let need = c
+                .weak_colour
+                .max(cur.colour + c.reacquire_scale_colour_gain);
+            if self.window_colour_max(cx, cy, &colour) < need - 1e-3 {
+                continue;
+            }
+            let p = self.peak(f.frame, cx, cy, &colour);
+            if p.filter >= c.reacquire * refv
+                && p.colour >= c.weak_colour
+                && p.filter >= (1.0 + c.reacquire_scale_gain) * cur.filter
+                && p.colour >= cur.colour + c.reacquire_scale_colour_gain
+                && self.inside(f, &p)
+                && best.is_none_or(|(b, _)| p.score > b.score)
+            {
+                best = Some((p, to));
+            }
+        }
+        let Some((p, to)) = best else {
+            self.factor = f0;
+            return None;
+        };
+        self.factor = to;
+        if last != to {
+            // the filter's last window is the peak's: the frame learns from it
+            let g = self.geom(p.window.0, p.window.1);
+            self.trans.observe(f.frame, &mut self.grey, &g);
+        }
+        Some(p)
+    }
+
+    /// The highest LLNF cue `colour` of the cells of the window centred at `(cx, cy)` at
+    /// the current size: the cue [`Appearance::peak`] mixes in at each cell, so a peak's
+    /// `colour` is one of these values (to rounding).
+    fn window_colour_max(&self, cx: f32, cy: f32, colour: &dyn Fn(f32, f32) -> f32) -> f32 {
+        let g = self.geom(cx, cy);
+        let (cw, ch) = (self.trans.cells_w, self.trans.cells_h);
+        let (px, py) = (g.src_w / cw as f32, g.src_h / ch as f32);
+        let mut m = f32::NEG_INFINITY;
+        for j in 0..ch {
+            let dy = signed(j, ch);
+            for i in 0..cw {
+                m = m.max(colour(cx + signed(i, cw) * px, cy + dy * py));
+            }
+        }
+        m
     }
 }
