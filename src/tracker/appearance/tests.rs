@@ -128,8 +128,10 @@ fn target_of_side(side: usize) -> (Frame, BBox) {
 
 /// The target learnt at 40 × 40, the reference set, then one frame lost and the target
 /// back at `side` on the next ones (the LLNF's contrast standing in as the box's overlap
-/// with the target): the boxes of the frames from the one that ends the loss.
-fn after_a_loss(cfg: CfConfig, side: usize) -> Vec<Fused> {
+/// with the target): the boxes of the frames from the one that ends the loss. With
+/// `stays_lost`, each of those frames is lost while the one before was (else only the
+/// first is).
+fn back_after_a_loss(cfg: CfConfig, side: usize, stays_lost: bool) -> Vec<Fused> {
     let (first, b0) = target_of_side(40);
     let (later, b) = target_of_side(side);
     let mut a = Appearance::new(cfg, &first, &b0);
@@ -138,13 +140,20 @@ fn after_a_loss(cfg: CfConfig, side: usize) -> Vec<Fused> {
         a.estimate(&fusion(&first, b0, &seen(b0)));
     }
     let back = seen(b);
+    let mut lost = true;
     (0..4)
-        .map(|k| {
+        .map(|_| {
             let mut fu = fusion(&later, b0, &back);
-            fu.lost = k == 0;
-            a.estimate(&fu)
+            fu.lost = lost;
+            let e = a.estimate(&fu);
+            lost = stays_lost && !e.found;
+            e
         })
         .collect()
+}
+
+fn after_a_loss(cfg: CfConfig, side: usize) -> Vec<Fused> {
+    back_after_a_loss(cfg, side, false)
 }
 
 fn search_off(mut cfg: CfConfig) -> CfConfig {
@@ -192,30 +201,6 @@ fn a_loss_ends_at_the_size_the_target_has_now() {
     );
 }
 
-/// The target learnt at 40 × 40, the reference set, then lost for one frame, and back at
-/// `side` from the next (the LLNF's contrast standing in as the box's overlap with it): the
-/// frames from there, each lost while the one before was.
-fn lost_until_found(cfg: CfConfig, side: usize) -> Vec<Fused> {
-    let (first, b0) = target_of_side(40);
-    let (later, b) = target_of_side(side);
-    let mut a = Appearance::new(cfg, &first, &b0);
-    let seen = |t: BBox| move |x: &BBox| 1.5 * x.iou(&t);
-    for _ in 0..cfg.confidence.ref_frames + 2 {
-        a.estimate(&fusion(&first, b0, &seen(b0)));
-    }
-    let back = seen(b);
-    let mut lost = true;
-    (0..4)
-        .map(|_| {
-            let mut fu = fusion(&later, b0, &back);
-            fu.lost = lost;
-            let e = a.estimate(&fu);
-            lost = !e.found;
-            e
-        })
-        .collect()
-}
-
 /// A target that shrank from 40 to 24 px while lost: at the old size the filter's peak on
 /// it stays under `cf_reacquire`, so the loss never ends; with `cf_lost_scales` the lost
 /// frame reads other sizes too, and the loss ends at once at a size near 24, kept after.
@@ -225,7 +210,10 @@ fn a_lost_target_is_found_again_at_the_size_it_has_now() {
     let cfg = CfConfig::default();
     let mut off = cfg;
     off.confidence.lost_scales = 0;
-    let (on, without) = (lost_until_found(cfg, 24), lost_until_found(off, 24));
+    let (on, without) = (
+        back_after_a_loss(cfg, 24, true),
+        back_after_a_loss(off, 24, true),
+    );
     let w = |v: &[Fused]| v.iter().map(|f| (f.found, f.bbox.w)).collect::<Vec<_>>();
     assert!(
         on.iter().all(|f| f.found && (f.bbox.w - 24.0).abs() < 3.0),
@@ -237,7 +225,10 @@ fn a_lost_target_is_found_again_at_the_size_it_has_now() {
         "without them: {:?}",
         w(&without)
     );
-    let (same, same_off) = (lost_until_found(cfg, 40), lost_until_found(off, 40));
+    let (same, same_off) = (
+        back_after_a_loss(cfg, 40, true),
+        back_after_a_loss(off, 40, true),
+    );
     assert!(same[0].found && same_off[0].found);
     assert_eq!(
         same[0].bbox, same_off[0].bbox,
