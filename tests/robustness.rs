@@ -273,6 +273,6 @@ fn a_lost_target_is_found_again_at_another_size() {
         v
     };
     let (on, off) = (run(3), run(0));
-    assert!(on.iter().all(|&m| m >= 62.0), "{on:.1?}");
-    assert!(off.iter().all(|&m| m <= 52.0), "without: {off:.1?}");
+    assert!(on.iter().all(|&m| m >= 66.0), "{on:.1?}");
+    assert!(off.iter().all(|&m| m <= 50.0), "without: {off:.1?}");
 }

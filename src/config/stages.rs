@@ -283,10 +283,11 @@ pub struct ConfidenceConfig {
     pub reacquire_scale_colour_gain: f32,
     pub reacquire_scale_frames: u32,
     /// While lost, the loss can also end at another size: on a lost frame whose peaks at
-    /// the current size do not end it, the fused peak at the LLNF's best box is read at
-    /// `lost_scales` sizes either side (the range of `reacquire_scale_range`), and the
-    /// highest one with both cues at their thresholds (the filter's at `reacquire`, the
-    /// LLNF's at `weak_colour`) ends the loss at its size (0: none; `cf_lost_scales`).
+    /// the current size do not end it, the size search above runs at the LLNF's best box
+    /// over `lost_scales` sizes either side (the range of `reacquire_scale_range`, the same
+    /// two margins over the current size), and its winner must also pass what ends any
+    /// loss (the filter's peak at `reacquire`, the LLNF's at `weak_colour`); it ends the
+    /// loss at its size (0: none; `cf_lost_scales`).
     pub lost_scales: usize,
 }
 

@@ -47,62 +47,31 @@ impl Appearance {
     /// and not the other). The window of the peak returned is the translation filter's last,
     /// so the frame learns from it.
     fn rescale(&mut self, f: &Fusion, found: &Peak) -> Peak {
-        let c = self.cfg.confidence;
-        let (lo, hi) = factor_bounds(&c, self.frame_limit(f));
-        let n = c.reacquire_scales as i32;
-        let f0 = self.factor;
-        let range = c.reacquire_scale_range;
-        let read = |a: &mut Appearance, to: f32| {
-            a.factor = to;
-            let (w, h) = a.size();
-            let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
-            let p = a.peak(f.frame, found.cx, found.cy, &colour);
-            let inside = a.inside(f, &p);
-            (p, inside)
-        };
-        let (cur, _) = read(self, f0);
-        let (cur_filter, cur_colour) = (cur.filter, cur.colour);
-        let (mut best, mut at, mut last) = (cur, f0, f0);
-        for k in (-n..=n).filter(|&k| k != 0) {
-            let to = (f0 * range.powf(k as f32 / n as f32)).clamp(lo, hi);
-            if to == last || to == f0 {
-                continue;
-            }
-            let (p, inside) = read(self, to);
-            last = to;
-            if inside
-                && p.score > best.score
-                && p.filter >= (1.0 + c.reacquire_scale_gain) * cur_filter
-                && p.colour >= cur_colour + c.reacquire_scale_colour_gain
-            {
-                (best, at) = (p, to);
+        let n = self.cfg.confidence.reacquire_scales;
+        let (w, h) = self.size();
+        let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
+        let cur = self.peak(f.frame, found.cx, found.cy, &colour);
+        let any = (f32::NEG_INFINITY, f32::NEG_INFINITY);
+        match self.other_size(f, (found.cx, found.cy), &cur, n, any) {
+            Some(p) => p,
+            None => {
+                // no other size is better: the peak found stays, and its window is
+                // observed again as the filter's last
+                let g = self.geom(found.window.0, found.window.1);
+                self.trans.observe(f.frame, &mut self.grey, &g);
+                *found
             }
         }
-        if at == f0 {
-            // no other size is better: the peak found stays, and its window is observed
-            // again as the filter's last
-            self.factor = f0;
-            let g = self.geom(found.window.0, found.window.1);
-            self.trans.observe(f.frame, &mut self.grey, &g);
-            return *found;
-        }
-        if last != at {
-            best = read(self, at).0;
-        }
-        best
     }
 
     /// A lost frame whose peaks at the current size do not end the loss (`cf_lost_scales`):
     /// a target that came closer or went away while lost is no longer seen by the filter
-    /// at the old size. The fused peak in a window at the LLNF's best box is read at
-    /// `lost_scales` sizes either side of the current one (spaced as the size search's,
-    /// within the size bounds). The highest that would end a loss at the current size —
-    /// its box `reacquire_inside` in the frame, its filter peak at least `reacquire` of the
-    /// reference `refv`, its LLNF contrast at least `weak_colour` — and that both cues say
-    /// is better than the current size there (`at_llnf`, the frame's peak at the LLNF's box
-    /// at the current size, when it was read; the size search's two margins) ends the loss
-    /// at its size. None: the size stays and `None` is returned. Cost: `2·lost_scales`
-    /// filter windows on such a frame, none on the others.
+    /// at the old size. The size search of [`Self::rescale`] at the LLNF's best box, over
+    /// `lost_scales` sizes either side, its sizes' peaks also held to what ends any loss:
+    /// the filter's peak at least `reacquire` of the reference `refv`, the LLNF's contrast at
+    /// least `weak_colour`. `at_llnf`: the frame's peak at the LLNF's box at the current
+    /// size, when it was read. Cost: at most `2·lost_scales` filter windows on such a frame,
+    /// none on the others.
     pub(super) fn lost_size(
         &mut self,
         f: &Fusion,
@@ -113,17 +82,42 @@ impl Appearance {
         if c.lost_scales == 0 {
             return None;
         }
-        let (lo, hi) = factor_bounds(&c, self.frame_limit(f));
-        let n = c.lost_scales as i32;
-        let f0 = self.factor;
         let (cx, cy) = (f.llnf_box.cx(), f.llnf_box.cy());
         let cur = at_llnf.unwrap_or_else(|| {
             let (w, h) = self.size();
             let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
             self.peak(f.frame, cx, cy, &colour)
         });
-        let mut best: Option<(Peak, f32)> = None;
-        let mut last = f0;
+        let floor = (c.reacquire * refv, c.weak_colour);
+        self.other_size(f, (cx, cy), &cur, c.lost_scales, floor)
+    }
+
+    /// The size search's core: the fused peak in a window at `(cx, cy)` at
+    /// `reacquire_scale_range^(k/n)` of the current size for `k = ±1…±n` (within the size
+    /// bounds), against `cur`, the peak there at the current size. The highest that beats
+    /// `cur`'s fused score, has its box `reacquire_inside` in the frame, has both cues
+    /// better than `cur`'s (the filter's at least `1 + reacquire_scale_gain` times, the
+    /// LLNF's `reacquire_scale_colour_gain` above) and at least `floor` (filter, LLNF) is
+    /// returned, with the size set to it and its window the translation filter's last, so
+    /// the frame learns from it. None: the size is left as it was (the filter's last window
+    /// is then one of the search's). A size where no cell of the window has the LLNF cue
+    /// asked for is not read: its peak could not pass (the same result, no HOG).
+    fn other_size(
+        &mut self,
+        f: &Fusion,
+        (cx, cy): (f32, f32),
+        cur: &Peak,
+        n: usize,
+        floor: (f32, f32),
+    ) -> Option<Peak> {
+        let c = self.cfg.confidence;
+        let (lo, hi) = factor_bounds(&c, self.frame_limit(f));
+        let f0 = self.factor;
+        let filter_min = floor.0.max((1.0 + c.reacquire_scale_gain) * cur.filter);
+        let colour_min = floor.1.max(cur.colour + c.reacquire_scale_colour_gain);
+        // the winner and its size; the last size looked at; the last whose window was read
+        let (mut best, mut last, mut read) = (None::<(Peak, f32)>, f0, f0);
+        let n = n as i32;
         for k in (-n..=n).filter(|&k| k != 0) {
             let to = (f0 * c.reacquire_scale_range.powf(k as f32 / n as f32)).clamp(lo, hi);
             if to == last || to == f0 {
@@ -133,21 +127,16 @@ impl Appearance {
             self.factor = to;
             let (w, h) = self.size();
             let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
-            // the LLNF's cue of every cell of the window, without the filter's (a lookup
-            // each): where none reaches the thresholds, no peak of the window can
-            let need = c
-                .weak_colour
-                .max(cur.colour + c.reacquire_scale_colour_gain);
-            if self.window_colour_max(cx, cy, &colour) < need - 1e-3 {
+            if self.window_colour_max(cx, cy, &colour) < colour_min - 1e-3 {
                 continue;
             }
             let p = self.peak(f.frame, cx, cy, &colour);
-            if p.filter >= c.reacquire * refv
-                && p.colour >= c.weak_colour
-                && p.filter >= (1.0 + c.reacquire_scale_gain) * cur.filter
-                && p.colour >= cur.colour + c.reacquire_scale_colour_gain
+            read = to;
+            let beaten = best.map_or(cur.score, |(b, _)| b.score);
+            if p.score > beaten
+                && p.filter >= filter_min
+                && p.colour >= colour_min
                 && self.inside(f, &p)
-                && best.is_none_or(|(b, _)| p.score > b.score)
             {
                 best = Some((p, to));
             }
@@ -157,8 +146,7 @@ impl Appearance {
             return None;
         };
         self.factor = to;
-        if last != to {
-            // the filter's last window is the peak's: the frame learns from it
+        if read != to {
             let g = self.geom(p.window.0, p.window.1);
             self.trans.observe(f.frame, &mut self.grey, &g);
         }
