@@ -14,6 +14,7 @@ Without the data it prints SKIP and exits 0, unless LLNF_REQUIRE_DATA=1 (CI): th
 Any failure exits 1 with the reason on the last line.
 """
 
+import atexit
 import glob
 import json
 import os
@@ -95,6 +96,8 @@ def main():
         return
     vot = os.path.join(os.path.dirname(sys.executable), "vot")
     ws = tempfile.mkdtemp(prefix="llnf-vot-")
+    # removed however the check ends (fail() exits)
+    atexit.register(shutil.rmtree, ws, True)
     run([vot, "initialize", "custom", "--workspace", ws])
     seq = os.path.join(ws, "sequences", "Crossing")
     n = write_vot_sequence(CROSSING, seq)
@@ -138,7 +141,6 @@ def main():
         fail(f"eval differs between the VOT ({ious['vot']}) and OTB ({ious['otb']}) folders")
     if abs(toolkit - ious["otb"]) > TOLERANCE:
         fail(f"toolkit accuracy {toolkit:.4f} vs eval {ious['otb']:.4f}: more than {TOLERANCE} apart")
-    shutil.rmtree(ws, ignore_errors=True)
     print("vot_toolkit: ok")
 
 
