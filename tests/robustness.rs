@@ -44,11 +44,11 @@ fn clip(name: &str, test: &str) -> Option<(Vec<Frame>, Vec<Option<llnf_track::BB
 /// a reference, the box slid onto the background and shrank (Girl 15 %) or stayed on the
 /// ground where the bag had been (VOT-bag 29 %), reported found throughout. Seeds 0-4: the
 /// mean over them above its floor, and on Girl within 4 points of each other (measured
-/// 58.7-62.6, mean 60.7; VOT-bag still spreads 30.6-61.8, mean 53.8, said in
+/// 60.6-62.6, mean 61.4; VOT-bag still spreads 44.2-64.6, mean 57.1, said in
 /// docs/results.md, so only its mean is held).
 #[test]
 fn unseen_clips_hold_their_floors_over_seeds() {
-    for (name, floor, spread) in [("Girl", 59.0, Some(4.0)), ("VOT-bag", 51.0, None)] {
+    for (name, floor, spread) in [("Girl", 60.0, Some(3.0)), ("VOT-bag", 55.0, None)] {
         let Some((frames, gt)) = clip(name, "unseen_clips") else {
             return;
         };
@@ -111,16 +111,20 @@ fn spatial_robustness_floors() {
     }
 }
 
-/// Measured with seed 0: Crossing 69.6 %, Girl 57.9 % (57.1 before `cf_lost_scales`).
+/// Measured with seed 0: Crossing 69.6 %, Girl 59.4 % (57.9 before `lost_inside`, 57.1
+/// before `cf_lost_scales`).
 const FLOOR_SRE_CROSSING: f64 = 67.0;
-const FLOOR_SRE_GIRL: f64 = 56.0;
+const FLOOR_SRE_GIRL: f64 = 58.0;
 
 /// Crossing from SRE's 0.8× first box (`sre08`, seed 0): the track is lost at frame 33 and,
 /// before `cf_reacquire_inside`, was found again at frame 48 on a box centred on the frame's
 /// top edge (half of it outside, its evidence read from replicated border rows), 140 px from
 /// the walker, and reported found there on and off to the end. Now no frame is reported
 /// found on a box less than `cf_reacquire_inside` inside the frame, nor found with IoU 0;
-/// with the gate off (`cf_reacquire_inside=0`) the same run has both.
+/// with the gate off (`cf_reacquire_inside=0`) the same run has both. Both runs with the
+/// LLNF search's own share off (`lost_inside=0`): since it, the lost search no longer
+/// takes that box cut by the edge at all (then 2 of 34 found frames have IoU 0, none is
+/// mostly outside), and this test holds the gate on the peaks.
 #[test]
 fn a_candidate_half_outside_the_frame_is_not_taken() {
     let Some((frames, gt)) = clip("Crossing", "reacquire_inside") else {
@@ -131,6 +135,7 @@ fn a_candidate_half_outside_the_frame_is_not_taken() {
     let outcome = |inside: f32| {
         let mut cfg = TrackerConfig::default();
         cfg.cf.confidence.reacquire_inside = inside;
+        cfg.search.lost_inside = 0.0;
         let r = track_from(
             &cfg,
             llnf_track::BBox::new(206.0, 155.0, 14.0, 40.0),

@@ -59,6 +59,7 @@ pub fn paper() -> TrackerConfig {
             ring_scale: 1.5,
             motion_prior: 0.0,
             motion_sigma: 1.0,
+            lost_inside: 0.0,
         },
         loss: LossConfig {
             lost_ratio: 0.0,
@@ -139,6 +140,7 @@ pub fn default() -> TrackerConfig {
             ring_scale: 1.4,
             motion_prior: 0.1,
             motion_sigma: 1.0,
+            lost_inside: 0.75,
         },
         loss: LossConfig {
             lost_ratio: 0.4,

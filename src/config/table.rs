@@ -181,6 +181,9 @@ pub static FIELDS: &[Field] = &[
     entry!("motion_sigma", "search", Kind::Float(1e-3, 100.0), "× √(w·h)", Origin::Added,
         "width of the motion prior",
         |c| c.search.motion_sigma, |c, v| c.search.motion_sigma = v as f32),
+    entry!("lost_inside", "search", Kind::Float(0.0, 1.0), "share of each side", Origin::Added,
+        "while lost, only boxes this much on the grid (the frame, once it covers it)",
+        |c| c.search.lost_inside, |c, v| c.search.lost_inside = v as f32),
     // loss
     entry!("lost_ratio", "loss", Kind::Float(0.0, 1.0), "× level", Origin::Resolved("§5"),
         "lost below this share of the confidence level",

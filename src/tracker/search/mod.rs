@@ -141,6 +141,7 @@ impl Search {
             pred: *pred,
             inv2s2,
             inside: false,
+            box_inside: if lost { self.cfg.lost_inside } else { 0.0 },
         };
         self.grid
             .integrate(&ys[..n_local], local.pad(self.grid.stride));
@@ -152,6 +153,7 @@ impl Search {
             let whole = Query {
                 inv2s2: 0.0,
                 inside: true,
+                box_inside: 0.0,
                 ..local
             };
             g.integrate(ys, whole.pad(g.stride));
@@ -184,6 +186,8 @@ struct Query<'a> {
     inv2s2: f32,
     /// Only boxes whose ring lies wholly on the grid.
     inside: bool,
+    /// Only boxes with at least this share of their width and height on the grid (0: all).
+    box_inside: f32,
 }
 
 impl Query<'_> {
@@ -211,21 +215,32 @@ impl Query<'_> {
         (half(w), half(h), half(w * ring), half(h * ring))
     }
 
-    /// The cells scored, `[ilo, ihi) × [jlo, jhi)` of a `gw × gh` grid: all, or with
-    /// `inside` those whose ring (extents `rx, ry`) lies wholly on the grid.
+    /// The cells scored, `[ilo, ihi) × [jlo, jhi)` of a `gw × gh` grid for the scale pair
+    /// `(sw, sh)`: all, with `inside` those whose ring (extents `rx, ry`) lies wholly on
+    /// the grid, with `box_inside = a` those whose box has at least `a` of its width and
+    /// of its height on it (its centre at least `(a − ½)` of a side from the grid's edge).
     #[inline(always)]
     fn span(
         &self,
+        stride: f32,
+        (sw, sh): (f32, f32),
         (rx, ry): ((isize, isize), (isize, isize)),
         (gw, gh): (usize, usize),
     ) -> (usize, usize, usize, usize) {
-        if self.inside {
+        let within = |(ex, ey): ((isize, isize), (isize, isize))| {
             (
-                rx.0.max(0) as usize,
-                (gw as isize - rx.1).max(0) as usize,
-                ry.0.max(0) as usize,
-                (gh as isize - ry.1).max(0) as usize,
+                ex.0.max(0) as usize,
+                (gw as isize - ex.1).max(0) as usize,
+                ey.0.max(0) as usize,
+                (gh as isize - ey.1).max(0) as usize,
             )
+        };
+        if self.inside {
+            within((rx, ry))
+        } else if self.box_inside > 0.5 {
+            let k = 2.0 * self.box_inside - 1.0;
+            let (ex, ey, _, _) = self.extents(stride, (sw * k, sh * k));
+            within((ex, ey))
         } else {
             (0, gw, 0, gh)
         }
@@ -292,7 +307,7 @@ fn search_grid_body(g: &mut Grid, s: &Query) -> (f32, BBox, f32) {
         let scale_term = (sw * sh).powf(cfg.area_gamma);
         let scale_pen = cfg.scale_prior * 0.5 * (sw.ln().powi(2) + sh.ln().powi(2));
         let (bx, by, rx, ry) = s.extents(stride, (sw, sh));
-        let (ilo, ihi, jlo, jhi) = s.span((rx, ry), (gw, gh));
+        let (ilo, ihi, jlo, jhi) = s.span(stride, (sw, sh), (rx, ry), (gw, gh));
         let n = ihi.saturating_sub(ilo);
         // each column's box and ring widths in cells, clamped to the grid (the clamps of
         // `sum_cells`), once per scale
@@ -376,71 +391,4 @@ fn row_contrasts(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::frame::Frame;
-
-    /// A 60×60 frame whose LLNF outputs are 1 on the 10×10 square at (20, 20), 0 elsewhere.
-    fn observe(s: &mut Search, pred: BBox, last: BBox, lost: bool) -> Estimate {
-        let frame = Frame::from_rgb(60, 60, vec![0; 60 * 60 * 3]).unwrap();
-        let mut points = Vec::new();
-        s.lay_out(&BBox::new(0.0, 0.0, 60.0, 60.0), (60, 60), &mut points);
-        let ys: Vec<f32> = points
-            .iter()
-            .map(|p| f32::from((20..30).contains(&p[0]) && (20..30).contains(&p[1])))
-            .collect();
-        s.estimate(&Observation {
-            frame: &frame,
-            points: &points,
-            ys: &ys,
-            pred,
-            last,
-            lost,
-            width: 60,
-            height: 60,
-        })
-    }
-
-    fn search() -> Search {
-        let mut cfg = TrackerConfig::default();
-        // stride 1 over the 60×60 frame; one scale, the last size (the default's five are
-        // 0.95…1.05 geometric, whose middle one is 0.99875, not 1)
-        (cfg.search.frame_samples, cfg.search.scale_steps) = (3600, 1);
-        cfg.cf.enabled = false;
-        let mut s = Search::new(&cfg);
-        s.init_score = 1.0;
-        s
-    }
-
-    #[test]
-    fn the_box_of_the_highest_contrast_wins_and_a_weak_one_is_lost() {
-        let mut s = search();
-        assert_eq!(s.scale_pairs, [(1.0, 1.0)]);
-        // predicted 3 px off, at the last size: the box snaps onto the square (the cells
-        // 20..30, whose centres are at 20.5..29.5)
-        let b = BBox::new(23.0, 22.0, 10.0, 10.0);
-        let e = observe(&mut s, b, b, false);
-        assert!(e.found && !e.jumped);
-        assert_eq!(e.bbox, BBox::new(20.5, 20.5, 10.0, 10.0));
-        assert_eq!(e.score, 1.0);
-        assert_eq!(e.level, Some(1.0));
-        // a first frame twice as contrasted: 1.0 is below 0.6 × 2 once lost, above 0.4 × 2
-        // while tracked
-        s.init_score = 2.0;
-        assert!(observe(&mut s, b, b, false).found);
-        assert!(!observe(&mut s, b, b, true).found);
-    }
-
-    #[test]
-    fn the_motion_prior_pulls_towards_the_prediction_but_not_while_lost() {
-        let mut s = search();
-        s.cfg.motion_prior = 1e3;
-        // a strong prior at a prediction far from the square keeps the box near it…
-        let far = BBox::new(45.0, 45.0, 10.0, 10.0);
-        let e = observe(&mut s, far, far, false);
-        assert!((e.bbox.cx() - 50.0).abs() < 2.0, "{}", e.bbox);
-        // …but lost, the prior is off and the square is found again
-        let e = observe(&mut s, far, far, true);
-        assert_eq!(e.bbox, BBox::new(20.5, 20.5, 10.0, 10.0));
-    }
-}
+mod tests;
