@@ -84,7 +84,7 @@ fn run_single(frames: &[Frame], spec: &TargetSpec) -> Vec<(usize, Track)> {
         Track {
             bbox: spec.bbox.clip_to(f0.width, f0.height),
             found: true,
-            score: tr.init_info().init_score,
+            score: tr.first_score(),
         },
     )];
     for (k, f) in frames.iter().enumerate().skip(spec.start + 1) {

@@ -279,7 +279,7 @@ impl Tracker {
         self.last = Some(Track {
             bbox: b.clip_to(self.frame.width, self.frame.height),
             found: true,
-            score: t.init_info().init_score,
+            score: t.first_score(),
         });
         self.inner = Some(t);
         Ok(())

@@ -293,6 +293,11 @@ pub struct ConfidenceConfig {
     /// loss (the filter's peak at `reacquire`, the LLNF's at `weak_colour`); it ends the
     /// loss at its size (0: none; `cf_lost_scales`).
     pub lost_scales: usize,
+    /// The reported confidence says what the found flag says: the weaker cue `x` mapped
+    /// from `[−1, 1.5]` onto `q ∈ [0, 1]`, reported as `½ + ½·q` on a found frame and `½·q`
+    /// on a lost one, so a found frame always reports at least ½ and a lost one less; off,
+    /// `x` itself (`cf_flag_confidence`). Only the number reported changes.
+    pub flag_confidence: bool,
 }
 
 impl Default for ConfidenceConfig {
@@ -315,6 +320,7 @@ impl Default for ConfidenceConfig {
             reacquire_scale_colour_gain: 0.1,
             reacquire_scale_frames: 10,
             lost_scales: 3,
+            flag_confidence: true,
         }
     }
 }
@@ -340,6 +346,7 @@ impl ConfidenceConfig {
         reacquire_scale_colour_gain: 0.1,
         reacquire_scale_frames: 10,
         lost_scales: 0,
+        flag_confidence: false,
     };
 }
 

@@ -346,4 +346,7 @@ pub static FIELDS: &[Field] = &[
     entry!("cf_lost_scales", "confidence", Kind::Int(0, 16), "sizes each side", Origin::Added,
         "while lost, the fused peak at the LLNF's best box is also read at this many sizes bigger and as many smaller (up to cf_reacquire_scale_range): a target that changed size while lost is found again (0: only the current size)",
         |c| c.cf.confidence.lost_scales, |c, v| c.cf.confidence.lost_scales = v as usize),
+    entry!("cf_flag_confidence", "confidence", Kind::Bool, "", Origin::Added,
+        "the reported confidence is at least 0.5 on found frames and below it on lost ones (the weaker cue mapped onto [0, 1] within each); 0: the weaker cue itself",
+        |c| c.cf.confidence.flag_confidence as u8, |c, v| c.cf.confidence.flag_confidence = v != 0.0),
 ];

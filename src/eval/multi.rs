@@ -441,7 +441,7 @@ fn begin(
                 let track = Track {
                     bbox: s.spec.bbox.clip_to(frame.width, frame.height),
                     found: true,
-                    score: tr.init_info().init_score,
+                    score: tr.first_score(),
                 };
                 s.state = State::Live(Box::new(tr));
                 track

@@ -304,7 +304,7 @@ pub fn start(
     res.tracks.push(Track {
         bbox: init.clip_to(f0.width, f0.height),
         found: true,
-        score: tracker.init_info().init_score,
+        score: tracker.first_score(),
     });
     Ok((f0.width, f0.height))
 }

@@ -36,6 +36,20 @@ impl Tracker {
         self.learner.model()
     }
 
+    /// The confidence reported for the first frame, the box given to `init`: 1 where the
+    /// reported confidence carries the found flag (`cf_flag_confidence` with the fused
+    /// estimate's reference: the box given is the target), else the first frame's LLNF
+    /// contrast.
+    pub fn first_score(&self) -> f32 {
+        let cf = &self.cfg.cf;
+        let fused = cf.enabled && self.cfg.search.estimator == crate::config::Estimator::Search;
+        if fused && cf.confidence.ref_frames > 0 && cf.confidence.flag_confidence {
+            1.0
+        } else {
+            self.stats.0.init_score
+        }
+    }
+
     /// What `init` learnt and how long it took.
     pub fn init_info(&self) -> &InitInfo {
         &self.stats.0

@@ -100,7 +100,7 @@ impl Tracking for TrackerSession {
         let first = Track {
             bbox: bbox.clip_to(frame.width, frame.height),
             found: true,
-            score: t.init_info().init_score,
+            score: t.first_score(),
         };
         self.tracker = Some(t);
         Ok(first)

@@ -335,13 +335,18 @@ impl Appearance {
             }
         }
         let (nw, nh) = self.size();
+        let weaker = if self.cfg.merge > 0.0 {
+            conf.min(best.colour)
+        } else {
+            conf
+        };
         Fused {
             bbox: BBox::from_center(cx, cy, nw, nh),
             score: conf,
-            confidence: if self.cfg.merge > 0.0 {
-                conf.min(best.colour)
+            confidence: if c.flag_confidence {
+                flagged(weaker, found)
             } else {
-                conf
+                weaker
             },
             found,
             jumped,
@@ -416,6 +421,16 @@ impl Appearance {
             self.factor = s.clamp(0.2, self.frame_limit(f));
         }
     }
+}
+
+/// The reported confidence with the found flag in it (`cf_flag_confidence`): the weaker cue
+/// `x` mapped from `[−1, 1.5]` (the LLNF cue's range) onto `q ∈ [0, 1]`, then `½ + ½·q` when
+/// found, `½·q` when lost. Within each half the order of `x` is kept; across them the flag
+/// decides, since it also reads what `x` does not (the hysteresis, the gates on where a
+/// loss ends).
+fn flagged(x: f32, found: bool) -> f32 {
+    let q = (x.clamp(-1.0, 1.5) + 1.0) / 2.5;
+    if found { 0.5 + 0.5 * q } else { 0.5 * q }
 }
 
 #[cfg(test)]

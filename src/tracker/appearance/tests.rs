@@ -33,13 +33,16 @@ fn fusion<'a>(frame: &'a Frame, pred: BBox, contrast: &'a dyn Fn(&BBox) -> f32) 
 
 /// The reported confidence is the weaker cue: with the LLNF seeing the target as on the
 /// first frame it is the filter's (peak over reference); with the LLNF seeing none of
-/// it, it is that, while found/lost and the box still follow the filter.
+/// it, it is that, while found/lost and the box still follow the filter. (The number
+/// before the found flag is folded in: `cf_flag_confidence` off.)
 #[test]
 fn the_confidence_is_the_weaker_of_the_two_cues() {
     let f = frame();
     let target = BBox::new(50.0, 50.0, 20.0, 20.0);
+    let mut cfg = CfConfig::default();
+    cfg.confidence.flag_confidence = false;
     let run = |contrast: &dyn Fn(&BBox) -> f32| {
-        let mut a = Appearance::new(CfConfig::default(), &f, &target);
+        let mut a = Appearance::new(cfg, &f, &target);
         (0..3)
             .map(|_| a.estimate(&fusion(&f, target, contrast)))
             .last()
@@ -233,5 +236,44 @@ fn a_lost_target_is_found_again_at_the_size_it_has_now() {
     assert_eq!(
         same[0].bbox, same_off[0].bbox,
         "found at the old size: no search"
+    );
+}
+
+/// With the found flag folded in (`cf_flag_confidence`, the default), a found frame reports
+/// at least ½ and a lost one less, and within each the weaker cue's order is kept: a found
+/// frame whose LLNF sees none of the target (weaker cue 0) reports 0.7, one whose LLNF sees
+/// it as on the first frame more; the target gone, the frame is lost and reports under ½.
+#[test]
+fn the_confidence_is_at_least_one_half_exactly_when_found() {
+    assert_eq!((flagged(0.0, true), flagged(0.0, false)), (0.7, 0.2));
+    assert_eq!((flagged(-1.0, false), flagged(-1.0, true)), (0.0, 0.5));
+    assert_eq!((flagged(1.5, false), flagged(9.0, true)), (0.5, 1.0));
+    assert!(flagged(0.3, true) < flagged(0.4, true) && flagged(0.3, false) < flagged(0.4, false));
+    let f = frame();
+    let target = BBox::new(50.0, 50.0, 20.0, 20.0);
+    let last = |a: &mut Appearance, fr: &Frame, c: &dyn Fn(&BBox) -> f32| {
+        (0..3)
+            .map(|_| a.estimate(&fusion(fr, target, c)))
+            .last()
+            .unwrap()
+    };
+    let mut a = Appearance::new(CfConfig::default(), &f, &target);
+    let none = last(&mut a, &f, &|_: &BBox| 0.0);
+    let mut b = Appearance::new(CfConfig::default(), &f, &target);
+    let seen = last(&mut b, &f, &|_: &BBox| 1.0);
+    assert!(none.found && seen.found);
+    assert!((none.confidence - 0.7).abs() < 1e-4, "{}", none.confidence);
+    assert!(
+        seen.confidence > none.confidence && seen.confidence <= 1.0,
+        "{}",
+        seen.confidence
+    );
+    let blank = Frame::from_rgb(120, 120, vec![90u8; 120 * 120 * 3]).unwrap();
+    let gone = last(&mut b, &blank, &|_: &BBox| 0.0);
+    assert!(
+        !gone.found && gone.confidence < 0.5,
+        "{} {}",
+        gone.found,
+        gone.confidence
     );
 }
