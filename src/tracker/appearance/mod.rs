@@ -335,21 +335,27 @@ impl Appearance {
             }
         }
         let (nw, nh) = self.size();
-        let weaker = if self.cfg.merge > 0.0 {
-            conf.min(best.colour)
-        } else {
-            conf
-        };
         Fused {
             bbox: BBox::from_center(cx, cy, nw, nh),
             score: conf,
-            confidence: if c.flag_confidence {
-                flagged(weaker, found)
-            } else {
-                weaker
-            },
+            confidence: self.reported(conf, best.colour, found),
             found,
             jumped,
+        }
+    }
+
+    /// The confidence reported (reference mode): the weaker of the filter's cue `conf` and
+    /// the LLNF's `colour`, with the found flag in it (`cf_flag_confidence`, [`flagged`]).
+    fn reported(&self, conf: f32, colour: f32, found: bool) -> f32 {
+        let weaker = if self.cfg.merge > 0.0 {
+            conf.min(colour)
+        } else {
+            conf
+        };
+        if self.cfg.confidence.flag_confidence {
+            flagged(weaker, found)
+        } else {
+            weaker
         }
     }
 
