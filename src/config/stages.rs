@@ -98,7 +98,7 @@ pub struct SearchConfig {
     /// Width of the motion prior relative to the box size (`motion_sigma`).
     pub motion_sigma: f32,
     /// While lost, only boxes with at least this share of their width and of their height
-    /// on the grid are scored (`lost_inside`; 0: all): a box cut by the frame's border has
+    /// on the grid are scored (`lost_inside`; up to ½: all): a box cut by the frame's border has
     /// a clipped box and ring, whose contrast flatters it.
     pub lost_inside: f32,
 }

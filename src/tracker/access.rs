@@ -36,18 +36,14 @@ impl Tracker {
         self.learner.model()
     }
 
-    /// The confidence reported for the first frame, the box given to `init`: 1 where the
-    /// reported confidence carries the found flag (`cf_flag_confidence` with the fused
-    /// estimate's reference: the box given is the target), else the first frame's LLNF
-    /// contrast.
+    /// The confidence reported for the first frame, the box given to `init`: the
+    /// estimator's, where its reported confidence has a value for it (1 with the found flag
+    /// in it, `cf_flag_confidence`: the box given is the target), else the first frame's
+    /// LLNF contrast.
     pub fn first_score(&self) -> f32 {
-        let cf = &self.cfg.cf;
-        let fused = cf.enabled && self.cfg.search.estimator == crate::config::Estimator::Search;
-        if fused && cf.confidence.ref_frames > 0 && cf.confidence.flag_confidence {
-            1.0
-        } else {
-            self.stats.0.init_score
-        }
+        self.estimator
+            .first_confidence()
+            .unwrap_or(self.stats.0.init_score)
     }
 
     /// What `init` learnt and how long it took.

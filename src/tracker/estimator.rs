@@ -109,6 +109,15 @@ impl BoxEstimator {
         }
     }
 
+    /// The confidence the estimator reports for the box given to `init`, where it has its
+    /// own scale for it (the fused estimate's, [`Search::first_confidence`]).
+    pub(super) fn first_confidence(&self) -> Option<f32> {
+        match self {
+            BoxEstimator::Centroid(_) => None,
+            BoxEstimator::Search(e) => e.first_confidence(),
+        }
+    }
+
     pub(super) fn estimate(&mut self, o: &Observation) -> Estimate {
         match self {
             BoxEstimator::Centroid(e) => e.estimate(o),

@@ -344,6 +344,15 @@ impl Appearance {
         }
     }
 
+    /// The confidence reported for the box given to `init`, where the reported confidence
+    /// carries the found flag (reference mode, `cf_flag_confidence`): the top of the found
+    /// half, the box given being the target. None: the first frame's LLNF contrast is
+    /// reported, as before the flag.
+    pub(super) fn first_confidence(&self) -> Option<f32> {
+        let c = &self.cfg.confidence;
+        (c.ref_frames > 0 && c.flag_confidence).then(|| flagged(1.5, true))
+    }
+
     /// The confidence reported (reference mode): the weaker of the filter's cue `conf` and
     /// the LLNF's `colour`, with the found flag in it (`cf_flag_confidence`, [`flagged`]).
     fn reported(&self, conf: f32, colour: f32, found: bool) -> f32 {

@@ -41,6 +41,7 @@ fn the_confidence_is_the_weaker_of_the_two_cues() {
     let target = BBox::new(50.0, 50.0, 20.0, 20.0);
     let mut cfg = CfConfig::default();
     cfg.confidence.flag_confidence = false;
+    assert_eq!(Appearance::new(cfg, &f, &target).first_confidence(), None);
     let run = |contrast: &dyn Fn(&BBox) -> f32| {
         let mut a = Appearance::new(cfg, &f, &target);
         (0..3)
@@ -258,6 +259,8 @@ fn the_confidence_is_at_least_one_half_exactly_when_found() {
             .unwrap()
     };
     let mut a = Appearance::new(CfConfig::default(), &f, &target);
+    // the box given is the target: the top of the found half
+    assert_eq!(a.first_confidence(), Some(1.0));
     let none = last(&mut a, &f, &|_: &BBox| 0.0);
     let mut b = Appearance::new(CfConfig::default(), &f, &target);
     let seen = last(&mut b, &f, &|_: &BBox| 1.0);

@@ -70,6 +70,12 @@ impl Search {
         self.recheck.lay_out(&whole, self.cfg.frame_samples, points);
     }
 
+    /// The confidence reported for the box given to `init`: the fused estimate's
+    /// ([`Appearance::first_confidence`]), None without the filters.
+    pub(super) fn first_confidence(&self) -> Option<f32> {
+        self.fused.as_ref().and_then(Appearance::first_confidence)
+    }
+
     /// The correlation filters' training the last estimate left (see
     /// [`Appearance::train_pending`]).
     pub(super) fn train_pending(&mut self) {
@@ -140,8 +146,11 @@ impl Search {
             last: o.last,
             pred: *pred,
             inv2s2,
-            inside: false,
-            box_inside: if lost { self.cfg.lost_inside } else { 0.0 },
+            within: if lost {
+                Within::Box(self.cfg.lost_inside)
+            } else {
+                Within::All
+            },
         };
         self.grid
             .integrate(&ys[..n_local], local.pad(self.grid.stride));
@@ -152,8 +161,7 @@ impl Search {
         let whole = self.recheck.whole_frame_best(ys, |g, ys| {
             let whole = Query {
                 inv2s2: 0.0,
-                inside: true,
-                box_inside: 0.0,
+                within: Within::Ring,
                 ..local
             };
             g.integrate(ys, whole.pad(g.stride));
@@ -184,10 +192,20 @@ struct Query<'a> {
     pred: BBox,
     /// Weight of the motion prior (0: none).
     inv2s2: f32,
-    /// Only boxes whose ring lies wholly on the grid.
-    inside: bool,
-    /// Only boxes with at least this share of their width and height on the grid (0: all).
-    box_inside: f32,
+    /// Which boxes are scored, by how much of them lies on the grid.
+    within: Within,
+}
+
+/// Which boxes [`search_grid`] scores: at the grid's edge, a box and ring clipped to the
+/// grid flatter the box.
+#[derive(Clone, Copy)]
+enum Within {
+    All,
+    /// Those whose ring lies wholly on the grid (the whole-frame re-check).
+    Ring,
+    /// Those with at least this share of their width and of their height on the grid
+    /// (`lost_inside`, while lost; a share up to ½ asks nothing).
+    Box(f32),
 }
 
 impl Query<'_> {
@@ -216,9 +234,9 @@ impl Query<'_> {
     }
 
     /// The cells scored, `[ilo, ihi) × [jlo, jhi)` of a `gw × gh` grid for the scale pair
-    /// `(sw, sh)`: all, with `inside` those whose ring (extents `rx, ry`) lies wholly on
-    /// the grid, with `box_inside = a` those whose box has at least `a` of its width and
-    /// of its height on it (its centre at least `(a − ½)` of a side from the grid's edge).
+    /// `(sw, sh)`, as `within` says: all; those whose ring (extents `rx, ry`) lies wholly on
+    /// the grid; or those whose box has at least a share `a` of its width and of its height
+    /// on it (its centre at least `(a − ½)` of a side from the grid's edge).
     #[inline(always)]
     fn span(
         &self,
@@ -235,14 +253,14 @@ impl Query<'_> {
                 (gh as isize - ey.1).max(0) as usize,
             )
         };
-        if self.inside {
-            within((rx, ry))
-        } else if self.box_inside > 0.5 {
-            let k = 2.0 * self.box_inside - 1.0;
-            let (ex, ey, _, _) = self.extents(stride, (sw * k, sh * k));
-            within((ex, ey))
-        } else {
-            (0, gw, 0, gh)
+        match self.within {
+            Within::Ring => within((rx, ry)),
+            Within::Box(a) if a > 0.5 => {
+                let k = 2.0 * a - 1.0;
+                let (ex, ey, _, _) = self.extents(stride, (sw * k, sh * k));
+                within((ex, ey))
+            }
+            Within::All | Within::Box(_) => (0, gw, 0, gh),
         }
     }
 
@@ -265,9 +283,9 @@ impl Query<'_> {
 
 /// The best box on a grid: every cell centre × every scale pair of the last box `last`,
 /// scored by contrast × `scale^area_gamma` − the motion prior `inv2s2 · d²` (distance to the
-/// prediction) − the log-scale prior. Returns (score, box, contrast). With `inside`, only
-/// boxes whose ring lies wholly on the grid are scored (at the frame's border a clipped
-/// ring would flatter a box).
+/// prediction) − the log-scale prior. Returns (score, box, contrast). Only the boxes
+/// [`Within`] lets through are scored (at the frame's border a clipped box and ring would
+/// flatter a box).
 fn search_grid(g: &mut Grid, s: &Query) -> (f32, BBox, f32) {
     crate::simd::dispatch!(fn(g: &mut Grid, s: &Query) -> (f32, BBox, f32) { search_grid_body(g, s) })
 }
