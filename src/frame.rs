@@ -37,7 +37,7 @@ impl Frame {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
-        let rgb = img.to_rgb8();
+        let rgb = img.into_rgb8();
         let (w, h) = rgb.dimensions();
         if w == 0 || h == 0 {
             return Err(Error::Frame {

@@ -349,7 +349,7 @@ fn jpeg_roundtrip(f: &Frame, quality: u8) -> Frame {
         Ok(img) => Frame {
             width: f.width,
             height: f.height,
-            rgb: img.to_rgb8().into_raw(),
+            rgb: img.into_rgb8().into_raw(),
         },
         Err(_) => f.clone(),
     }

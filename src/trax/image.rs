@@ -124,7 +124,7 @@ impl ImageRef {
                 let bytes = base64_decode(data).map_err(|e| format!("buffer image: {e}"))?;
                 let img = image::load_from_memory(&bytes)
                     .map_err(|e| format!("buffer image ({mime}): {e}"))?;
-                let rgb = img.to_rgb8();
+                let rgb = img.into_rgb8();
                 let (w, h) = rgb.dimensions();
                 Frame::from_rgb(w, h, rgb.into_raw()).map_err(|e| e.to_string())
             }
