@@ -43,12 +43,13 @@ fn clip(name: &str, test: &str) -> Option<(Vec<Frame>, Vec<Option<llnf_track::BB
 /// The face turns away (Girl) and the bag deforms (VOT-bag): before the confidence against
 /// a reference, the box slid onto the background and shrank (Girl 15 %) or stayed on the
 /// ground where the bag had been (VOT-bag 29 %), reported found throughout. Seeds 0-4: the
-/// mean over them above its floor, and on Girl within 4 points of each other (measured
-/// 60.6-62.6, mean 61.4; VOT-bag still spreads 44.2-64.6, mean 57.1, said in
-/// docs/results.md, so only its mean is held).
+/// mean over them above its floor, and within a few points of each other (measured Girl
+/// 60.2-63.2, mean 61.1; VOT-bag 65.2-67.5, mean 66.6, since the scale filter's response is
+/// interpolated from 11 patches: 44.2-64.6, mean 57.1, with a patch per scale, which fails
+/// both of VOT-bag's bounds).
 #[test]
 fn unseen_clips_hold_their_floors_over_seeds() {
-    for (name, floor, spread) in [("Girl", 60.0, Some(3.0)), ("VOT-bag", 55.0, None)] {
+    for (name, floor, spread) in [("Girl", 60.0, 3.5), ("VOT-bag", 65.0, 3.5)] {
         let Some((frames, gt)) = clip(name, "unseen_clips") else {
             return;
         };
@@ -63,13 +64,11 @@ fn unseen_clips_hold_their_floors_over_seeds() {
             mean >= floor,
             "{name}: mean {mean:.1} % under the floor {floor} % ({v:?})"
         );
-        if let Some(sp) = spread {
-            assert!(
-                hi - lo <= sp,
-                "{name}: seeds spread {:.1} points ({v:?})",
-                hi - lo
-            );
-        }
+        assert!(
+            hi - lo <= spread,
+            "{name}: seeds spread {:.1} points ({v:?})",
+            hi - lo
+        );
     }
 }
 
@@ -170,9 +169,10 @@ fn a_candidate_half_outside_the_frame_is_not_taken() {
 /// below `cf_weak_colour`) took the box off the bag for good (19.4 %, 96 frames at IoU 0).
 /// A far peak looked at only for the LLNF's doubt must have the LLNF see the target there:
 /// 46.9 %. Measured with the size searches around a loss off (`cf_reacquire_scales=0
-/// cf_lost_scales=0`, the default when this rule came in): with them on, this run loses the
-/// bag elsewhere (36.0 %, 36.7 % without the rule, with the first alone; 30.4 % with both),
-/// and the rule is what this test holds.
+/// cf_lost_scales=0`) and a scale patch per scale (`cf_scale_samples=0`), the default when
+/// this rule came in: with them on, this run loses the bag elsewhere (36.0 %, 36.7 % without
+/// the rule, with the first alone; 30.4 % with both; 38.1 % with the interpolated scale
+/// filter too), and the rule is what this test holds.
 #[test]
 fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
     let Some((frames, gt)) = clip("VOT-bag", "far_peak_llnf") else {
@@ -184,6 +184,7 @@ fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
     };
     cfg.cf.confidence.reacquire_scales = 0;
     cfg.cf.confidence.lost_scales = 0;
+    cfg.cf.scale_samples = 0;
     let r = track_from(
         &cfg,
         llnf_track::BBox::new(307.0, 142.0, 117.0, 106.0),
@@ -255,7 +256,8 @@ fn a_loss_ends_with_a_search_over_sizes() {
 /// box held while lost), where the filter at the old size stays under `cf_reacquire`, so
 /// the loss went on for about 200 frames (mean IoU 43.3 / 47.8 / 40.1 %). A lost frame
 /// that also reads other sizes (`cf_lost_scales`) ends the loss at frame ~200 at the face's
-/// size: 69.0 / 70.4 / 71.3 %.
+/// size: 69.0 / 70.4 / 71.3 %; 75.3 / 71.1 / 75.1 % since the scale filter interpolates
+/// its response from 11 patches (43.2 / 45.9 / 50.7 % without the lost frames' sizes).
 #[test]
 fn a_lost_target_is_found_again_at_another_size() {
     let Some((frames, gt)) = clip("Girl", "lost_scales") else {
@@ -278,6 +280,6 @@ fn a_lost_target_is_found_again_at_another_size() {
         v
     };
     let (on, off) = (run(3), run(0));
-    assert!(on.iter().all(|&m| m >= 66.0), "{on:.1?}");
-    assert!(off.iter().all(|&m| m <= 50.0), "without: {off:.1?}");
+    assert!(on.iter().all(|&m| m >= 70.0), "{on:.1?}");
+    assert!(off.iter().all(|&m| m <= 53.0), "without: {off:.1?}");
 }

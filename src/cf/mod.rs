@@ -66,6 +66,7 @@ impl Layout {
     pub fn scale(&self, cfg: &CfConfig) -> filter::ScaleFilter {
         filter::ScaleFilter::new(
             cfg.scale_steps.max(1),
+            cfg.scale_samples,
             cfg.scale_step,
             self.scale_w,
             self.scale_h,

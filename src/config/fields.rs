@@ -247,6 +247,9 @@ pub fn validate(cfg: &TrackerConfig) -> Result<(), String> {
     };
     odd(cfg.search.scale_steps, "scale_steps")?;
     odd(cfg.cf.scale_steps, "cf_scale_steps")?;
+    if cfg.cf.scale_samples != 0 {
+        odd(cfg.cf.scale_samples, "cf_scale_samples")?;
+    }
     if cfg.clustering.clusters > cfg.clustering.init_samples {
         return Err(format!(
             "clusters = {} must not exceed init_samples = {}",

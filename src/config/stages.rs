@@ -209,6 +209,9 @@ pub struct CfConfig {
     pub merge: f32,
     /// Scales of the scale filter, odd; 1 = no scale filter (`cf_scale_steps`).
     pub scale_steps: usize,
+    /// Patches the scale filter observes (odd), its response interpolated to
+    /// `scale_steps`; 0 or at least `scale_steps` = one per scale (`cf_scale_samples`).
+    pub scale_samples: usize,
     /// Ratio between neighbouring scales (`cf_scale_step`).
     pub scale_step: f32,
     /// Learning rate of the scale filter (`cf_scale_learning_rate`).
@@ -361,6 +364,7 @@ impl Default for CfConfig {
             sigma: 1.0 / 16.0,
             merge: 0.15,
             scale_steps: 15,
+            scale_samples: 11,
             scale_step: 1.04,
             scale_learning_rate: 0.025,
             scale_cells: 32.0,

@@ -185,9 +185,21 @@ impl Translation {
 /// The scale filter: `n` target-sized patches at scales `step^(k − n/2)`, each resampled to
 /// `cells_w × cells_h` cells, their features a column of a `d × n` sample whose rows are
 /// transformed along the scales.
+///
+/// With fewer samples than scales (`samples < n`, fDSST, Danelljan et al., TPAMI 2017), the
+/// patches are taken at `samples` scales spread over the same range, and the response is
+/// interpolated to the `n` scales by zero-padding its spectrum: the same steps out, at
+/// `samples / n` of the patches' cost.
 pub struct ScaleFilter {
+    /// Scales of the response (steps of `step`).
     pub n: usize,
     pub step: f32,
+    /// Patches observed (`n` without interpolation), at steps of `step^(n / samples)`.
+    samples: usize,
+    /// The inverse transform of the padded response, when `samples < n`.
+    inv_n: Option<Arc<dyn Fft<f32>>>,
+    /// The padded response.
+    padded: Vec<Complex32>,
     cells_w: usize,
     cells_h: usize,
     window: Vec<f32>,
@@ -209,28 +221,43 @@ pub struct ScaleFilter {
 }
 
 impl ScaleFilter {
-    pub fn new(n: usize, step: f32, cells_w: usize, cells_h: usize, lambda: f32) -> ScaleFilter {
+    /// The filter of `n` scales from `samples` patches (odd, at most `n`; 0 or `n`: one
+    /// patch per scale).
+    pub fn new(
+        n: usize,
+        samples: usize,
+        step: f32,
+        cells_w: usize,
+        cells_h: usize,
+        lambda: f32,
+    ) -> ScaleFilter {
+        let ns = if samples == 0 { n } else { samples.min(n) };
         let mut p = FftPlanner::new();
-        let (fwd, inv) = (p.plan_fft_forward(n), p.plan_fft_inverse(n));
-        let sigma = 0.25 * (n as f32).sqrt();
-        let mut label: Vec<Complex32> = (0..n)
+        let (fwd, inv) = (p.plan_fft_forward(ns), p.plan_fft_inverse(ns));
+        let inv_n = (ns < n).then(|| p.plan_fft_inverse(n));
+        // the label's width in scale, whatever the samples' spacing: 0.25·√n steps of `step`
+        let sigma = 0.25 * (n as f32).sqrt() * ns as f32 / n as f32;
+        let mut label: Vec<Complex32> = (0..ns)
             .map(|k| {
-                let d = signed(k, n);
+                let d = signed(k, ns);
                 Complex32::new((-d * d / (2.0 * sigma * sigma)).exp(), 0.0)
             })
             .collect();
-        let mut scratch_fft = vec![
-            Complex32::ZERO;
-            fwd.get_inplace_scratch_len()
-                .max(inv.get_inplace_scratch_len())
-        ];
+        let scratch_len = fwd
+            .get_inplace_scratch_len()
+            .max(inv.get_inplace_scratch_len())
+            .max(inv_n.as_ref().map_or(0, |f| f.get_inplace_scratch_len()));
+        let mut scratch_fft = vec![Complex32::ZERO; scratch_len];
         fwd.process_with_scratch(&mut label, &mut scratch_fft);
         ScaleFilter {
             n,
             step,
+            samples: ns,
+            inv_n,
+            padded: Vec::new(),
             cells_w,
             cells_h,
-            window: hann(n),
+            window: hann(ns),
             label,
             num: Vec::new(),
             den: Vec::new(),
@@ -259,11 +286,17 @@ impl ScaleFilter {
         h: f32,
     ) {
         let d = CHANNELS * self.cells_w * self.cells_h;
-        let n = self.n;
+        let n = self.samples;
         self.sample.clear();
         self.sample.resize(d * n, Complex32::ZERO);
+        // the samples' step: `n` of them span what the response's `self.n` steps do
+        let step = if n == self.n {
+            self.step
+        } else {
+            self.step.powf(self.n as f32 / n as f32)
+        };
         let geom = |k: usize| {
-            let s = self.step.powf(k as f32 - (n / 2) as f32);
+            let s = step.powf(k as f32 - (n / 2) as f32);
             PatchGeom {
                 cx,
                 cy,
@@ -289,9 +322,16 @@ impl ScaleFilter {
             .process_with_scratch(&mut self.sample, &mut self.scratch_fft);
     }
 
-    /// Learn the observed pyramid with the target at `shift` scale steps from its centre.
+    /// Learn the observed pyramid with the target at `shift` scale steps (of `step`) from
+    /// its centre.
     pub fn train(&mut self, lr: f32, shift: f32) {
-        let n = self.n;
+        let n = self.samples;
+        // in the samples' steps
+        let shift = if n == self.n {
+            shift
+        } else {
+            shift * n as f32 / self.n as f32
+        };
         let lr = if self.trained { lr } else { 1.0 };
         self.trained = true;
         self.num.resize(self.sample.len(), Complex32::ZERO);
@@ -322,7 +362,7 @@ impl ScaleFilter {
 
     /// The scale change of the observed pyramid, in steps (fractional, within ±n/2).
     pub fn detect(&mut self) -> f32 {
-        let n = self.n;
+        let n = self.samples;
         self.resp.clear();
         self.resp.resize(n, Complex32::ZERO);
         for (row, nrow) in self.sample.chunks_exact(n).zip(self.num.chunks_exact(n)) {
@@ -333,99 +373,38 @@ impl ScaleFilter {
         for k in 0..n {
             self.resp[k] = self.resp[k] / (self.den[k] + self.lambda);
         }
-        self.inv
-            .process_with_scratch(&mut self.resp, &mut self.scratch_fft);
+        let resp = match &self.inv_n {
+            None => {
+                self.inv
+                    .process_with_scratch(&mut self.resp, &mut self.scratch_fft);
+                &self.resp
+            }
+            Some(inv_n) => {
+                // the spectrum's frequencies −n/2 … n/2 (n odd: no Nyquist term) in a
+                // spectrum of self.n, the rest zero: the trigonometric interpolation
+                let m = self.n;
+                self.padded.clear();
+                self.padded.resize(m, Complex32::ZERO);
+                for (k, &v) in self.resp.iter().enumerate() {
+                    let at = if k <= n / 2 { k } else { m - (n - k) };
+                    self.padded[at] = v;
+                }
+                inv_n.process_with_scratch(&mut self.padded, &mut self.scratch_fft);
+                &self.padded
+            }
+        };
+        let n = resp.len();
         let (mut best, mut bi) = (f32::NEG_INFINITY, 0);
-        for (k, r) in self.resp.iter().enumerate() {
+        for (k, r) in resp.iter().enumerate() {
             if r.re > best {
                 (best, bi) = (r.re, k);
             }
         }
-        let at = |k: isize| self.resp[k.rem_euclid(n as isize) as usize].re;
+        let at = |k: isize| resp[k.rem_euclid(n as isize) as usize].re;
         let b = bi as isize;
         signed(bi, n) + parabola_offset(at(b - 1), at(b), at(b + 1))
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A textured frame with a bright cross at `(cx, cy)`.
-    fn scene(cx: f32, cy: f32, size: f32) -> Frame {
-        let (w, h) = (160u32, 120u32);
-        let mut rgb = vec![0u8; (w * h * 3) as usize];
-        for y in 0..h {
-            for x in 0..w {
-                let (dx, dy) = ((x as f32 - cx) / size, (y as f32 - cy) / size);
-                // concentric rings inside a radius of 1.5 `size`, a fine texture outside
-                let r = (dx * dx + dy * dy).sqrt();
-                let v = if r < 1.5 {
-                    (128.0 + 100.0 * (r * 2.0 * std::f32::consts::PI).cos()) as u8
-                } else {
-                    (((x * 7 + y * 13) % 17) * 4) as u8
-                };
-                let i = ((y * w + x) * 3) as usize;
-                rgb[i..i + 3].fill(v);
-            }
-        }
-        Frame::from_rgb(w, h, rgb).unwrap()
-    }
-
-    #[test]
-    fn the_translation_filter_finds_a_shifted_target() {
-        let (cw, chh) = (24, 24);
-        let mut t = Translation::new(cw, chh, 1.5, 1e-3);
-        let g = |cx, cy| PatchGeom {
-            cx,
-            cy,
-            src_w: 96.0,
-            src_h: 96.0,
-            cells_w: cw,
-            cells_h: chh,
-        };
-        t.observe(
-            &scene(80.0, 60.0, 16.0),
-            &mut GreyPlane::default(),
-            &g(80.0, 60.0),
-        );
-        t.train(1.0, 0.0, 0.0);
-        // the target moved by (+8, −4) pixels = (+2, −1) cells
-        t.observe(
-            &scene(88.0, 56.0, 16.0),
-            &mut GreyPlane::default(),
-            &g(80.0, 60.0),
-        );
-        let r = t.detect().to_vec();
-        let (mut bi, mut bv) = (0, f32::NEG_INFINITY);
-        for (i, &v) in r.iter().enumerate() {
-            if v > bv {
-                (bi, bv) = (i, v);
-            }
-        }
-        assert_eq!((signed(bi % cw, cw), signed(bi / cw, chh)), (2.0, -1.0));
-    }
-
-    #[test]
-    fn the_scale_filter_sees_a_grown_target() {
-        let mut s = ScaleFilter::new(15, 1.05, 6, 6, 1e-3);
-        // a fresh grey plane each time: each observation is of its own frame
-        let observe = |s: &mut ScaleFilter, f: &Frame, w: f32| {
-            s.observe(f, &mut GreyPlane::default(), 80.0, 60.0, w, w)
-        };
-        let small = scene(80.0, 60.0, 16.0);
-        observe(&mut s, &small, 40.0);
-        s.train(1.0, 0.0);
-        observe(&mut s, &small, 40.0);
-        assert!(s.detect().abs() < 0.5);
-        // the target is 1.05^3 larger: frame after frame, the estimate moves there (the
-        // window over the scales makes each step cautious) and stays
-        let big = scene(80.0, 60.0, 16.0 * 1.05f32.powi(3));
-        let mut steps = 0.0;
-        for _ in 0..6 {
-            observe(&mut s, &big, 40.0 * 1.05f32.powf(steps));
-            steps += s.detect();
-        }
-        assert!((steps - 3.0).abs() < 0.6, "scale steps {steps}");
-    }
-}
+mod tests;
