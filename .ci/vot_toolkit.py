@@ -5,9 +5,16 @@ vot-toolkit==0.9.0 vot-trax==4.0.2 attributee==0.1.9).
 It writes a workspace from ../shared/data/otb/Crossing in VOT layout (sequences/list.txt,
 sequences/Crossing/{sequence,groundtruth.txt,color/00000001.jpg...}), a stack with the
 unsupervised experiment (OTB's one-pass) and the `trackers.ini` entry of docs/vot.md, runs
-`vot evaluate` and `vot analysis --format json`, and checks that the toolkit's accuracy
-equals `llnf-track eval`'s mean IoU on the same frames within 0.005. `llnf-track eval` reads
-the VOT-layout folder itself, and must give exactly what it gives on the OTB folder.
+`vot evaluate` and `vot analysis --format json`, and checks, on the same frames:
+
+- that the trajectory the toolkit recorded through `llnf-track trax` is `llnf-track eval`'s
+  boxes (from its `--results` record) within 0.01 px on every frame;
+- that the toolkit's accuracy is its own overlap (`vot.region.calculate_overlaps`, after
+  the burn-in frame) of eval's boxes with the ground truth, within 0.002. That overlap is
+  not OTB's IoU: the toolkit counts a rectangle's pixels inclusively (about w + 1 by h + 1),
+  which on Crossing's 17 x 50 px walker reads 0.007 higher than eval's mean IoU (printed);
+- that `llnf-track eval` on the VOT-layout folder gives exactly what it gives on the OTB
+  folder.
 
 Usage: vot_toolkit.py LLNF_TRACK_BINARY
 Without the data it prints SKIP and exits 0, unless LLNF_REQUIRE_DATA=1 (CI): then it fails.
@@ -25,7 +32,11 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CROSSING = os.path.join(ROOT, "..", "shared", "data", "otb", "Crossing")
-TOLERANCE = 0.005
+# the toolkit's accuracy against its own overlap of eval's boxes (which the trajectory
+# matches to 0.01 px)
+TOLERANCE = 0.002
+# the trajectory against eval's boxes, px (the --results record has 2 decimals)
+BOX_TOLERANCE = 0.01
 
 
 def fail(msg):
@@ -124,23 +135,56 @@ def main():
     except (KeyError, IndexError, TypeError, ValueError):
         fail(f"no accuracy at results.unsupervised.results[0] in {reports[-1]}: {json.dumps(doc)[:800]}")
 
-    # llnf-track eval on the VOT folder (its VOT reader) and on the OTB folder
+    # llnf-track eval on the VOT folder (its VOT reader) and on the OTB folder, the latter
+    # with its per-frame boxes recorded
     scores = {}
+    record = os.path.join(ws, "eval-record")
     for name, path in [("vot", seq), ("otb", CROSSING)]:
         out = os.path.join(ws, f"eval-{name}.json")
-        run([binary, "eval", path, "--backend", "cpu", "--seed", "0", "--json", out, "-q"])
+        extra = ["--results", record] if name == "otb" else []
+        run([binary, "eval", path, "--backend", "cpu", "--seed", "0", "--json", out, "-q", *extra])
         with open(out) as f:
             scores[name] = json.load(f)
     ious = {k: mean_iou(v) for k, v in scores.items()}
-    print(
-        f"vot_toolkit: Crossing ({n} frames): toolkit accuracy {toolkit:.4f}, "
-        f"llnf-track eval mean IoU {ious['vot']:.4f} (VOT folder), {ious['otb']:.4f} (OTB folder)",
-        flush=True,
-    )
     if abs(ious["vot"] - ious["otb"]) > 1e-9:
         fail(f"eval differs between the VOT ({ious['vot']}) and OTB ({ious['otb']}) folders")
-    if abs(toolkit - ious["otb"]) > TOLERANCE:
-        fail(f"toolkit accuracy {toolkit:.4f} vs eval {ious['otb']:.4f}: more than {TOLERANCE} apart")
+    # eval's boxes (OTB 1-based in the record) as the toolkit's 0-based rectangles
+    from vot.region import Rectangle, calculate_overlaps
+    from vot.region.io import read_trajectory
+
+    boxes = [[float(v) for v in line.split(",")] for line in open(os.path.join(record, "Crossing.txt")) if line.strip()]
+    boxes = [(x - 1.0, y - 1.0, w, h) for x, y, w, h in boxes]
+    trajectories = glob.glob(os.path.join(ws, "results", "llnf", "unsupervised", "Crossing", "Crossing_001.*"))
+    trajectories = [t for t in trajectories if not t.endswith(".value")]
+    if len(trajectories) != 1:
+        fail(f"expected one trajectory of the toolkit's run, found {trajectories}")
+    traj = read_trajectory(trajectories[0])
+    if len(traj) != len(boxes) or len(boxes) != n:
+        fail(f"{len(traj)} frames in the toolkit's trajectory, {len(boxes)} in eval's, {n} in the sequence")
+    worst = (0.0, 0)
+    # frame 0 of an unsupervised trajectory is the initialisation marker
+    for i, (r, b) in enumerate(zip(traj[1:], boxes[1:]), 1):
+        if not hasattr(r, "width"):
+            fail(f"frame {i}: the toolkit recorded {r}, not a rectangle")
+        d = max(abs(r.x - b[0]), abs(r.y - b[1]), abs(r.width - b[2]), abs(r.height - b[3]))
+        worst = max(worst, (d, i))
+    if worst[0] > BOX_TOLERANCE:
+        fail(f"frame {worst[1]}: the toolkit's box is {worst[0]:.3f} px from eval's")
+    with open(os.path.join(seq, "groundtruth.txt")) as f:
+        gt = [Rectangle(*[float(v) for v in line.split(",")]) for line in f if line.strip()]
+    from PIL import Image
+
+    bounds = Image.open(sorted(glob.glob(os.path.join(seq, "color", "*.jpg")))[0]).size
+    overlaps = calculate_overlaps([Rectangle(*b) for b in boxes[1:]], gt[1:], bounds)
+    expected = sum(overlaps) / len(overlaps)
+    print(
+        f"vot_toolkit: Crossing ({n} frames): trajectory = eval's boxes within {worst[0]:.4f} px; "
+        f"toolkit accuracy {toolkit:.4f}, the toolkit's overlap of eval's boxes {expected:.4f}; "
+        f"eval's mean IoU {ious['otb']:.4f} (OTB's convention, first frame included)",
+        flush=True,
+    )
+    if abs(toolkit - expected) > TOLERANCE:
+        fail(f"toolkit accuracy {toolkit:.4f} vs its overlap of eval's boxes {expected:.4f}: more than {TOLERANCE} apart")
     print("vot_toolkit: ok")
 
 
