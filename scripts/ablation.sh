@@ -65,6 +65,7 @@ cf)
     "default, wider window (\`cf_padding=1.5\`)|--set cf_padding=1.5"
     "default, learning on every found frame (\`cf_update_ratio=0\`)|--set cf_update_ratio=0"
     "default, 11 scales (\`cf_scale_steps=11\`)|--set cf_scale_steps=11"
+    "default, a scale patch per scale, not 11 interpolated (\`cf_scale_samples=0\`)|--set cf_scale_samples=0"
   )
   for r in "${rows[@]}"; do
     # shellcheck disable=SC2086
