@@ -301,6 +301,10 @@ pub struct ConfidenceConfig {
     /// on a lost one, so a found frame always reports at least ½ and a lost one less; off,
     /// `x` itself (`cf_flag_confidence`). Only the number reported changes.
     pub flag_confidence: bool,
+    /// With the flag: a track found again after a loss is not yet confirmed, so on the
+    /// `k`-th found frame after a lost one `q` is weighted by `1 − e^(−(k+1)/τ)` (τ this many
+    /// frames; 0 = no weight; `cf_refound_frames`). Only the number reported changes.
+    pub refound_frames: f32,
 }
 
 impl Default for ConfidenceConfig {
@@ -324,6 +328,7 @@ impl Default for ConfidenceConfig {
             reacquire_scale_frames: 10,
             lost_scales: 3,
             flag_confidence: true,
+            refound_frames: 20.0,
         }
     }
 }
@@ -350,6 +355,7 @@ impl ConfidenceConfig {
         reacquire_scale_frames: 10,
         lost_scales: 0,
         flag_confidence: false,
+        refound_frames: 0.0,
     };
 }
 

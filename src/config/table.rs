@@ -352,4 +352,7 @@ pub static FIELDS: &[Field] = &[
     entry!("cf_flag_confidence", "confidence", Kind::Bool, "", Origin::Added,
         "the reported confidence is at least 0.5 on found frames and below it on lost ones (the weaker cue mapped onto [0, 1] within each); 0: the weaker cue itself",
         |c| c.cf.confidence.flag_confidence as u8, |c, v| c.cf.confidence.flag_confidence = v != 0.0),
+    entry!("cf_refound_frames", "confidence", Kind::Float(0.0, 1e6), "frames", Origin::Added,
+        "with cf_flag_confidence: on the k-th found frame after a loss the found half's share is weighted by 1 - e^(-(k+1)/this) (a track found again is not yet confirmed); 0: no weight",
+        |c| c.cf.confidence.refound_frames, |c, v| c.cf.confidence.refound_frames = v as f32),
 ];

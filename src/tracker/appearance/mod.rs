@@ -43,6 +43,8 @@ pub(super) struct Appearance {
     grey: GreyPlane,
     /// Frames left in which the size is searched again (`rescale.rs`).
     resize_left: u32,
+    /// Found frames since the last lost one, this frame's included (None: never lost).
+    refound: Option<u32>,
 }
 
 /// The training a confident frame leaves for later: both filters' samples are already
@@ -89,6 +91,7 @@ impl Appearance {
             pending: Pending::default(),
             grey: GreyPlane::default(),
             resize_left: 0,
+            refound: None,
         };
         a.learn(frame, b.cx(), b.cy());
         a
@@ -335,6 +338,11 @@ impl Appearance {
             }
         }
         let (nw, nh) = self.size();
+        self.refound = if found {
+            self.refound.map(|k| k.saturating_add(1))
+        } else {
+            Some(0)
+        };
         Fused {
             bbox: BBox::from_center(cx, cy, nw, nh),
             score: conf,
@@ -350,7 +358,7 @@ impl Appearance {
     /// reported, as before the flag.
     pub(super) fn first_confidence(&self) -> Option<f32> {
         let c = &self.cfg.confidence;
-        (c.ref_frames > 0 && c.flag_confidence).then(|| flagged(1.5, true))
+        (c.ref_frames > 0 && c.flag_confidence).then(|| flagged(1.5, true, 1.0))
     }
 
     /// The confidence reported (reference mode): the weaker of the filter's cue `conf` and
@@ -361,8 +369,16 @@ impl Appearance {
         } else {
             conf
         };
-        if self.cfg.confidence.flag_confidence {
-            flagged(weaker, found)
+        let c = &self.cfg.confidence;
+        if c.flag_confidence {
+            // a track found again is not yet confirmed (`cf_refound_frames`)
+            let settled = match self.refound {
+                Some(k) if found && c.refound_frames > 0.0 => {
+                    1.0 - (-(k as f32 + 1.0) / c.refound_frames).exp()
+                }
+                _ => 1.0,
+            };
+            flagged(weaker, found, settled)
         } else {
             weaker
         }
@@ -439,13 +455,13 @@ impl Appearance {
 }
 
 /// The reported confidence with the found flag in it (`cf_flag_confidence`): the weaker cue
-/// `x` mapped from `[−1, 1.5]` (the LLNF cue's range) onto `q ∈ [0, 1]`, then `½ + ½·q` when
-/// found, `½·q` when lost. Within each half the order of `x` is kept; across them the flag
-/// decides, since it also reads what `x` does not (the hysteresis, the gates on where a
-/// loss ends).
-fn flagged(x: f32, found: bool) -> f32 {
+/// `x` mapped from `[−1, 1.5]` (the LLNF cue's range) onto `q ∈ [0, 1]`, then `½ + ½·q·w`
+/// when found (`w ∈ [0, 1]`: how settled a track found again is, 1 otherwise), `½·q` when
+/// lost. Within each half the order of `x` is kept; across them the flag decides, since it
+/// also reads what `x` does not (the hysteresis, the gates on where a loss ends).
+fn flagged(x: f32, found: bool, w: f32) -> f32 {
     let q = (x.clamp(-1.0, 1.5) + 1.0) / 2.5;
-    if found { 0.5 + 0.5 * q } else { 0.5 * q }
+    if found { 0.5 + 0.5 * q * w } else { 0.5 * q }
 }
 
 #[cfg(test)]

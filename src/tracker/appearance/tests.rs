@@ -246,10 +246,16 @@ fn a_lost_target_is_found_again_at_the_size_it_has_now() {
 /// it as on the first frame more; the target gone, the frame is lost and reports under ½.
 #[test]
 fn the_confidence_is_at_least_one_half_exactly_when_found() {
-    assert_eq!((flagged(0.0, true), flagged(0.0, false)), (0.7, 0.2));
-    assert_eq!((flagged(-1.0, false), flagged(-1.0, true)), (0.0, 0.5));
-    assert_eq!((flagged(1.5, false), flagged(9.0, true)), (0.5, 1.0));
-    assert!(flagged(0.3, true) < flagged(0.4, true) && flagged(0.3, false) < flagged(0.4, false));
+    let flag = |x: f32, found: bool| flagged(x, found, 1.0);
+    assert_eq!((flag(0.0, true), flag(0.0, false)), (0.7, 0.2));
+    assert_eq!((flag(-1.0, false), flag(-1.0, true)), (0.0, 0.5));
+    assert_eq!((flag(1.5, false), flag(9.0, true)), (0.5, 1.0));
+    assert!(flag(0.3, true) < flag(0.4, true) && flag(0.3, false) < flag(0.4, false));
+    // a track found again and not yet settled: the bottom of the found half at w = 0
+    assert_eq!(
+        (flagged(1.5, true, 0.0), flagged(1.5, false, 0.0)),
+        (0.5, 0.5)
+    );
     let f = frame();
     let target = BBox::new(50.0, 50.0, 20.0, 20.0);
     let last = |a: &mut Appearance, fr: &Frame, c: &dyn Fn(&BBox) -> f32| {
@@ -279,4 +285,54 @@ fn the_confidence_is_at_least_one_half_exactly_when_found() {
         gone.found,
         gone.confidence
     );
+}
+
+/// A track found again is not yet confirmed (`cf_refound_frames`, τ = 20): the first found
+/// frames after a loss report little above ½, rising back frame by frame to what a track
+/// never lost reports; with the weight off (0) the first found frame already reports it.
+/// Boxes and flags are the same either way.
+#[test]
+fn a_track_found_again_reports_a_confidence_that_rises_back() {
+    let (first, b0) = target_of_side(40);
+    let blank = Frame::from_rgb(240, 240, vec![90u8; 240 * 240 * 3]).unwrap();
+    let seen = move |x: &BBox| 1.5 * x.iou(&b0);
+    let run = |refound: f32| {
+        let mut cfg = CfConfig::default();
+        cfg.confidence.refound_frames = refound;
+        let mut a = Appearance::new(cfg, &first, &b0);
+        let tracked: Vec<Fused> = (0..cfg.confidence.ref_frames + 4)
+            .map(|_| a.estimate(&fusion(&first, b0, &seen)))
+            .collect();
+        let lost = a.estimate(&fusion(&blank, b0, &|_: &BBox| 0.0));
+        let mut was_lost = !lost.found;
+        let again: Vec<Fused> = (0..30)
+            .map(|_| {
+                let mut fu = fusion(&first, b0, &seen);
+                fu.lost = was_lost;
+                let e = a.estimate(&fu);
+                was_lost = !e.found;
+                e
+            })
+            .collect();
+        (tracked, lost, again)
+    };
+    let (tracked, lost, again) = run(20.0);
+    assert!(tracked.iter().all(|e| e.found) && !lost.found);
+    assert!(again.iter().all(|e| e.found), "the target is found again");
+    let c: Vec<f32> = again.iter().map(|e| e.confidence).collect();
+    let full = tracked.last().unwrap().confidence;
+    assert!(
+        c[0] >= 0.5 && c[0] < 0.5 + 0.15 * (full - 0.5),
+        "{c:?} (never lost {full})"
+    );
+    assert!(c.windows(2).all(|w| w[0] < w[1]), "{c:?}");
+    let (_, _, off) = run(0.0);
+    assert!(
+        (off[0].confidence - full).abs() < 0.02,
+        "{} vs {full}",
+        off[0].confidence
+    );
+    for (a, b) in again.iter().zip(&off) {
+        assert_eq!((a.bbox, a.found), (b.bbox, b.found));
+    }
 }
