@@ -78,7 +78,7 @@ def write_vot_sequence(src, dst):
             f"channels.color=color/%08d.jpg\nformat=default\nfps=30\n"
             f"width={w}\nheight={h}\nlength={len(frames)}\nname={os.path.basename(dst)}\n"
         )
-    return len(frames)
+    return len(frames), (w, h)
 
 
 STACK = """title: llnf-track CI (Crossing, one pass)
@@ -111,7 +111,7 @@ def main():
     atexit.register(shutil.rmtree, ws, True)
     run([vot, "initialize", "custom", "--workspace", ws])
     seq = os.path.join(ws, "sequences", "Crossing")
-    n = write_vot_sequence(CROSSING, seq)
+    n, bounds = write_vot_sequence(CROSSING, seq)
     with open(os.path.join(ws, "sequences", "list.txt"), "w") as f:
         f.write("Crossing\n")
     with open(os.path.join(ws, "stack.yaml"), "w") as f:
@@ -172,9 +172,6 @@ def main():
         fail(f"frame {worst[1]}: the toolkit's box is {worst[0]:.3f} px from eval's")
     with open(os.path.join(seq, "groundtruth.txt")) as f:
         gt = [Rectangle(*[float(v) for v in line.split(",")]) for line in f if line.strip()]
-    from PIL import Image
-
-    bounds = Image.open(sorted(glob.glob(os.path.join(seq, "color", "*.jpg")))[0]).size
     overlaps = calculate_overlaps([Rectangle(*b) for b in boxes[1:]], gt[1:], bounds)
     expected = sum(overlaps) / len(overlaps)
     print(

@@ -194,8 +194,10 @@ pub struct ScaleFilter {
     /// Scales of the response (steps of `step`).
     pub n: usize,
     pub step: f32,
-    /// Patches observed (`n` without interpolation), at steps of `step^(n / samples)`.
+    /// Patches observed (`n` without interpolation), at steps of `sample_step`.
     samples: usize,
+    /// `step^(n / samples)`: the `samples` patches span what the response's `n` steps do.
+    sample_step: f32,
     /// The inverse transform of the padded response, when `samples < n`.
     inv_n: Option<Arc<dyn Fft<f32>>>,
     /// The padded response.
@@ -253,6 +255,11 @@ impl ScaleFilter {
             n,
             step,
             samples: ns,
+            sample_step: if ns == n {
+                step
+            } else {
+                step.powf(n as f32 / ns as f32)
+            },
             inv_n,
             padded: Vec::new(),
             cells_w,
@@ -289,12 +296,7 @@ impl ScaleFilter {
         let n = self.samples;
         self.sample.clear();
         self.sample.resize(d * n, Complex32::ZERO);
-        // the samples' step: `n` of them span what the response's `self.n` steps do
-        let step = if n == self.n {
-            self.step
-        } else {
-            self.step.powf(self.n as f32 / n as f32)
-        };
+        let step = self.sample_step;
         let geom = |k: usize| {
             let s = step.powf(k as f32 - (n / 2) as f32);
             PatchGeom {

@@ -107,3 +107,20 @@ fn fewer_patches_interpolated_see_the_same_growth_in_the_same_steps() {
     // as many patches as scales is the filter without interpolation, bit for bit
     assert_eq!(grown_target_steps(15, 3), grown_target_steps(0, 3));
 }
+
+#[test]
+fn a_pyramid_learnt_with_its_target_off_centre_is_detected_there() {
+    // the target 1.05^2 larger than the pyramid's centre, learnt as such (`train`'s shift
+    // in steps of 1.05): the same pyramid is then read 2 steps off, whether the patches are
+    // one per scale or 9 interpolated (a shift taken in the samples' larger steps would
+    // put the label ~2 × 15/9 steps off)
+    let big = scene(80.0, 60.0, 16.0 * 1.05f32.powi(2));
+    for samples in [0, 9] {
+        let mut s = ScaleFilter::new(15, samples, 1.05, 6, 6, 1e-3);
+        s.observe(&big, &mut GreyPlane::default(), 80.0, 60.0, 40.0, 40.0);
+        s.train(1.0, 2.0);
+        s.observe(&big, &mut GreyPlane::default(), 80.0, 60.0, 40.0, 40.0);
+        let d = s.detect();
+        assert!((d - 2.0).abs() < 0.3, "{samples} patches: {d} steps");
+    }
+}
