@@ -30,7 +30,7 @@ pub(super) struct Fusion<'a> {
 /// peak's sub-cell refinement would carry such a difference into the box; quantised, the two
 /// backends give the same boxes.
 pub(super) fn colour_at(f: &Fusion, w: f32, h: f32, x: f32, y: f32) -> f32 {
-    let q = |v: f32| (v * 1024.0).round() / 1024.0;
+    let q = |v: f32| super::grid::round_inline(v * 1024.0) / 1024.0;
     let c0 = q(f.init_score).max(0.05);
     (q((f.contrast)(&BBox::from_center(x, y, w, h))) / c0).clamp(-1.0, 1.5)
 }

@@ -78,7 +78,7 @@ impl Grid {
     /// Cells whose centre lies inside `b`: `[i0, i1) × [j0, j1)`.
     fn cells(&self, b: &BBox) -> (usize, usize, usize, usize) {
         let f = |v: f32, o: f32, n: usize| {
-            (((v - o - self.off) / self.stride).ceil().max(0.0) as usize).min(n)
+            ((ceil_inline((v - o - self.off) / self.stride).max(0.0)) as usize).min(n)
         };
         (
             f(b.x, self.x0, self.gw),
@@ -121,6 +121,37 @@ impl Grid {
     }
 }
 
+/// `v.ceil()` where a cell index is taken from it, without a call: the baseline x86-64
+/// build has no rounding instruction, so `f32::ceil` calls libm's `ceilf`, eight times for
+/// each box contrast of the fused window (0.85 % of `track`'s instructions). The same
+/// bits for every `v` of magnitude below 2³¹; beyond, and for NaN, a value that the
+/// callers' clamps (`max(0)`, `min(n)`) map to the same index.
+#[inline(always)]
+fn ceil_inline(v: f32) -> f32 {
+    let t = v as i32 as f32;
+    if t < v { t + 1.0 } else { t.copysign(v) }
+}
+
+/// `x.round()` (half away from zero) without a call, as [`ceil_inline`]; the same bits for
+/// every `x`, the sign of a zero included.
+#[inline(always)]
+pub(super) fn round_inline(x: f32) -> f32 {
+    // 2²³: from there on every f32 is an integer (NaN and ±∞ go this way too)
+    if x.abs() >= 8_388_608.0 || x.is_nan() {
+        return x.round();
+    }
+    let t = x as i32 as f32;
+    // the fraction is exact: t and x share their integer part
+    let d = x - t;
+    if d >= 0.5 {
+        t + 1.0
+    } else if d <= -0.5 {
+        t - 1.0
+    } else {
+        t.copysign(x)
+    }
+}
+
 /// `mean inside − mean in the ring` from the (sum, cell count) of the box and of the box
 /// with its ring; −1 for an empty box, a ring mean of 0 for an empty ring. Branch-free (it
 /// vectorises in the box search's row loop; the counts are exact small integers).
@@ -139,6 +170,53 @@ pub(super) fn contrast_of((si, ni): (f64, f64), (so, no): (f64, f64)) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The inline roundings give `f32::ceil`'s and `f32::round`'s bits: halves, values just
+    /// either side of them, negative values and zeros, the ends of the exact range, and
+    /// beyond it.
+    #[test]
+    fn the_inline_roundings_are_the_librarys() {
+        let mut xs = vec![
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.49999997,
+            -0.49999997,
+        ];
+        xs.extend([
+            1e-30,
+            -1e-30,
+            8_388_607.5,
+            -8_388_607.5,
+            8_388_608.0,
+            3e9,
+            -3e9,
+            1e20,
+        ]);
+        xs.extend([f32::INFINITY, f32::NEG_INFINITY, f32::MIN_POSITIVE]);
+        let mut v = 12_345u32;
+        for _ in 0..20_000 {
+            v = v.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            xs.push((v as f32 / u32::MAX as f32 - 0.5) * 4096.0);
+            xs.push(f32::from_bits(v) % 1e6);
+        }
+        for &x in &xs {
+            assert_eq!(
+                round_inline(x).to_bits(),
+                x.round().to_bits(),
+                "round {x:e}"
+            );
+            if x.abs() < 2e9 {
+                assert_eq!(ceil_inline(x).to_bits(), x.ceil().to_bits(), "ceil {x:e}");
+            }
+        }
+        assert!(round_inline(f32::NAN).is_nan());
+    }
 
     /// A 10×10 grid of 1-pixel cells over (0, 0, 10, 10), outputs 1 inside the 4×4 square at
     /// (3, 3) and 0 elsewhere.
