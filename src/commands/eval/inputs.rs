@@ -26,15 +26,57 @@ pub(super) fn parse_shard(s: &str) -> Result<(u64, u64)> {
     Ok((k, n))
 }
 
-/// The shard (0-based) of a sequence: FNV-1a of its name modulo N, so the split depends
-/// only on the names (not on the order or the other sequences of the corpus).
+/// The shard (0-based) of a sequence: a hash of its name modulo N, so the split depends
+/// only on the names (not on the order or the other sequences of the corpus). FNV-1a, then
+/// MurmurHash3's 64-bit finaliser: FNV-1a's low bits depend only on the low bits of the
+/// bytes (its parity is that of the bytes' sum), so `% 2` alone put all four of
+/// `../shared/data/otb`'s clips in the same shard.
 pub(super) fn shard_of(name: &str, n: u64) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in name.bytes() {
         h ^= b as u64;
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+    h ^= h >> 33;
     h % n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shard_of;
+
+    /// Names that differ only in bytes of the same parity still spread over the shards
+    /// (plain FNV-1a modulo 2 puts every one of them in the same shard), and the four
+    /// shared clips do not all land in one of two.
+    #[test]
+    fn shards_spread_names_whose_bytes_share_their_low_bits() {
+        let names: Vec<String> = ["clip-", "seq_", "Walk"]
+            .iter()
+            .flat_map(|p| {
+                (b'a'..=b'y')
+                    .step_by(2)
+                    .map(move |c| format!("{p}{}", c as char))
+            })
+            .collect();
+        for n in 2..=4u64 {
+            let mut count = vec![0usize; n as usize];
+            for name in &names {
+                count[shard_of(name, n) as usize] += 1;
+            }
+            let even = names.len() / n as usize;
+            assert!(
+                count.iter().all(|&c| c >= even / 2 && c <= 2 * even),
+                "{n} shards: {count:?}"
+            );
+        }
+        let clips = ["BoBoT-ped-a", "Crossing", "Girl", "VOT-bag"];
+        let first = shard_of(clips[0], 2);
+        assert!(clips.iter().any(|c| shard_of(c, 2) != first));
+    }
 }
 
 /// A run's results from the first `--merge` folder that has them: its record
