@@ -132,12 +132,16 @@ fn initialisation(c: &mut Criterion) {
 }
 
 fn end_to_end_vs_decode(c: &mut Criterion) {
-    // the same frames as JPEG files: Crossing when it is there, else a synthetic sequence
-    let crossing =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/otb/Crossing");
+    // the same frames as JPEG files: BoBoT-ped-a (issue #21's clip) or Crossing when there,
+    // else a synthetic sequence
+    let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/otb");
+    let real = ["BoBoT-ped-a", "Crossing"]
+        .iter()
+        .map(|n| shared.join(n))
+        .find(|d| d.join("img").is_dir());
     let tmp = tempfile::tempdir().unwrap();
-    let (paths, init) = if crossing.join("img").is_dir() {
-        let seq = llnf_track::eval::formats::open_otb(&crossing).unwrap();
+    let (paths, init) = if let Some(dir) = real {
+        let seq = llnf_track::eval::formats::open_otb(&dir).unwrap();
         (seq.frames.clone(), seq.groundtruth[0].unwrap())
     } else {
         let s = synth::generate("smooth", 1).unwrap();

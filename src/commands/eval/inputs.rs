@@ -45,40 +45,6 @@ pub(super) fn shard_of(name: &str, n: u64) -> u64 {
     h % n
 }
 
-#[cfg(test)]
-mod tests {
-    use super::shard_of;
-
-    /// Names that differ only in bytes of the same parity still spread over the shards
-    /// (plain FNV-1a modulo 2 puts every one of them in the same shard), and the four
-    /// shared clips do not all land in one of two.
-    #[test]
-    fn shards_spread_names_whose_bytes_share_their_low_bits() {
-        let names: Vec<String> = ["clip-", "seq_", "Walk"]
-            .iter()
-            .flat_map(|p| {
-                (b'a'..=b'y')
-                    .step_by(2)
-                    .map(move |c| format!("{p}{}", c as char))
-            })
-            .collect();
-        for n in 2..=4u64 {
-            let mut count = vec![0usize; n as usize];
-            for name in &names {
-                count[shard_of(name, n) as usize] += 1;
-            }
-            let even = names.len() / n as usize;
-            assert!(
-                count.iter().all(|&c| c >= even / 2 && c <= 2 * even),
-                "{n} shards: {count:?}"
-            );
-        }
-        let clips = ["BoBoT-ped-a", "Crossing", "Girl", "VOT-bag"];
-        let first = shard_of(clips[0], 2);
-        assert!(clips.iter().any(|c| shard_of(c, 2) != first));
-    }
-}
-
 /// A run's results from the first `--merge` folder that has them: its record
 /// `<stem>.run.json` (written by `--results`: boxes at full precision and the timings, so the
 /// merged figures are the single run's), else `<stem>.txt` (found/score from
@@ -272,4 +238,38 @@ pub(super) fn load(a: &crate::cli::EvalArgs) -> Result<Loaded> {
 fn synth_data(name: &str, seed: u64, label: String) -> std::sync::Arc<Data> {
     let s = llnf_track::eval::synth::generate(name, seed).expect("known");
     std::sync::Arc::new(Data::Memory(label, s.frames, s.groundtruth))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shard_of;
+
+    /// Names that differ only in bytes of the same parity still spread over the shards
+    /// (plain FNV-1a modulo 2 puts every one of them in the same shard), and the four
+    /// shared clips do not all land in one of two.
+    #[test]
+    fn shards_spread_names_whose_bytes_share_their_low_bits() {
+        let names: Vec<String> = ["clip-", "seq_", "Walk"]
+            .iter()
+            .flat_map(|p| {
+                (b'a'..=b'y')
+                    .step_by(2)
+                    .map(move |c| format!("{p}{}", c as char))
+            })
+            .collect();
+        for n in 2..=4u64 {
+            let mut count = vec![0usize; n as usize];
+            for name in &names {
+                count[shard_of(name, n) as usize] += 1;
+            }
+            let even = names.len() / n as usize;
+            assert!(
+                count.iter().all(|&c| c >= even / 2 && c <= 2 * even),
+                "{n} shards: {count:?}"
+            );
+        }
+        let clips = ["BoBoT-ped-a", "Crossing", "Girl", "VOT-bag"];
+        let first = shard_of(clips[0], 2);
+        assert!(clips.iter().any(|c| shard_of(c, 2) != first));
+    }
 }
