@@ -114,20 +114,21 @@ impl Lockstep {
     }
 }
 
-/// `f` on every item, the items split into `threads` contiguous runs on scoped threads
-/// (1 thread, or 1 item: on the caller's thread). The batch layer's one thread pool.
+/// `f` on every item over `threads` scoped threads, the caller's among them (1 thread, or
+/// 1 item: on the caller's thread alone). The batch layer's one thread pool.
+///
+/// The items are handed out one at a time from a shared queue, not in fixed runs: with the
+/// decoder thread beside them on as many cores, one thread of a fixed split shared its core
+/// and the others waited for it at the end of every frame (64 targets at 1280×720,
+/// `track --targets --jobs 2`: 1,917 target updates/s split in runs, against 1,664 on one
+/// thread). Which thread runs an item does not change what `f` computes.
 pub fn par_each<T: Send>(items: &mut [T], threads: usize, f: impl Fn(&mut T) + Sync) {
     if threads <= 1 || items.len() <= 1 {
         items.iter_mut().for_each(f);
         return;
     }
-    let chunk = items.len().div_ceil(threads);
-    std::thread::scope(|sc| {
-        for c in items.chunks_mut(chunk) {
-            let f = &f;
-            sc.spawn(move || c.iter_mut().for_each(f));
-        }
-    });
+    let n = threads.min(items.len());
+    drain(items.iter_mut(), n, f);
 }
 
 /// [`par_each`] over two slices of the same length, pair by pair.
@@ -142,12 +143,29 @@ fn par_zip<A: Send, B: Send>(
         a.iter_mut().zip(b.iter_mut()).for_each(|(x, y)| f(x, y));
         return;
     }
-    let chunk = a.len().div_ceil(threads);
-    std::thread::scope(|sc| {
-        for (ca, cb) in a.chunks_mut(chunk).zip(b.chunks_mut(chunk)) {
-            let f = &f;
-            sc.spawn(move || ca.iter_mut().zip(cb.iter_mut()).for_each(|(x, y)| f(x, y)));
+    let n = threads.min(a.len());
+    drain(a.iter_mut().zip(b.iter_mut()), n, |(x, y)| f(x, y));
+}
+
+/// `f` on every item of `queue`, taken one at a time by `threads` threads (`threads − 1`
+/// spawned, the caller's the last), each item exactly once.
+fn drain<I: Iterator + Send>(queue: I, threads: usize, f: impl Fn(I::Item) + Sync) {
+    let queue = std::sync::Mutex::new(queue);
+    let work = || {
+        loop {
+            // the lock is held only to take the next item, not while `f` runs
+            let next = queue.lock().unwrap_or_else(|e| e.into_inner()).next();
+            match next {
+                Some(item) => f(item),
+                None => break,
+            }
         }
+    };
+    std::thread::scope(|sc| {
+        for _ in 1..threads {
+            sc.spawn(work);
+        }
+        work();
     });
 }
 
