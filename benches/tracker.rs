@@ -140,6 +140,10 @@ fn end_to_end_vs_decode(c: &mut Criterion) {
         .map(|n| shared.join(n))
         .find(|d| d.join("img").is_dir());
     let tmp = tempfile::tempdir().unwrap();
+    // the clip in the benchmarks' ids: criterion compares a run with the last of the same id
+    let clip = real.as_ref().map_or("synth-smooth".to_string(), |d| {
+        d.file_name().unwrap().to_string_lossy().into_owned()
+    });
     let (paths, init) = if let Some(dir) = real {
         let seq = llnf_track::eval::formats::open_otb(&dir).unwrap();
         (seq.frames.clone(), seq.groundtruth[0].unwrap())
@@ -163,7 +167,7 @@ fn end_to_end_vs_decode(c: &mut Criterion) {
         paths[0].parent().unwrap().display()
     );
     let mut g = c.benchmark_group("end_to_end");
-    g.bench_function("decode_only", |b| {
+    g.bench_function(BenchmarkId::new("decode_only", &clip), |b| {
         b.iter(|| {
             for p in &paths {
                 std::hint::black_box(Frame::load(p).unwrap());
@@ -176,7 +180,7 @@ fn end_to_end_vs_decode(c: &mut Criterion) {
         strict: true,
         quiet: true,
     };
-    g.bench_function("track_e2e_cpu", |b| {
+    g.bench_function(BenchmarkId::new("track_e2e_cpu", &clip), |b| {
         b.iter(|| {
             run(
                 &cfg,

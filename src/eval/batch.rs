@@ -121,7 +121,8 @@ impl Lockstep {
 /// decoder thread beside them on as many cores, one thread of a fixed split shared its core
 /// and the others waited for it at the end of every frame (64 targets at 1280×720,
 /// `track --targets --jobs 2`: 1,917 target updates/s split in runs, against 1,664 on one
-/// thread). Which thread runs an item does not change what `f` computes.
+/// thread). Which thread runs an item does not change what `f` computes. A panic in `f`
+/// reaches the caller once the scope ends; the other threads finish the queue first.
 pub fn par_each<T: Send>(items: &mut [T], threads: usize, f: impl Fn(&mut T) + Sync) {
     if threads <= 1 || items.len() <= 1 {
         items.iter_mut().for_each(f);

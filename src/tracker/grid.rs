@@ -216,6 +216,22 @@ mod tests {
             }
         }
         assert!(round_inline(f32::NAN).is_nan());
+        // beyond 2³¹, ±∞ and NaN `ceil_inline` gives another value, but `cells` takes the
+        // same index from it
+        let index = |c: f32, n: usize| (c.max(0.0) as usize).min(n);
+        let far = [3e9f32, -3e9, 1e20, -1e20, 2_147_483_648.0, 2_147_483_904.0];
+        for x in far
+            .into_iter()
+            .chain([f32::INFINITY, f32::NEG_INFINITY, f32::NAN])
+        {
+            for n in [0usize, 7, 1000, 1 << 20] {
+                assert_eq!(
+                    index(ceil_inline(x), n),
+                    index(x.ceil(), n),
+                    "ceil {x:e}, {n}"
+                );
+            }
+        }
     }
 
     /// A 10×10 grid of 1-pixel cells over (0, 0, 10, 10), outputs 1 inside the 4×4 square at

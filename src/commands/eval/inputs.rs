@@ -37,12 +37,16 @@ pub(super) fn shard_of(name: &str, n: u64) -> u64 {
         h ^= b as u64;
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
+    fmix64(h) % n
+}
+
+/// MurmurHash3's 64-bit finaliser: every input bit reaches every output bit.
+fn fmix64(mut h: u64) -> u64 {
     h ^= h >> 33;
     h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
     h ^= h >> 33;
     h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
-    h ^= h >> 33;
-    h % n
+    h ^ (h >> 33)
 }
 
 /// A run's results from the first `--merge` folder that has them: its record
@@ -242,34 +246,34 @@ fn synth_data(name: &str, seed: u64, label: String) -> std::sync::Arc<Data> {
 
 #[cfg(test)]
 mod tests {
-    use super::shard_of;
+    use super::{fmix64, shard_of};
 
-    /// Names that differ only in bytes of the same parity still spread over the shards
-    /// (plain FNV-1a modulo 2 puts every one of them in the same shard), and the four
-    /// shared clips do not all land in one of two.
+    /// Names that differ only in bytes of the same parity still spread over the shards:
+    /// plain FNV-1a modulo 2 puts every name of one prefix in the same shard (its parity
+    /// is that of the bytes' sum). The four shared clips do not all land in one of two, and
+    /// the finaliser is MurmurHash3's (a known answer).
     #[test]
     fn shards_spread_names_whose_bytes_share_their_low_bits() {
-        let names: Vec<String> = ["clip-", "seq_", "Walk"]
-            .iter()
-            .flat_map(|p| {
-                (b'a'..=b'y')
-                    .step_by(2)
-                    .map(move |c| format!("{p}{}", c as char))
-            })
-            .collect();
-        for n in 2..=4u64 {
-            let mut count = vec![0usize; n as usize];
-            for name in &names {
-                count[shard_of(name, n) as usize] += 1;
+        for prefix in ["clip-", "seq_", "Walk"] {
+            let names: Vec<String> = (b'a'..=b'y')
+                .step_by(2)
+                .map(|c| format!("{prefix}{}", c as char))
+                .collect();
+            for n in 2..=4u64 {
+                let mut count = vec![0usize; n as usize];
+                for name in &names {
+                    count[shard_of(name, n) as usize] += 1;
+                }
+                // 13 names: none of the n shards empty (the plain hash leaves all but one)
+                assert!(
+                    count.iter().all(|&c| c >= 1),
+                    "{prefix}*, {n} shards: {count:?}"
+                );
             }
-            let even = names.len() / n as usize;
-            assert!(
-                count.iter().all(|&c| c >= even / 2 && c <= 2 * even),
-                "{n} shards: {count:?}"
-            );
         }
         let clips = ["BoBoT-ped-a", "Crossing", "Girl", "VOT-bag"];
         let first = shard_of(clips[0], 2);
         assert!(clips.iter().any(|c| shard_of(c, 2) != first));
+        assert_eq!(fmix64(1), 0xb456_bcfc_34c2_cb2c);
     }
 }
