@@ -64,6 +64,9 @@ pub struct Translation {
     /// Scratch of `train`: the label's shift as phasors per column and per row.
     ramp_u: Vec<Complex32>,
     ramp_v: Vec<Complex32>,
+    /// Scratch of `train`: the shifted label's conjugate and the energy, per cell.
+    gc: Vec<Complex32>,
+    energy: Vec<f32>,
     trained: bool,
 }
 
@@ -106,6 +109,8 @@ impl Translation {
             scratch: HogScratch::default(),
             ramp_u: Vec::new(),
             ramp_v: Vec::new(),
+            gc: Vec::new(),
+            energy: Vec::new(),
             trained: false,
         }
     }
@@ -116,12 +121,19 @@ impl Translation {
         debug_assert!(g.cells_w == self.cells_w && g.cells_h == self.cells_h);
         hog::features(frame, grey, g, &mut self.scratch, &mut self.feats);
         let nc = self.cells_w * self.cells_h;
+        // sized first and filled map by map (a `flat_map` has no exact length: `extend`
+        // pushed element by element)
         self.buf.clear();
-        self.buf.extend(self.feats.chunks_exact(nc).flat_map(|m| {
-            m.iter()
-                .zip(&self.window)
-                .map(|(&v, &w)| Complex32::new(v * w, 0.0))
-        }));
+        self.buf.resize(self.feats.len(), Complex32::ZERO);
+        for (dst, m) in self
+            .buf
+            .chunks_exact_mut(nc)
+            .zip(self.feats.chunks_exact(nc))
+        {
+            for ((d, &v), &w) in dst.iter_mut().zip(m).zip(&self.window) {
+                *d = Complex32::new(v * w, 0.0);
+            }
+        }
         self.fft.forward(&mut self.buf, &mut self.spec);
     }
 
@@ -144,20 +156,33 @@ impl Translation {
         self.ramp_v.clear();
         self.ramp_v
             .extend((0..ch).map(|v| phasor(-tau * signed(v, ch) * dy / ch as f32)));
+        self.gc.clear();
         for u in 0..cw {
-            for v in 0..ch {
-                let k = u * ch + v;
-                let g = self.label[k] * (self.ramp_u[u] * self.ramp_v[v]);
-                let gc = g.conj();
-                let mut e = 0.0;
-                for l in 0..CHANNELS {
-                    let f = self.spec[l * nc + k];
-                    e += f.norm_sqr();
-                    let n = &mut self.num[l * nc + k];
-                    *n = *n * (1.0 - lr) + gc * f * lr;
-                }
-                self.den[k] = self.den[k] * (1.0 - lr) + e * lr;
+            let ru = self.ramp_u[u];
+            let row = &self.label[u * ch..][..ch];
+            self.gc.extend(
+                row.iter()
+                    .zip(&self.ramp_v)
+                    .map(|(&l, &rv)| (l * (ru * rv)).conj()),
+            );
+        }
+        // channel by channel over contiguous cells; each cell's energy sums its channels in
+        // the same order as a loop over channels per cell would
+        self.energy.clear();
+        self.energy.resize(nc, 0.0);
+        for (num, spec) in self
+            .num
+            .chunks_exact_mut(nc)
+            .zip(self.spec.chunks_exact(nc))
+        {
+            for (((n, &f), &gc), e) in num.iter_mut().zip(spec).zip(&self.gc).zip(&mut self.energy)
+            {
+                *e += f.norm_sqr();
+                *n = *n * (1.0 - lr) + gc * f * lr;
             }
+        }
+        for (d, &e) in self.den.iter_mut().zip(&self.energy) {
+            *d = *d * (1.0 - lr) + e * lr;
         }
     }
 
