@@ -2,7 +2,8 @@
 //! (its first ground-truth box, scaled to twice the width of Crossing's pedestrian)
 //! composited across Crossing's target, right to left. While it covers the target the
 //! track must say "lost" and must not follow the occluder; after it has passed, the box
-//! must be back on the target.
+//! must be back on the target (the target walked on while hidden: the window searched where
+//! its motion would have taken it, `cf_coast_frames`, finds it again).
 
 mod common;
 
@@ -169,6 +170,22 @@ fn an_occluding_walker_is_flagged_lost_and_not_followed() {
         o.hidden
     );
     assert_eq!(o.on_occluder, 0, "the box was reported found on the walker");
+    let after = N - T1 - 5;
+    assert!(
+        o.back * 10 >= after * 8,
+        "the box is back on the target on {} of the {after} frames after the walker",
+        o.back
+    );
+    // what brings it back: the window where the target's motion would have taken it
+    // (`cf_coast_frames`); without it the track stays lost at the place the walker hid it
+    let mut held = TrackerConfig::default();
+    held.set("cf_coast_frames", "0").unwrap();
+    let held = outcome(&s, &run(held, &s));
+    eprintln!("cf_coast_frames=0: {held:?}");
+    assert!(
+        held.back * 2 < after,
+        "the target is found again without the coast window too: {held:?}"
+    );
     // and the ingredient that makes it work: against its own running level the confidence
     // follows the walker's lower response down and the track stays "found"
     let old = outcome(&s, &run(config("0"), &s));

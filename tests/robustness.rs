@@ -110,9 +110,9 @@ fn spatial_robustness_floors() {
     }
 }
 
-/// Measured with seed 0: Crossing 69.6 %, Girl 59.4 % (57.9 before `lost_inside`, 57.1
-/// before `cf_lost_scales`).
-const FLOOR_SRE_CROSSING: f64 = 67.0;
+/// Measured with seed 0: Crossing 73.1 % (70.1 before `cf_coast_frames`: two runs lost the
+/// walker for good where a car passes), Girl 58.2 %.
+const FLOOR_SRE_CROSSING: f64 = 71.0;
 const FLOOR_SRE_GIRL: f64 = 58.0;
 
 /// Crossing from SRE's 0.8× first box (`sre08`, seed 0): the track is lost at frame 33 and,
@@ -203,7 +203,8 @@ fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
 /// size search that ends a loss (`cf_reacquire_scales`), the box found again kept the old
 /// size to the end (mean 35.5 %, the box's area a median 2.36× the bag's over the second
 /// half). Searching sizes up to 2× either way on the frames that end a loss, where both cues
-/// agree, takes the bag's size again: mean 52.3 %, area 1.52×. Which seeds gain is a tipping
+/// agree, takes the bag's size again: mean 52.3 %, area 1.52× (65.5 %, 1.25× since the
+/// scale filter's interpolated pyramid, `cf_scale_samples`). Which seeds gain is a tipping
 /// point (61.8, 30.6, 66.1, 36.2, 67.0 against 33.6, 30.6, 35.2, 37.7, 40.3), so the test
 /// holds the mean over seeds and the pooled size. Both runs without the size search of the
 /// lost frames (`cf_lost_scales=0`), which also ends some of these losses at the bag's size
@@ -240,11 +241,11 @@ fn a_loss_ends_with_a_search_over_sizes() {
     };
     let (on, off) = (run(3), run(0));
     assert!(
-        on.0 >= 50.0,
+        on.0 >= 63.0,
         "mean {:.1} % (35.5 % without the search)",
         on.0
     );
-    assert!(on.1 <= 1.7, "the box is {:.2}× the bag's area", on.1);
+    assert!(on.1 <= 1.35, "the box is {:.2}× the bag's area", on.1);
     assert!(
         off.0 <= 40.0 && off.1 >= 2.0,
         "without the search the box stays too large: {off:?}"

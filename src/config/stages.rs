@@ -296,6 +296,12 @@ pub struct ConfidenceConfig {
     /// loss (the filter's peak at `reacquire`, the LLNF's at `weak_colour`); it ends the
     /// loss at its size (0: none; `cf_lost_scales`).
     pub lost_scales: usize,
+    /// While lost, the fused peak is also read in a window where the track's smoothed
+    /// motion would have taken the target, for this many frames after the last found one
+    /// (a target walking on behind an occluder), held to what ends a loss (the filter's
+    /// peak at `reacquire` of the reference, some LLNF contrast, the box in the frame); 0:
+    /// none (`cf_coast_frames`).
+    pub coast_frames: u32,
     /// The reported confidence says what the found flag says: the weaker cue `x` mapped
     /// from `[−1, 1.5]` onto `q ∈ [0, 1]`, reported as `½ + ½·q` on a found frame and `½·q`
     /// on a lost one, so a found frame always reports at least ½ and a lost one less; off,
@@ -327,6 +333,7 @@ impl Default for ConfidenceConfig {
             reacquire_scale_colour_gain: 0.1,
             reacquire_scale_frames: 10,
             lost_scales: 3,
+            coast_frames: 30,
             flag_confidence: true,
             refound_frames: 20.0,
         }
@@ -354,6 +361,7 @@ impl ConfidenceConfig {
         reacquire_scale_colour_gain: 0.1,
         reacquire_scale_frames: 10,
         lost_scales: 0,
+        coast_frames: 0,
         flag_confidence: false,
         refound_frames: 0.0,
     };

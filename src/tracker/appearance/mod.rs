@@ -20,6 +20,7 @@ use crate::config::CfConfig;
 use crate::frame::Frame;
 use crate::geometry::BBox;
 
+mod coast;
 mod rescale;
 
 /// The filters and their geometry, learnt at `init`.
@@ -45,6 +46,8 @@ pub(super) struct Appearance {
     resize_left: u32,
     /// Found frames since the last lost one, this frame's included (None: never lost).
     refound: Option<u32>,
+    /// The track's recent motion, for the window searched while lost (`coast.rs`).
+    coast: coast::Coast,
 }
 
 /// The training a confident frame leaves for later: both filters' samples are already
@@ -92,6 +95,7 @@ impl Appearance {
             grey: GreyPlane::default(),
             resize_left: 0,
             refound: None,
+            coast: coast::Coast::default(),
         };
         a.learn(frame, b.cx(), b.cy());
         a
@@ -291,6 +295,12 @@ impl Appearance {
         // a far candidate never replaces a near one on score alone; one looked at only for
         // the near peak's weak LLNF cue must have the LLNF see the target where it is
         let colour_only = !(f.lost || jumped || filter_weak);
+        // while lost, a window where the track's last motion would have taken the target
+        match self.coast_window(f, &best, refv) {
+            Some((e, true)) => best = e,
+            Some((_, false)) => observed = false,
+            None => {}
+        }
         // a peak mostly outside the frame neither replaces the near one nor ends a loss
         // the peak at the LLNF's best box at the current size, when read
         let mut at_llnf = None;
@@ -304,6 +314,7 @@ impl Appearance {
                 && (!colour_only || other.colour >= c.weak_colour)
             {
                 best = other;
+                observed = true;
             } else {
                 jumped = false;
                 observed = false;
@@ -325,6 +336,22 @@ impl Appearance {
         if let Some(p) = self.resize(f, &best, found, found && f.lost && !establishing) {
             (best, observed, conf) = (p, true, p.filter / refv);
         }
+        self.conclude(f, &best, conf, (found, observed, establishing), jumped)
+    }
+
+    /// The end of a frame in reference mode, its peak `best` decided: a found frame moves
+    /// the reference and, when confident (`conf`), the filters learn it (`observed`: the
+    /// translation filter's last window is the peak's); the motion for the coast window and
+    /// the found run are kept; the estimate.
+    fn conclude(
+        &mut self,
+        f: &Fusion,
+        best: &Peak,
+        conf: f32,
+        (found, observed, establishing): (bool, bool, bool),
+        jumped: bool,
+    ) -> Fused {
+        let c = self.cfg.confidence;
         let (cx, cy) = (
             best.cx.clamp(0.0, f.width as f32),
             best.cy.clamp(0.0, f.height as f32),
@@ -334,9 +361,10 @@ impl Appearance {
             self.reference.observe(&c, best.filter, learn);
             self.level = 1.0;
             if learn {
-                self.learn_at(f, &best, (cx, cy), observed);
+                self.learn_at(f, best, (cx, cy), observed);
             }
         }
+        self.coast.follow(found.then_some((cx, cy)), f.lost);
         let (nw, nh) = self.size();
         self.refound = if found {
             self.refound.map(|k| k.saturating_add(1))
@@ -388,7 +416,8 @@ impl Appearance {
     /// the size by at most `scale_max_step` steps, within its bounds.
     fn learn_at(&mut self, f: &Fusion, best: &Peak, (cx, cy): (f32, f32), observed: bool) {
         if !observed {
-            let g = self.geom(f.pred.cx(), f.pred.cy());
+            // the window the peak came from, read again (another was read after it)
+            let g = self.geom(best.window.0, best.window.1);
             self.trans.observe(f.frame, &mut self.grey, &g);
         }
         self.pending.trans = Some(best.cells);
