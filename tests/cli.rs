@@ -512,7 +512,7 @@ fn short_groundtruth_is_warned_about() {
 /// the rest of the frame untouched, and a contact sheet.
 #[test]
 fn track_render_draws_our_box_on_every_frame() {
-    use llnf_track::eval::render::{FOUND, LOST, TRUTH};
+    use llnf_track::eval::render::{FOUND, LOST};
     let d = tempfile::tempdir().unwrap();
     let seq = write_seq(d.path(), 6);
     let (out, ren) = (d.path().join("r.txt"), d.path().join("ren"));
@@ -529,7 +529,9 @@ fn track_render_draws_our_box_on_every_frame() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(ren.join("contact_sheet.png").is_file());
-    for (i, b) in boxes_of(&out).iter().enumerate() {
+    let boxes = boxes_of(&out);
+    assert_eq!(boxes.len(), 6, "one box per frame");
+    for (i, b) in boxes.iter().enumerate() {
         let name = format!("{:04}.png", i + 1);
         let r = llnf_track::Frame::load(&ren.join(&name)).unwrap();
         let f = llnf_track::Frame::load(&seq.join("img").join(&name)).unwrap();
@@ -541,9 +543,10 @@ fn track_render_draws_our_box_on_every_frame() {
         // the middle of our box's top edge, and of its left edge
         for (x, y) in [(b[0] + b[2] / 2.0, b[1]), (b[0], b[1] + b[3] / 2.0)] {
             let c = px(&r, x, y);
+            // our box is drawn over the truth's
             assert!(
-                c == FOUND || c == LOST || c == TRUTH,
-                "{name}: {c:?} at ({x}, {y}) is no box colour"
+                c == FOUND || c == LOST,
+                "{name}: {c:?} at ({x}, {y}) is not our box's colour"
             );
         }
         // far from the boxes, the frame as it was

@@ -261,6 +261,14 @@ fn boxes(backend: Backend, frames: &[Frame], init: BBox, cfg: &TrackerConfig) ->
 }
 
 fn check_boxes(cpu: &[BBox], gpu: &[BBox]) {
+    assert_eq!(
+        cpu.len(),
+        gpu.len(),
+        "boxes: cpu {} gpu {}",
+        cpu.len(),
+        gpu.len()
+    );
+    assert!(!cpu.is_empty(), "no boxes to compare");
     let mut max = 0f32;
     let mut sum = 0f32;
     for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {

@@ -115,8 +115,11 @@ proptest! {
     ) {
         let mut c = TrackerConfig::default();
         if c.set(&name, &value).is_ok() {
-            // a value set is in its range: only a cross-field check may still refuse it
-            let _ = c.validate();
+            // a value set is in its range: only a cross-field check may still refuse it,
+            // with a message that names the field
+            if let Err(e) = c.validate() {
+                prop_assert!(e.to_string().contains(&format!("{name} = ")), "{}: {}", name, e);
+            }
         } else {
             prop_assert_eq!(c, TrackerConfig::default());
         }

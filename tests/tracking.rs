@@ -105,14 +105,16 @@ fn full_occlusion_and_reappearance() {
         .filter(|&i| s.groundtruth[i].is_none())
         .collect();
     let lost_while_hidden = hidden.iter().filter(|&&i| !r.tracks[i].found).count();
+    // measured: all 8 hidden frames lost
     assert!(
-        lost_while_hidden * 2 >= hidden.len(),
+        lost_while_hidden * 8 >= hidden.len() * 7,
         "lost on only {lost_while_hidden} of {} hidden frames",
         hidden.len()
     );
 }
 
-const OCCLUSION_FLOOR: f64 = 82.0;
+/// Measured 87.3 % (seed 1).
+const OCCLUSION_FLOOR: f64 = 85.0;
 
 /// After the occlusion of synthetic seed 3 the tracker takes a background look-alike
 /// (a weak box) and, without the re-check, stays on it while the target walks away
@@ -218,9 +220,9 @@ fn every_clusterer_tracks() {
         ("smooth", ClustererKind::Pso, 93.0),
         ("smooth", ClustererKind::Ga, 93.0),
         ("smooth", ClustererKind::Kmeans, 93.0),
-        // measured 96.7, 81.1 and 96.5 %
+        // measured 96.7, 91.8 and 96.5 %
         ("fast", ClustererKind::Pso, 93.0),
-        ("fast", ClustererKind::Ga, 78.0),
+        ("fast", ClustererKind::Ga, 89.0),
         ("fast", ClustererKind::Kmeans, 93.0),
     ] {
         let mut cfg = default_cfg();

@@ -142,11 +142,11 @@ def test_multitracker_on_the_gpu_gives_the_cpu_boxes(crossing):
     targets = [(1, 0, gt_box0(crossing)), (2, 4, (20.0, 20.0, 30.0, 30.0))]
     try:
         mt = llnf_track.MultiTracker(targets, backend="gpu", threads=2)
-        gpu = multi_rows(mt, frames)
     except RuntimeError as e:
         if os.environ.get("LLNF_REQUIRE_GPU") == "1":
             raise
         pytest.skip(f"no GPU adapter: {e}")
+    gpu = multi_rows(mt, frames)
     assert mt.backend == "gpu" and mt.adapter
     assert not mt.failures
     cpu = multi_rows(llnf_track.MultiTracker(targets, backend="cpu", threads=2), frames)

@@ -121,7 +121,8 @@ def test_bad_input_raises_named_exceptions(crossing):
     bad(ValueError, lambda: llnf_track.load_frame("/nonexistent.jpg"), "nonexistent.jpg")
     # overrides are fields, checked as on the command line; a valid one changes the config
     assert llnf_track.config(threshold=0.7)["threshold"]["value"] == pytest.approx(0.7)
-    assert T(hue="circular", backend="cpu") is not None
+    assert llnf_track.config(hue="circular")["hue"]["value"] == "circular"
+    assert llnf_track.config()["hue"]["value"] != "circular"
 
 
 def test_a_gpu_failure_is_a_runtime_error(crossing):
