@@ -123,7 +123,10 @@ const FLOOR_SRE_GIRL: f64 = 58.0;
 /// with the gate off (`cf_reacquire_inside=0`) the same run has both. Both runs with the
 /// LLNF search's own share off (`lost_inside=0`): since it, the lost search no longer
 /// takes that box cut by the edge at all (then 2 of 34 found frames have IoU 0, none is
-/// mostly outside), and this test holds the gate on the peaks.
+/// mostly outside), and this test holds the gate on the peaks. And both without the window
+/// where the walker's motion would have taken him (`cf_coast_frames=0`): with it this run
+/// finds the walker again through that window (106 frames found, none mostly outside or
+/// with IoU 0, gate or not).
 #[test]
 fn a_candidate_half_outside_the_frame_is_not_taken() {
     let Some((frames, gt)) = clip("Crossing", "reacquire_inside") else {
@@ -135,6 +138,7 @@ fn a_candidate_half_outside_the_frame_is_not_taken() {
         let mut cfg = TrackerConfig::default();
         cfg.cf.confidence.reacquire_inside = inside;
         cfg.search.lost_inside = 0.0;
+        cfg.cf.confidence.coast_frames = 0;
         let r = track_from(
             &cfg,
             llnf_track::BBox::new(206.0, 155.0, 14.0, 40.0),
