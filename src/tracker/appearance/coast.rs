@@ -4,6 +4,12 @@
 //! the grown search region may be anything of the target's colours. The displacement per
 //! frame is smoothed over found frames; the window is read on lost frames only, as a
 //! candidate held to what ends any loss (see `estimate_referenced`).
+//!
+//! Not the predictor swarm's motion: the swarm holds its state while lost (coasting there,
+//! `predictor_coast`, moves the one window away from the held box, and in a replica of
+//! the occlusion test's scene 0.8 lost the target that 0.5 and 0.95 found again), and its damped constant velocity (gain 0.7) carries
+//! a prediction iterated `k` frames at most 2.3 frames' displacement ahead: behind a
+//! passer-by the target walks on for 20 frames and more.
 
 use super::{Appearance, Peak};
 use crate::tracker::fusion::{Fusion, colour_at};
@@ -83,10 +89,7 @@ impl Appearance {
         let (w, h) = self.size();
         let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
         let e = self.peak(f.frame, ex, ey, &colour);
-        let ends = e.score > near.score
-            && e.filter >= c.reacquire * refv
-            && e.colour >= c.weak_colour
-            && self.inside(f, &e);
+        let ends = self.replaces(f, &e, near, refv, (c.weak_colour, false));
         Some((e, ends))
     }
 }

@@ -20,6 +20,7 @@ use crate::config::CfConfig;
 use crate::frame::Frame;
 use crate::geometry::BBox;
 
+mod candidate;
 mod coast;
 mod rescale;
 
@@ -128,17 +129,6 @@ impl Appearance {
     /// the frame's shorter side (at least 1).
     fn frame_limit(&self, f: &Fusion) -> f32 {
         (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0)
-    }
-
-    /// Whether at least `reacquire_inside` of a box of the current size at `p` lies inside
-    /// the frame: evidence read on a box mostly outside comes from replicated border pixels,
-    /// so such a peak neither replaces the near one, nor ends a loss, nor sets a new size.
-    fn inside(&self, f: &Fusion, p: &Peak) -> bool {
-        let (w, h) = self.size();
-        BBox::from_center(p.cx, p.cy, w, h)
-            .clip_to(f.width, f.height)
-            .area()
-            >= self.cfg.confidence.reacquire_inside * w * h
     }
 
     /// The running level of the fused confidence (0 until the first confident update).
@@ -307,10 +297,7 @@ impl Appearance {
         if f.lost || jumped || (far && weak) {
             let other = self.peak(f.frame, llnf_box.cx(), llnf_box.cy(), &colour);
             at_llnf = Some(other);
-            if other.score > best.score
-                && other.filter >= c.reacquire * refv
-                && other.colour > 0.0
-                && self.inside(f, &other)
+            if self.replaces(f, &other, &best, refv, (0.0, true))
                 && (!colour_only || other.colour >= c.weak_colour)
             {
                 best = other;
