@@ -138,15 +138,6 @@ fn outcome(s: &Scene, track: &[(bool, BBox)]) -> Outcome {
     o
 }
 
-fn config(ref_frames: &str) -> TrackerConfig {
-    let mut c = TrackerConfig {
-        seed: 0,
-        ..TrackerConfig::default()
-    };
-    c.set("cf_ref_frames", ref_frames).unwrap();
-    c
-}
-
 #[test]
 fn an_occluding_walker_is_flagged_lost_and_not_followed() {
     let (Some(crossing), Some(bobot)) = (
@@ -185,13 +176,5 @@ fn an_occluding_walker_is_flagged_lost_and_not_followed() {
     assert!(
         held.back * 2 < after,
         "the target is found again without the coast window too: {held:?}"
-    );
-    // and the ingredient that makes it work: against its own running level the confidence
-    // follows the walker's lower response down and the track stays "found"
-    let old = outcome(&s, &run(config("0"), &s));
-    eprintln!("cf_ref_frames=0: {old:?}");
-    assert!(
-        old.hidden_lost * 10 < old.hidden * 7 || old.on_occluder > 0,
-        "the running level alone passes this scene too: {old:?}"
     );
 }

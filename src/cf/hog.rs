@@ -16,7 +16,7 @@ pub const CHANNELS: usize = BINS + 1;
 
 /// Where a patch comes from: a `src_w × src_h` pixel rectangle of the frame centred at
 /// `(cx, cy)`, resampled to `cells_w·CELL × cells_h·CELL` pixels.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PatchGeom {
     pub cx: f32,
     pub cy: f32,

@@ -218,11 +218,9 @@ pub struct CfConfig {
     pub scale_learning_rate: f32,
     /// About this many cells in a scale sample (`cf_scale_cells`).
     pub scale_cells: f32,
-    /// The filters learn only at confidence ≥ this × its running level
+    /// The filters learn only at confidence ≥ this share of the reference
     /// (`cf_update_ratio`).
     pub update_ratio: f32,
-    /// Rate of the running confidence level (`cf_level_rate`).
-    pub level_rate: f32,
     /// The confidence against the target's reference response, the bounds on the extent
     /// and the gate on far candidates (stage `confidence`).
     pub confidence: ConfidenceConfig,
@@ -231,8 +229,8 @@ pub struct CfConfig {
 /// How sure the fused estimator is (stage `confidence`): the translation filter's response
 /// at the fused peak against a reference — its mean over the first `ref_frames` frames,
 /// then following confident frames at `ref_rate`, never below `ref_floor` of its first
-/// value — instead of the fused peak against its own running level (which follows a slow
-/// decline all the way down). The target is lost below `lost` of the reference and found
+/// value — not the fused peak against its own running level (which follows a slow decline
+/// all the way down). The target is lost below `lost` of the reference and found
 /// again at `reacquire`; the filters learn at `update_ratio` of it (`cf_update_ratio`);
 /// the scale changes only then, by at most `scale_max_step` steps a frame, within
 /// `scale_min`…`scale_max` of the first box; a window away from the prediction replaces
@@ -240,8 +238,7 @@ pub struct CfConfig {
 /// least `reacquire` with a positive LLNF contrast.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ConfidenceConfig {
-    /// Frames after the first that set the reference; 0: the running level of the fused
-    /// peak, as before this stage (`cf_ref_frames`).
+    /// Frames after the first that set the reference (`cf_ref_frames`).
     pub ref_frames: usize,
     /// Lost below this share of the reference (`cf_lost`).
     pub lost: f32,
@@ -340,33 +337,6 @@ impl Default for ConfidenceConfig {
     }
 }
 
-impl ConfidenceConfig {
-    /// As before this stage: the fused peak against its running level, the scale filter
-    /// unbounded per frame within 0.2… of the first box.
-    pub const OFF: ConfidenceConfig = ConfidenceConfig {
-        ref_frames: 0,
-        lost: 0.35,
-        reacquire: 0.45,
-        ref_rate: 0.02,
-        ref_floor: 0.6,
-        scale_max_step: 16.0,
-        scale_min: 0.2,
-        scale_max: 1e6,
-        extent_tol: -1.0,
-        reacquire_inside: 0.0,
-        weak_colour: -1.0,
-        reacquire_scales: 0,
-        reacquire_scale_range: 2.0,
-        reacquire_scale_gain: 0.05,
-        reacquire_scale_colour_gain: 0.1,
-        reacquire_scale_frames: 10,
-        lost_scales: 0,
-        coast_frames: 0,
-        flag_confidence: false,
-        refound_frames: 0.0,
-    };
-}
-
 impl Default for CfConfig {
     fn default() -> Self {
         CfConfig {
@@ -383,7 +353,6 @@ impl Default for CfConfig {
             scale_learning_rate: 0.025,
             scale_cells: 32.0,
             update_ratio: 0.5,
-            level_rate: 0.05,
             confidence: ConfidenceConfig::default(),
         }
     }

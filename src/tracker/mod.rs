@@ -11,16 +11,16 @@
 //! - the box estimator ([`estimator`]): the paper's [`centroid`] of the object samples, or
 //!   the [`search`] over positions × scales of the LLNF's inside-vs-ring contrast, with the
 //!   whole-frame [`recheck`] of a re-acquired track and (default) the fused estimate of the
-//!   correlation filters ([`appearance`]: the filter's response and the LLNF contrast
-//!   scored together, the extent from a scale filter, the confidence from the fused peak
-//!   against its running level);
+//!   correlation filters ([`fused`]: a list of cues, the filter's response and the LLNF
+//!   contrast, scored together over windows; the extent from a scale filter; found/lost
+//!   from the filter's response against its reference);
 //! - the track's own [`state`]: the last box, the frames lost, the search region.
 //!
 //! **update** = [`prepare`](Tracker::prepare) (the swarm predicts the box, the estimator lays
 //! out its points in the search region) → the evaluator (LLNF outputs at the points; many
 //! trackers can share one GPU batch) → [`finish`](Tracker::finish) (box, confidence,
-//! found/lost; lost: the box is held, the swarm coasts, the region grows; the swarm learns
-//! the estimate, the model is refreshed when due).
+//! found/lost; lost: the box is held, the region grows; the swarm learns the estimate, the
+//! model is refreshed when due).
 
 use crate::Rng;
 use crate::config::TrackerConfig;
@@ -37,12 +37,10 @@ use refresh::RefreshFrame;
 use state::State;
 
 mod access;
-mod appearance;
 mod centroid;
-mod confidence;
 mod correction;
 mod estimator;
-mod fusion;
+mod fused;
 mod grid;
 mod learner;
 mod motion;

@@ -10,12 +10,11 @@
 //! prior is then off until it is found again, above `reacquire_ratio ×`).
 //!
 //! On top of the box search: the [`Recheck`] of a re-acquired track over the whole frame,
-//! and with the correlation filters the fused estimate ([`Appearance`]), whose peak is then
+//! and with the correlation filters the fused estimate ([`FusedEstimator`]), whose peak is then
 //! the confidence.
 
-use super::appearance::Appearance;
 use super::estimator::{Estimate, Observation, Start};
-use super::fusion::{Fused, Fusion};
+use super::fused::{Fused, FusedEstimator, Fusion};
 use super::grid::{Grid, contrast_of};
 use super::recheck::Recheck;
 use crate::config::{CfConfig, LossConfig, SearchConfig, TrackerConfig};
@@ -33,7 +32,7 @@ pub(super) struct Search {
     init_score: f32,
     recheck: Recheck,
     /// The correlation filters of the fused estimate (`cf`), from `init`.
-    fused: Option<Appearance>,
+    fused: Option<FusedEstimator>,
 }
 
 impl Search {
@@ -56,10 +55,22 @@ impl Search {
         s.eval.evaluate(s.frame, s.points, s.params, s.ys)?;
         self.grid.integrate(s.ys, 0);
         self.init_score = self.grid.contrast(&s.bbox, self.cfg.ring_scale);
-        self.fused = self
-            .cf
-            .enabled
-            .then(|| Appearance::new(self.cf, s.frame, &s.bbox));
+        self.fused = None;
+        if self.cf.enabled {
+            let (grid, ring) = (&self.grid, self.cfg.ring_scale);
+            let first = Fusion {
+                frame: s.frame,
+                pred: s.bbox,
+                llnf_box: s.bbox,
+                contrast: &|b: &BBox| grid.contrast(b, ring),
+                init_score: self.init_score,
+                lost: false,
+                jumped: false,
+                width: s.frame.width,
+                height: s.frame.height,
+            };
+            self.fused = Some(FusedEstimator::new(self.cf, &first, &s.bbox));
+        }
         Ok(self.init_score)
     }
 
@@ -71,13 +82,15 @@ impl Search {
     }
 
     /// The confidence reported for the box given to `init`: the fused estimate's
-    /// ([`Appearance::first_confidence`]), None without the filters.
+    /// ([`FusedEstimator::first_confidence`]), None without the filters.
     pub(super) fn first_confidence(&self) -> Option<f32> {
-        self.fused.as_ref().and_then(Appearance::first_confidence)
+        self.fused
+            .as_ref()
+            .and_then(FusedEstimator::first_confidence)
     }
 
     /// The correlation filters' training the last estimate left (see
-    /// [`Appearance::train_pending`]).
+    /// [`FusedEstimator::train_pending`]).
     pub(super) fn train_pending(&mut self) {
         if let Some(app) = self.fused.as_mut() {
             app.train_pending();
@@ -104,7 +117,6 @@ impl Search {
                     init_score: self.init_score,
                     lost: o.lost,
                     jumped,
-                    ratio: self.loss.ratio(o.lost),
                     width: o.width,
                     height: o.height,
                 })

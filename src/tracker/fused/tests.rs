@@ -1,6 +1,7 @@
 //! Tests of the fused estimator.
 
 use super::*;
+use crate::frame::Frame;
 
 /// A grey 120×120 frame with a textured 20×20 target at (50, 50).
 fn frame() -> Frame {
@@ -25,10 +26,14 @@ fn fusion<'a>(frame: &'a Frame, pred: BBox, contrast: &'a dyn Fn(&BBox) -> f32) 
         init_score: 1.0,
         lost: false,
         jumped: false,
-        ratio: 0.4,
         width,
         height,
     }
+}
+
+/// The estimator started on `b` in `frame`.
+fn start(cfg: CfConfig, frame: &Frame, b: &BBox) -> FusedEstimator {
+    FusedEstimator::new(cfg, &fusion(frame, *b, &|_: &BBox| 1.0), b)
 }
 
 /// The reported confidence is the weaker cue: with the LLNF seeing the target as on the
@@ -41,9 +46,9 @@ fn the_confidence_is_the_weaker_of_the_two_cues() {
     let target = BBox::new(50.0, 50.0, 20.0, 20.0);
     let mut cfg = CfConfig::default();
     cfg.confidence.flag_confidence = false;
-    assert_eq!(Appearance::new(cfg, &f, &target).first_confidence(), None);
+    assert_eq!(start(cfg, &f, &target).first_confidence(), None);
     let run = |contrast: &dyn Fn(&BBox) -> f32| {
-        let mut a = Appearance::new(cfg, &f, &target);
+        let mut a = start(cfg, &f, &target);
         (0..3)
             .map(|_| a.estimate(&fusion(&f, target, contrast)))
             .last()
@@ -56,8 +61,8 @@ fn the_confidence_is_the_weaker_of_the_two_cues() {
         "{}",
         as_first.score
     );
-    // the LLNF term is read back from the fused peak: 1 within rounding
-    assert!((as_first.confidence - as_first.score).abs() < 1e-5);
+    // the LLNF cue is 1 at the peak: the filter's is the weaker
+    assert_eq!(as_first.confidence, as_first.score);
     assert!(none.score > 0.5, "the filter alone: {}", none.score);
     assert!(none.confidence.abs() < 1e-5, "{}", none.confidence);
 }
@@ -66,7 +71,7 @@ fn the_confidence_is_the_weaker_of_the_two_cues() {
 fn the_fused_peak_recentres_on_the_learnt_target_and_sets_the_level() {
     let f = frame();
     let target = BBox::new(50.0, 50.0, 20.0, 20.0);
-    let mut a = Appearance::new(CfConfig::default(), &f, &target);
+    let mut a = start(CfConfig::default(), &f, &target);
     assert_eq!(a.level(), 0.0);
     // predicted 5 px right and 3 px down of the target; no LLNF contrast anywhere
     let flat = |_: &BBox| 0.0;
@@ -95,7 +100,7 @@ fn the_fused_peak_recentres_on_the_learnt_target_and_sets_the_level() {
 fn a_jump_the_filter_does_not_confirm_is_dropped() {
     let f = frame();
     let target = BBox::new(50.0, 50.0, 20.0, 20.0);
-    let mut a = Appearance::new(CfConfig::default(), &f, &target);
+    let mut a = start(CfConfig::default(), &f, &target);
     let flat = |_: &BBox| 0.0;
     // the re-check's box on the empty background: the window at the prediction wins
     let mut fu = fusion(&f, target, &flat);
@@ -138,7 +143,7 @@ fn target_of_side(side: usize) -> (Frame, BBox) {
 fn back_after_a_loss(cfg: CfConfig, side: usize, stays_lost: bool) -> Vec<Fused> {
     let (first, b0) = target_of_side(40);
     let (later, b) = target_of_side(side);
-    let mut a = Appearance::new(cfg, &first, &b0);
+    let mut a = start(cfg, &first, &b0);
     let seen = |t: BBox| move |x: &BBox| 1.5 * x.iou(&t);
     for _ in 0..cfg.confidence.ref_frames + 2 {
         a.estimate(&fusion(&first, b0, &seen(b0)));
@@ -258,17 +263,17 @@ fn the_confidence_is_at_least_one_half_exactly_when_found() {
     );
     let f = frame();
     let target = BBox::new(50.0, 50.0, 20.0, 20.0);
-    let last = |a: &mut Appearance, fr: &Frame, c: &dyn Fn(&BBox) -> f32| {
+    let last = |a: &mut FusedEstimator, fr: &Frame, c: &dyn Fn(&BBox) -> f32| {
         (0..3)
             .map(|_| a.estimate(&fusion(fr, target, c)))
             .last()
             .unwrap()
     };
-    let mut a = Appearance::new(CfConfig::default(), &f, &target);
+    let mut a = start(CfConfig::default(), &f, &target);
     // the box given is the target: the top of the found half
     assert_eq!(a.first_confidence(), Some(1.0));
     let none = last(&mut a, &f, &|_: &BBox| 0.0);
-    let mut b = Appearance::new(CfConfig::default(), &f, &target);
+    let mut b = start(CfConfig::default(), &f, &target);
     let seen = last(&mut b, &f, &|_: &BBox| 1.0);
     assert!(none.found && seen.found);
     assert!((none.confidence - 0.7).abs() < 1e-4, "{}", none.confidence);
@@ -299,7 +304,7 @@ fn a_track_found_again_reports_a_confidence_that_rises_back() {
     let run = |refound: f32| {
         let mut cfg = CfConfig::default();
         cfg.confidence.refound_frames = refound;
-        let mut a = Appearance::new(cfg, &first, &b0);
+        let mut a = start(cfg, &first, &b0);
         let tracked: Vec<Fused> = (0..cfg.confidence.ref_frames + 4)
             .map(|_| a.estimate(&fusion(&first, b0, &seen)))
             .collect();

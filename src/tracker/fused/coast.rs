@@ -3,7 +3,7 @@
 //! it is seen again it has left the window at the held box, while the LLNF's best box over
 //! the grown search region may be anything of the target's colours. The displacement per
 //! frame is smoothed over found frames; the window is read on lost frames only, as a
-//! candidate held to what ends any loss (see `estimate_referenced`).
+//! candidate held to what ends any loss (see `FusedEstimator::estimate`).
 //!
 //! Not the predictor swarm's motion: the swarm holds its state while lost (coasting there,
 //! `predictor_coast`, moves the one window away from the held box, and in a replica of
@@ -11,8 +11,8 @@
 //! a prediction iterated `k` frames at most 2.3 frames' displacement ahead: behind a
 //! passer-by the target walks on for 20 frames and more.
 
-use super::{Appearance, Peak};
-use crate::tracker::fusion::{Fusion, colour_at};
+use super::cues::{Gate, Peak};
+use super::{FusedEstimator, Fusion};
 
 /// Weight of a found frame's displacement in the smoothed one.
 const RATE: f32 = 0.2;
@@ -63,19 +63,13 @@ impl Coast {
     }
 }
 
-impl Appearance {
+impl FusedEstimator {
     /// On a lost frame (`cf_coast_frames`), the fused peak in a window at the centre the
     /// smoothed motion gives, when that is a quarter of the window or more from the first
-    /// window's centre, with whether it replaces `near` (the first window's peak): a higher
-    /// fused score and what ends a loss with both cues agreeing (the filter's peak at least
-    /// `reacquire` of the reference `refv`, the LLNF's contrast at least `weak_colour`, the
-    /// box `reacquire_inside` in the frame). None: no window read.
-    pub(super) fn coast_window(
-        &mut self,
-        f: &Fusion,
-        near: &Peak,
-        refv: f32,
-    ) -> Option<(Peak, bool)> {
+    /// window's centre, and when it replaces `near` (the first window's peak): a higher
+    /// fused score and every cue clear of what ends a loss ([`Gate::Reacquire`]), the box
+    /// `reacquire_inside` in the frame. None: no window read, or its peak does not replace.
+    pub(super) fn coast_window(&mut self, f: &Fusion, near: &Peak) -> Option<Peak> {
         let c = self.cfg.confidence;
         let (ex, ey) = self.coast.centre(c.coast_frames).filter(|_| f.lost)?;
         let (ex, ey) = (
@@ -86,11 +80,8 @@ impl Appearance {
         if (ex - g.cx).abs() <= 0.25 * g.src_w && (ey - g.cy).abs() <= 0.25 * g.src_h {
             return None;
         }
-        let (w, h) = self.size();
-        let colour = |x: f32, y: f32| colour_at(f, w, h, x, y);
-        let e = self.peak(f.frame, ex, ey, &colour);
-        let ends = self.replaces(f, &e, near, refv, (c.weak_colour, false));
-        Some((e, ends))
+        let e = self.peak(f, ex, ey);
+        self.replaces(f, &e, near, Gate::Reacquire).then_some(e)
     }
 }
 
