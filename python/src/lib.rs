@@ -66,15 +66,10 @@ fn make_config(
     seed: u64,
     overrides: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<TrackerConfig> {
-    let p = match preset.to_ascii_lowercase().as_str() {
-        "default" => Preset::Default,
-        "paper" => Preset::Paper,
-        _ => {
-            return Err(value_err(format!(
-                "preset={preset:?}: expected \"default\" or \"paper\""
-            )));
-        }
-    };
+    let p: Preset = preset
+        .to_ascii_lowercase()
+        .parse()
+        .map_err(|e| value_err(format!("preset={preset:?}: {e}")))?;
     let mut cfg = TrackerConfig::preset(p);
     if let Some(d) = overrides {
         for (k, v) in d.iter() {

@@ -49,6 +49,14 @@ impl Preset {
     /// Every preset, in the order the command line lists them.
     pub const ALL: [Preset; 2] = [Preset::Paper, Preset::Default];
 
+    /// The preset's name: the command line's and Python's value, `Display`, `FromStr`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Preset::Paper => "paper",
+            Preset::Default => "default",
+        }
+    }
+
     /// One line on what the preset is (the command line's help).
     pub fn about(&self) -> &'static str {
         match self {
@@ -60,24 +68,23 @@ impl Preset {
 
 impl std::fmt::Display for Preset {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Preset::Paper => "paper",
-            Preset::Default => "default",
-        })
+        f.write_str(self.name())
     }
 }
 
 impl std::str::FromStr for Preset {
     type Err = Error;
 
-    /// `paper` or `default`; the error lists the choices.
+    /// One of the names of [`Preset::ALL`]; the error lists them.
     fn from_str(s: &str) -> Result<Preset> {
         Preset::ALL
             .into_iter()
-            .find(|p| p.to_string() == s)
+            .find(|p| p.name() == s)
             .ok_or_else(|| {
+                let names: Vec<&str> = Preset::ALL.iter().map(Preset::name).collect();
                 Error::Config(format!(
-                    "unknown preset {s:?}; the presets are: paper, default"
+                    "unknown preset {s:?}; the presets are: {}",
+                    names.join(", ")
                 ))
             })
     }
