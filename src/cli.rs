@@ -33,15 +33,6 @@ macro_rules! usage {
     };
 }
 
-/// The presets' names and help, as `--help` lists them (parsed by the library's `FromStr`).
-const PRESETS: &[(&str, &str)] = &[
-    ("paper", "The paper's method as written"),
-    (
-        "default",
-        "The product's default: the same parts, tuned by measurement",
-    ),
-];
-
 /// The clusterers' names and help.
 const CLUSTERERS: &[(&str, &str)] = &[
     ("pso", "Particle swarm optimisation of eq. 6 (paper eq. 5)"),
@@ -120,7 +111,7 @@ pub struct TraxArgs {
 #[derive(Args, Debug)]
 pub struct ConfigArgs {
     /// The preset to list.
-    #[arg(long, value_parser = choice::<Preset>(PRESETS), default_value_t = Preset::Default)]
+    #[arg(long, value_parser = preset_parser(), default_value_t = Preset::Default)]
     pub preset: Preset,
     /// Overrides, as for the other commands (checked the same way).
     #[arg(long = "set", value_name = "FIELD=VALUE")]
@@ -131,23 +122,16 @@ pub struct ConfigArgs {
     pub json: bool,
 }
 
-/// Options shared by every command that runs the tracker.
+/// The flags every command that runs the tracker shares (`track`, `demo`, `trax`, `eval`):
+/// the evaluator, the overrides and the logger's level.
 #[derive(Args, Debug, Clone)]
-pub struct TrackerArgs {
+pub struct SharedArgs {
     /// Evaluator of the hot path: a GPU when there is one (auto), the CPU, or any GPU.
     #[arg(long, value_parser = backend_parser(), default_value_t = Backend::Auto)]
     pub backend: Backend,
-    /// Clusterer of the first frame's samples (default: the preset's).
-    #[arg(long, value_parser = choice::<ClustererKind>(CLUSTERERS))]
-    pub clusterer: Option<ClustererKind>,
-    /// Hue averaging of the features (default: the preset's).
-    #[arg(long, value_parser = choice::<HueMode>(HUES))]
-    pub hue: Option<HueMode>,
-    /// Parameter set: the paper as written, or the product's tuned default.
-    #[arg(long, value_parser = choice::<Preset>(PRESETS), default_value_t = Preset::Default)]
-    pub preset: Preset,
-    /// Override one field of the configuration, e.g. `--set threshold=0.7` (repeatable);
-    /// `llnf-track config` lists every field with its range and unit.
+    /// Override one field of the configuration (of every variant, for `eval`), e.g.
+    /// `--set threshold=0.7` (repeatable); `llnf-track config` lists every field with its
+    /// range and unit.
     #[arg(long = "set", value_name = "FIELD=VALUE")]
     pub set: Vec<String>,
     /// Quiet: no progress, no backend notes (warnings and errors still print).
@@ -156,6 +140,34 @@ pub struct TrackerArgs {
     /// Verbose: also the library's debug notes (GPU adapter and buffers, batches).
     #[arg(long, short, conflicts_with = "quiet")]
     pub verbose: bool,
+}
+
+impl SharedArgs {
+    /// The logger's level: `-q` notes off (warnings and errors print), `-v` debug notes on,
+    /// else notes (`info`).
+    pub fn log_level(&self) -> log::LevelFilter {
+        match (self.quiet, self.verbose) {
+            (true, _) => log::LevelFilter::Warn,
+            (false, true) => log::LevelFilter::Debug,
+            (false, false) => log::LevelFilter::Info,
+        }
+    }
+}
+
+/// Options of every command that runs one tracker configuration.
+#[derive(Args, Debug, Clone)]
+pub struct TrackerArgs {
+    /// Clusterer of the first frame's samples (default: the preset's).
+    #[arg(long, value_parser = choice::<ClustererKind>(CLUSTERERS))]
+    pub clusterer: Option<ClustererKind>,
+    /// Hue averaging of the features (default: the preset's).
+    #[arg(long, value_parser = choice::<HueMode>(HUES))]
+    pub hue: Option<HueMode>,
+    /// Parameter set: the paper as written, or the product's tuned default.
+    #[arg(long, value_parser = preset_parser(), default_value_t = Preset::Default)]
+    pub preset: Preset,
+    #[command(flatten)]
+    pub shared: SharedArgs,
 }
 
 #[derive(Args, Debug)]
@@ -262,7 +274,7 @@ pub struct EvalArgs {
     #[arg(long, value_name = "N", requires = "synth")]
     pub synth_seed: Option<u64>,
     /// Presets to compare, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "default", value_parser = choice::<Preset>(PRESETS))]
+    #[arg(long, value_delimiter = ',', default_value = "default", value_parser = preset_parser())]
     pub preset: Vec<Preset>,
     /// Clusterers to compare, comma-separated (default: each preset's).
     #[arg(long, value_delimiter = ',', value_parser = choice::<ClustererKind>(CLUSTERERS))]
@@ -287,12 +299,6 @@ pub struct EvalArgs {
     /// unchanged). docs/protocols.md says what was chosen where OTB leaves it open.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "ope")]
     pub protocol: Vec<Protocol>,
-    /// Evaluator of the hot path.
-    #[arg(long, value_parser = backend_parser(), default_value_t = Backend::Auto)]
-    pub backend: Backend,
-    /// Override one numeric field of every variant, e.g. `--set threshold=0.7` (repeatable).
-    #[arg(long = "set", value_name = "FIELD=VALUE")]
-    pub set: Vec<String>,
     /// Write the scores as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -323,29 +329,29 @@ pub struct EvalArgs {
     /// Sequences tracked in parallel on the CPU (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Quiet: no progress, no backend notes (warnings and errors still print).
-    #[arg(long, short)]
-    pub quiet: bool,
-    /// Verbose: also the library's debug notes (GPU adapter and buffers, batches).
-    #[arg(long, short, conflicts_with = "quiet")]
-    pub verbose: bool,
+    #[command(flatten)]
+    pub shared: SharedArgs,
 }
 
 impl Cli {
-    /// The logger's level for this command: `-q` notes off (warnings and errors print),
-    /// `-v` debug notes on, else notes (`info`).
+    /// The logger's level for this command: its [`SharedArgs::log_level`], notes (`info`)
+    /// for the commands that do not run the tracker.
     pub fn log_level(&self) -> log::LevelFilter {
-        let (quiet, verbose) = match &self.command {
-            Command::Track(a) => (a.tracker.quiet, a.tracker.verbose),
-            Command::Demo(a) => (a.tracker.quiet, a.tracker.verbose),
-            Command::Eval(a) => (a.quiet, a.verbose),
-            Command::Trax(a) => (a.tracker.quiet, a.tracker.verbose),
-            Command::Synth(_) | Command::Config(_) => (false, false),
-        };
-        match (quiet, verbose) {
-            (true, _) => log::LevelFilter::Warn,
-            (false, true) => log::LevelFilter::Debug,
-            (false, false) => log::LevelFilter::Info,
+        self.command
+            .shared()
+            .map_or(log::LevelFilter::Info, SharedArgs::log_level)
+    }
+}
+
+impl Command {
+    /// The shared flags of a command that runs the tracker.
+    pub fn shared(&self) -> Option<&SharedArgs> {
+        match self {
+            Command::Track(a) => Some(&a.tracker.shared),
+            Command::Demo(a) => Some(&a.tracker.shared),
+            Command::Trax(a) => Some(&a.tracker.shared),
+            Command::Eval(a) => Some(&a.shared),
+            Command::Synth(_) | Command::Config(_) => None,
         }
     }
 }
@@ -363,6 +369,12 @@ fn backend_parser() -> impl clap::builder::TypedValueParser<Value = Backend> {
     .map(|s| s.parse::<Backend>().expect("one of the possible values"))
 }
 
+/// `--preset`: the library's [`Preset`] names (its `FromStr`), with their help.
+fn preset_parser() -> impl clap::builder::TypedValueParser<Value = Preset> {
+    PossibleValuesParser::new(Preset::ALL.map(|p| PossibleValue::new(p.name()).help(p.about())))
+        .try_map(|s| s.parse::<Preset>())
+}
+
 /// `--format`: the library's [`Format`] names (its `FromStr`).
 fn format_parser() -> impl clap::builder::TypedValueParser<Value = Format> {
     use clap::builder::{PossibleValuesParser, TypedValueParser};
@@ -374,8 +386,8 @@ impl TrackerArgs {
     /// The tracker configuration these flags select.
     pub fn config(&self, seed: u64) -> anyhow::Result<TrackerConfig> {
         let mut cfg = TrackerConfig::preset(self.preset);
-        no_seed_set(&self.set)?;
-        apply_sets(&mut cfg, &self.set)?;
+        no_seed_set(&self.shared.set)?;
+        apply_sets(&mut cfg, &self.shared.set)?;
         cfg.seed = seed;
         if let Some(c) = self.clusterer {
             cfg.clustering.clusterer = c;
@@ -435,7 +447,7 @@ mod tests {
             let Command::Track(a) = &c.command else {
                 panic!("track")
             };
-            assert_eq!(a.tracker.backend, b);
+            assert_eq!(a.tracker.shared.backend, b);
             assert_eq!(c.log_level(), log::LevelFilter::Info);
         }
         for f in Format::ALL {

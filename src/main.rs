@@ -1,12 +1,14 @@
 //! `llnf-track`: parse, install the logger, run, print the error chain, set the exit code
-//! (0 ok, 1 error, 2 usage: clap's, and a configuration the flags made invalid).
+//! (0 ok, 1 error, 2 usage: clap's, and a configuration the flags made invalid). A closed
+//! stdout (`llnf-track track … | head -1`) ends the command quietly with 0, as ripgrep
+//! does: the reader has what it wanted.
 
 mod cli;
 mod commands;
 
 use clap::Parser;
 
-/// The library's log records on stderr, as the CLI has always written its notes:
+/// The library's log records on stderr, in the CLI's format for its notes:
 /// `llnf-track: NOTE`, `llnf-track: warning: …`, `llnf-track: error: …`,
 /// `llnf-track: debug: …`. Hand-written (a dozen lines) rather than `env_logger`: the
 /// format is fixed by the messages users and tests already read, the level by `-q`/`-v`,
@@ -48,6 +50,7 @@ fn main() {
     }
     match commands::run(cli) {
         Ok(code) => std::process::exit(code),
+        Err(e) if broken_pipe(&e) => std::process::exit(0),
         Err(e) => {
             let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
             eprintln!("llnf-track: error: {}", chain.join(": "));
@@ -61,6 +64,14 @@ fn main() {
             std::process::exit(if usage { 2 } else { 1 });
         }
     }
+}
+
+/// Whether an error comes from a write to a pipe whose reader has gone.
+fn broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 #[cfg(test)]

@@ -558,3 +558,34 @@ fn track_render_draws_our_box_on_every_frame() {
         assert_eq!(px(&r, fx, fy), px(&f, fx, fy), "{name}");
     }
 }
+
+/// A reader that stops early (`llnf-track track … | head -1`): the command ends quietly
+/// with exit code 0, as ripgrep does, for the boxes (`track`) and the tables (`eval`);
+/// without the handling it was exit 1 with an error (`track`) or a panic (`eval`).
+#[test]
+fn a_closed_stdout_ends_quietly_with_0() {
+    let d = tempfile::tempdir().unwrap();
+    let seq = write_seq(d.path(), 12);
+    let seq = seq.to_str().unwrap();
+    for args in [
+        vec!["track", seq, "--backend", "cpu"],
+        vec!["eval", seq, "--backend", "cpu", "--jobs", "1"],
+    ] {
+        let mut child = bin()
+            .args(&args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // the reader is gone before the first box or table line is written (the tracking
+        // of 12 frames comes first)
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        assert!(
+            !stderr(&o).contains("error") && !stderr(&o).contains("panicked"),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
+}

@@ -26,10 +26,8 @@ pub(super) fn config_cmd(a: crate::cli::ConfigArgs) -> Result<i32> {
         })
         .collect();
     let mut out = std::io::stdout().lock();
-    match write_config(&mut out, &a, &rows) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(0),
-        r => r.map(|_| 0).context("cannot write to stdout"),
-    }
+    write_config(&mut out, &a, &rows).context("cannot write to stdout")?;
+    Ok(0)
 }
 
 fn write_config(

@@ -23,11 +23,11 @@ fn scenarios(name: &str) -> Result<Vec<&'static str>> {
 
 pub(super) fn demo(a: DemoArgs) -> Result<i32> {
     let cfg = a.tracker.config(a.seed)?;
-    println!(
+    outln!(
         "llnf-track demo: synthetic set (seed {}), preset {}, clusterer {}",
         a.seed, cfg.preset, cfg.clustering.clusterer
     );
-    println!(
+    outln!(
         "{:<14} {:>8} {:>7} {:>7} {:>6} {:>9} {:>9}",
         "sequence", "meanIoU%", "AUC", "P@20", "fails", "init ms", "trk fps"
     );
@@ -36,14 +36,14 @@ pub(super) fn demo(a: DemoArgs) -> Result<i32> {
         let s = synth::generate(name, a.seed).expect("known scenario");
         let init = s.groundtruth[0].expect("synthetic sequences start visible");
         let opts = RunOptions {
-            backend: a.tracker.backend,
+            backend: a.tracker.shared.backend,
             strict: true,
             // the backend note once, not per sequence
-            quiet: a.tracker.quiet || k > 0,
+            quiet: a.tracker.shared.quiet || k > 0,
         };
         let res = run_seq(&cfg, init, FrameSource::memory(&s.frames), opts, |_| {})?;
         let sc = score(&s.groundtruth, &res.reported(), &res.boxes());
-        println!(
+        outln!(
             "{:<14} {:>8.1} {:>7.3} {:>7.3} {:>6} {:>9.1} {:>9.0}",
             name,
             100.0 * sc.mean_iou,
@@ -56,7 +56,7 @@ pub(super) fn demo(a: DemoArgs) -> Result<i32> {
         all.push(sc);
     }
     let m = mean_scores(&all);
-    println!(
+    outln!(
         "{:<14} {:>8.1} {:>7.3} {:>7.3} {:>6}",
         "mean",
         100.0 * m.mean_iou,

@@ -1,6 +1,15 @@
 //! The subcommands, one file each (`track`, `eval`, `demo` and `synth`, `config`, `trax`), and the
 //! output helpers they share. Each returns the exit code, or an error for `main` to print.
 
+/// `println!` that returns a write error instead of panicking: a closed stdout (`… | head`)
+/// goes up to `main`, which ends quietly.
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        anyhow::Context::context(writeln!(std::io::stdout(), $($t)*), "cannot write to stdout")?
+    }};
+}
+
 mod config;
 mod demo;
 mod eval;

@@ -40,8 +40,8 @@ pub(super) fn track_targets(a: TrackArgs) -> Result<i32> {
     let threads = super::threads(a.jobs);
     let specs = read_specs(&path)?;
     let (seq, mut source) = open_input(&a)?;
-    let quiet = a.tracker.quiet;
-    let backend = MultiBackend::create(a.tracker.backend, threads, quiet)?;
+    let quiet = a.tracker.shared.quiet;
+    let backend = MultiBackend::create(a.tracker.shared.backend, threads, quiet)?;
     let n_targets = specs.len();
     let mut mt = MultiTracker::new(cfg.clone(), specs, backend)
         .map_err(|e| anyhow::anyhow!("--targets {}: {e}", path.display()))?;

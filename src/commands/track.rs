@@ -26,16 +26,16 @@ pub(super) fn track(a: TrackArgs) -> Result<i32> {
     // open every output before the run, so an unwritable path fails at once
     let mut outs = Outputs::open(&a)?;
     let opts = RunOptions {
-        backend: a.tracker.backend,
+        backend: a.tracker.shared.backend,
         strict: a.strict,
-        quiet: a.tracker.quiet,
+        quiet: a.tracker.shared.quiet,
     };
     let (res, failed) = runner::run_partial(
         &cfg,
         init,
         source,
         opts,
-        progress_printer(seq.name.clone(), seq.frames.len(), a.tracker.quiet),
+        progress_printer(seq.name.clone(), seq.frames.len(), a.tracker.shared.quiet),
     );
     if let Some(e) = failed.as_ref().filter(|_| res.tracks.is_empty()) {
         outs.discard();
@@ -127,7 +127,7 @@ fn write_outputs(
         serde_json::to_writer_pretty(&mut *f, &v).context("writing --stats")?;
         writeln!(f)?;
     }
-    if !a.tracker.quiet {
+    if !a.tracker.shared.quiet {
         eprintln!("{}", summary_line(&seq.name, res, gt_scores));
     }
     Ok(())

@@ -17,7 +17,7 @@ pub(super) fn trax(a: TraxArgs) -> Result<i32> {
         _ => None,
     };
     // the evaluator first: a missing GPU fails before the hello
-    let mut session = TrackerSession::new(cfg, a.tracker.backend, a.tracker.quiet)?;
+    let mut session = TrackerSession::new(cfg, a.tracker.shared.backend, a.tracker.shared.quiet)?;
     let r = match socket {
         Some(addr) => {
             let stream = TcpStream::connect_timeout(&addr, Duration::from_secs(10))

@@ -157,12 +157,13 @@ pub(super) struct Loaded {
     pub(super) warnings: Vec<String>,
 }
 
-/// The sequences under `a.inputs` (folders, annotated videos) and the synthetic set, per
-/// seed (the synthetic set depends on the seed; disk sequences do not). A sequence that
-/// cannot be read is an error of its own; the others go on.
-pub(super) fn load(a: &crate::cli::EvalArgs) -> Result<Loaded> {
+/// The sequences under the plan's inputs (folders, annotated videos) and the synthetic
+/// set, per seed (the synthetic set depends on the seed; disk sequences do not). A sequence
+/// that cannot be read is an error of its own; the others go on.
+pub(super) fn load(plan: &super::EvalPlan) -> Result<Loaded> {
     use llnf_track::eval::formats::open_sequence;
     use llnf_track::eval::synth::SCENARIOS;
+    let a = &plan.sources;
     let mut errors = Vec::new();
     let mut disk = Vec::new();
     let mut videos = Vec::new();
@@ -205,22 +206,22 @@ pub(super) fn load(a: &crate::cli::EvalArgs) -> Result<Loaded> {
         }
     }
     let mut data: Vec<(u64, std::sync::Arc<Data>)> = Vec::new();
-    let fixed: Vec<_> = match (a.synth, a.synth_seed) {
-        (true, Some(n)) => SCENARIOS
+    let fixed: Vec<_> = match a.synth {
+        Some(Some(n)) => SCENARIOS
             .iter()
             .map(|name| synth_data(name, n, format!("synth-{name}-scene{n}")))
             .collect(),
         _ => Vec::new(),
     };
-    for &seed in &a.seed {
+    for &seed in &plan.seeds {
         for s in &disk {
             data.push((seed, std::sync::Arc::new(Data::Disk(s.clone()))));
         }
         for s in &videos {
             data.push((seed, std::sync::Arc::new(Data::Video(s.clone()))));
         }
-        if a.synth {
-            match a.synth_seed {
+        if let Some(synth_seed) = a.synth {
+            match synth_seed {
                 // the same scenes for every seed: generated once, shared
                 Some(_) => data.extend(fixed.iter().map(|s| (seed, s.clone()))),
                 None => data.extend(

@@ -3,13 +3,14 @@
 
 use super::inputs::Data;
 use super::summary::units;
-use super::{JobResult, Variant};
-use crate::cli::{EvalArgs, Protocol};
+use super::JobResult;
+use super::plan::EvalPlan;
+use crate::cli::Protocol;
 use anyhow::Result;
 use llnf_track::eval::metrics::score;
 use llnf_track::eval::report::{ReportRun, write_report_protocols};
 use llnf_track::geometry::BBox;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The TRE and SRE report runs: one per (variant, seed, sequence) with the frames of its
 /// runs pooled (OTB's success plots of TRE and SRE count every frame of every run), so the
@@ -88,14 +89,13 @@ fn compare_runs(
 /// The report (`--report DIR`): our runs, and the `--compare` trackers' result folders scored
 /// on the same sequences (a missing file is an error of that tracker, the others still go in).
 pub(super) fn report(
-    a: &EvalArgs,
+    plan: &EvalPlan,
     dir: &Path,
-    variants: &[Variant],
     data: &[(u64, std::sync::Arc<Data>)],
     results: &[JobResult],
-    compare: &[(String, PathBuf)],
     errors: &mut Vec<String>,
 ) -> Result<()> {
+    let variants = &plan.variants;
     let single = variants.len() == 1;
     let tracker = |v: usize| {
         if single {
@@ -119,13 +119,13 @@ pub(super) fn report(
             });
         }
     }
-    let ope = a.protocol.contains(&Protocol::Ope);
-    // --compare folders are OPE results (plan refuses them without OPE)
-    for (cname, cdir) in compare.iter().filter(|_| ope) {
+    let ope = plan.protocols.contains(&Protocol::Ope);
+    // --compare folders are OPE results (the plan refuses them without OPE)
+    for (cname, cdir) in plan.outputs.compare.iter().filter(|_| ope) {
         runs.extend(compare_runs(cname, cdir, data, errors));
     }
     write_report_protocols(dir, ope.then_some(runs.as_slice()), &robustness)?;
-    if !a.quiet {
+    if !plan.quiet {
         eprintln!(
             "llnf-track: report written to {}",
             dir.join("report.md").display()

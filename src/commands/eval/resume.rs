@@ -18,8 +18,8 @@ pub(super) struct Record {
     pub sequence: String,
     pub variant: String,
     pub seed: u64,
-    /// A TRE or SRE run: which one, its start frame and first box (none for OPE, whose
-    /// records are as before protocols existed).
+    /// A TRE or SRE run: which one, its start frame and first box (none for OPE: an OPE
+    /// record has no `run` key).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub run: Option<ProtocolRun>,
 }
@@ -166,8 +166,8 @@ pub(super) fn on_sigint(results: Option<&Path>) -> bool {
 }
 
 /// After an interruption: say how to go on; exit code 130 (as a shell reports SIGINT).
-pub(super) fn interrupted(a: &crate::cli::EvalArgs, _handler: bool) -> i32 {
-    match &a.results {
+pub(super) fn interrupted(results: Option<&Path>, _handler: bool) -> i32 {
+    match results {
         Some(d) => {
             let n = std::fs::read_dir(d)
                 .map(|r| {

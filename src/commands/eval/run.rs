@@ -6,8 +6,8 @@
 
 use super::inputs::{Data, read_results};
 use super::resume::{self, Record};
-use super::{Job, Variant, run_stem};
-use crate::cli::EvalArgs;
+use super::plan::{EvalPlan, Mode};
+use super::{Job, run_stem};
 use crate::commands::progress_bar;
 use anyhow::Result;
 use llnf_track::eval::batch::{BatchJob, run_batches};
@@ -27,47 +27,42 @@ pub(super) enum Ran {
 /// files there as it ends), or from `--merge` folders. Files that could not be written go
 /// to `errors`.
 pub(super) fn run_all(
-    a: &EvalArgs,
-    variants: &[Variant],
+    plan: &EvalPlan,
     data: &[(u64, std::sync::Arc<Data>)],
     jobs: &[Job],
-    threads: usize,
     errors: &mut Vec<String>,
 ) -> Result<Ran> {
-    let stem = |j: Job| run_stem(a, variants, data, j);
+    let stem = |j: Job| run_stem(plan, data, j);
+    let variants = &plan.variants;
     let record = |j: Job| Record::of(data[j.d].1.name(), &variants[j.v].name, data[j.d].0, &j.run);
-    if !a.merge.is_empty() {
-        return Ok(Ran::Done(
-            jobs.iter()
-                .map(|&j| (j, read_results(&a.merge, &stem(j), &record(j))))
-                .collect(),
-        ));
-    }
+    let (backend, batch, resume) = match &plan.mode {
+        Mode::Merge(dirs) => {
+            return Ok(Ran::Done(
+                jobs.iter()
+                    .map(|&j| (j, read_results(dirs, &stem(j), &record(j))))
+                    .collect(),
+            ));
+        }
+        &Mode::Track {
+            backend,
+            batch,
+            resume,
+        } => (backend, batch, resume),
+    };
+    let results = plan.outputs.results.as_deref();
     {
         // --resume: the runs whose record is in --results are not tracked again
-        let mut kept: Vec<Option<RunResult>> = vec![None; jobs.len()];
-        if a.resume {
-            let dir = a.results.as_deref().expect("checked by plan");
-            for (k, &j) in jobs.iter().enumerate() {
-                kept[k] = resume::read(dir, &stem(j), &record(j))?;
-            }
-            if !a.quiet {
-                eprintln!(
-                    "llnf-track: --resume: {} of {} runs complete in {}, {} to track",
-                    kept.iter().flatten().count(),
-                    jobs.len(),
-                    dir.display(),
-                    kept.iter().filter(|r| r.is_none()).count()
-                );
-            }
-        }
+        let kept = match results.filter(|_| resume) {
+            Some(dir) => complete(dir, jobs, &stem, &record, plan.quiet)?,
+            None => vec![None; jobs.len()],
+        };
         let todo: Vec<usize> = (0..jobs.len()).filter(|&k| kept[k].is_none()).collect();
-        let pb = progress_bar("eval", jobs.len(), "runs", a.quiet);
+        let pb = progress_bar("eval", jobs.len(), "runs", plan.quiet);
         pb.set_position((jobs.len() - todo.len()) as u64);
         let write_errors = std::sync::Mutex::new(Vec::new());
         let done = |k: usize, r: &llnf_track::Result<RunResult>| {
             pb.inc(1);
-            if let (Some(dir), Ok(res)) = (&a.results, r) {
+            if let (Some(dir), Ok(res)) = (results, r) {
                 if let Err(e) = resume::write(dir, &stem(jobs[k]), &record(jobs[k]), res) {
                     write_errors
                         .lock()
@@ -76,8 +71,14 @@ pub(super) fn run_all(
                 }
             }
         };
-        let sigint = resume::on_sigint(a.results.as_deref());
-        let ran = execute(a, variants, data, jobs, &todo, threads, &done);
+        let sigint = resume::on_sigint(results);
+        let how = How {
+            backend,
+            batch,
+            threads: plan.threads,
+            quiet: plan.quiet,
+        };
+        let ran = execute(&how, variants, data, jobs, &todo, &done);
         pb.finish_and_clear();
         errors.extend(write_errors.into_inner().expect("no panics"));
         let interrupted = runner::cancelled()
@@ -86,7 +87,7 @@ pub(super) fn run_all(
                 Some(llnf_track::Error::Interrupted)
             );
         if interrupted {
-            return Ok(Ran::Interrupted(resume::interrupted(a, sigint)));
+            return Ok(Ran::Interrupted(resume::interrupted(results, sigint)));
         }
         let mut all: Vec<Done> = ran?;
         all.extend(
@@ -106,32 +107,65 @@ pub(super) fn run_all(
     }
 }
 
+/// `--resume`: the result of each job whose record is complete in `dir` (said on stderr
+/// unless `quiet`).
+fn complete(
+    dir: &std::path::Path,
+    jobs: &[Job],
+    stem: &dyn Fn(Job) -> String,
+    record: &dyn Fn(Job) -> Record,
+    quiet: bool,
+) -> Result<Vec<Option<RunResult>>> {
+    let mut kept = Vec::with_capacity(jobs.len());
+    for &j in jobs {
+        kept.push(resume::read(dir, &stem(j), &record(j))?);
+    }
+    if !quiet {
+        eprintln!(
+            "llnf-track: --resume: {} of {} runs complete in {}, {} to track",
+            kept.iter().flatten().count(),
+            jobs.len(),
+            dir.display(),
+            kept.iter().filter(|r| r.is_none()).count()
+        );
+    }
+    Ok(kept)
+}
+
 /// A finished run: (job index, outcome).
 type Done = (usize, llnf_track::Result<RunResult>);
 
+/// How the runs are tracked: the plan's backend, GPU batch size (none: one by one), CPU
+/// threads and quietness.
+struct How {
+    backend: Backend,
+    batch: Option<usize>,
+    threads: usize,
+    quiet: bool,
+}
+
 /// The runs of `todo` (indices into `jobs`): tracked in GPU lockstep batches, or on
-/// `threads` CPU threads; `done` is called as each completes (the results files). The
+/// `how.threads` CPU threads; `done` is called as each completes (the results files). The
 /// outer error is a GPU failure or an interruption of a GPU batch.
 fn execute(
-    a: &EvalArgs,
-    variants: &[Variant],
+    how: &How,
+    variants: &[super::Variant],
     data: &[(u64, std::sync::Arc<Data>)],
     jobs: &[Job],
     todo: &[usize],
-    threads: usize,
     done: &(dyn Fn(usize, &llnf_track::Result<RunResult>) + Sync),
 ) -> Result<Vec<Done>> {
     // the GPU batch path: all runs in lockstep, one dispatch per frame step
-    let gpu_ctx = if a.no_batch || todo.len() < 2 {
-        None
-    } else {
-        match a.backend {
+    let batch_size = how.batch.filter(|_| todo.len() >= 2);
+    let gpu_ctx = match batch_size {
+        None => None,
+        Some(_) => match how.backend {
             Backend::Cpu => None,
             Backend::Gpu => Some(GpuContext::new(AdapterChoice::Any)?),
             Backend::Auto => GpuContext::new(AdapterChoice::HardwareOnly)
                 .map_err(|e| llnf_track::evaluator::remember_no_hardware_gpu(e.to_string()))
                 .ok(),
-        }
+        },
     };
     // one job per (variant, sequence run, protocol run); made when its run starts, its
     // frames from the run's start frame on
@@ -142,13 +176,13 @@ fn execute(
         cfg.seed = *seed;
         (cfg, j.run.init, j.run.start, seq)
     };
-    let runs = match gpu_ctx {
-        Some(mut ctx) => {
-            if !a.quiet {
+    let runs = match gpu_ctx.zip(batch_size) {
+        Some((mut ctx, batch_size)) => {
+            if !how.quiet {
                 eprintln!(
                     "llnf-track: eval: {} runs in GPU batches of up to {} on {}",
                     todo.len(),
-                    a.batch_size,
+                    batch_size,
                     ctx.adapter_name()
                 );
             }
@@ -157,13 +191,13 @@ fn execute(
                 let source = source_from(seq, start, |_| 2)?;
                 Ok(BatchJob { cfg, init, source })
             };
-            run_batches(todo.len(), a.batch_size, &mut ctx, job, |k, r| {
+            run_batches(todo.len(), batch_size, &mut ctx, job, |k, r| {
                 done(todo[k], r)
             })?
         }
         None => {
             let opts = RunOptions {
-                backend: a.backend,
+                backend: how.backend,
                 strict: false,
                 quiet: true,
             };
@@ -172,7 +206,7 @@ fn execute(
                 let source = source_from(seq, start, runner::ahead_of)?;
                 Ok(runner::Job { cfg, init, source })
             };
-            run_parallel(todo.len(), threads, opts, job, |k, r| done(todo[k], r))
+            run_parallel(todo.len(), how.threads, opts, job, |k, r| done(todo[k], r))
         }
     };
     Ok(runs

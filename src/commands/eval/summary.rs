@@ -5,8 +5,9 @@
 
 use super::inputs::Data;
 use super::pool::Pool;
-use super::{Job, JobResult, Variant, run_stem};
-use crate::cli::{EvalArgs, Protocol};
+use super::plan::{EvalPlan, Variant};
+use super::{Job, JobResult, run_stem};
+use crate::cli::Protocol;
 use crate::commands::mean_scores;
 use crate::commands::track::render_run;
 use anyhow::Result;
@@ -166,9 +167,8 @@ fn seed_row(p: Protocol, var: &Variant, name: &str, seed: u64, u: &Unit, u_fps: 
 /// row into `acc`, its runs' rows into `runs`; renders the OPE runs.
 #[allow(clippy::too_many_arguments)]
 fn sequence(
-    a: &EvalArgs,
+    plan: &EvalPlan,
     p: Protocol,
-    variants: &[Variant],
     vi: usize,
     data: &[(u64, std::sync::Arc<Data>)],
     name: &str,
@@ -176,7 +176,7 @@ fn sequence(
     acc: &mut VariantAcc,
     runs: &mut Vec<Value>,
 ) -> Result<()> {
-    let var = &variants[vi];
+    let var = &plan.variants[vi];
     let mut s_pool = Pool::default();
     let mut seed_rows = Vec::new();
     for u in mine {
@@ -191,7 +191,7 @@ fn sequence(
         acc.fps.extend(&u_fps);
         for &(job, res, sc) in &u.runs {
             if p == Protocol::Ope {
-                render(a, variants, data, *job, res)?;
+                render(plan, data, *job, res)?;
             }
             runs.push(run_row(p, var, name, seed, data, (job, res, sc)));
         }
@@ -202,7 +202,7 @@ fn sequence(
     let (lo, hi) = min_max(&ious);
     let ms = mean_scores(&mine.iter().map(|u| u.scores).collect::<Vec<_>>());
     let conf = s_pool.confidence_auc();
-    println!(
+    outln!(
         "  {:<20} {:>6.1} [{:>5.1}-{:>5.1}]  AUC {:.3}  P@20 {:.3}  fails {:>4}  lost-recall {}  false-lost {}  conf-AUC {}",
         name,
         100.0 * m,
@@ -231,12 +231,12 @@ fn sequence(
 
 /// A variant's MEAN line (or why there is none) and its JSON: `(mean, protocol row)`, the
 /// mean `null` when no run succeeded.
-fn variant_mean(var: &Variant, acc: &mut VariantAcc) -> (Value, Value) {
+fn variant_mean(var: &Variant, acc: &mut VariantAcc) -> Result<(Value, Value)> {
     if acc.all.is_empty() {
         // no mean over nothing (it printed -0.0 [inf- -inf]): the errors say why
-        println!("  {:<20} no run of this variant succeeded", "MEAN");
+        outln!("  {:<20} no run of this variant succeeded", "MEAN");
         let row = json!({"variant": var.name, "mean": null, "sequences": std::mem::take(&mut acc.seq_rows)});
-        return (Value::Null, row);
+        return Ok((Value::Null, row));
     }
     let m = mean_scores(&acc.all);
     let seed_means: Vec<f64> = acc
@@ -247,7 +247,7 @@ fn variant_mean(var: &Variant, acc: &mut VariantAcc) -> (Value, Value) {
     let (lo, hi) = min_max(&seed_means);
     let mfps = acc.fps.iter().sum::<f64>() / acc.fps.len().max(1) as f64;
     let conf = acc.pool.confidence_auc();
-    println!(
+    outln!(
         "  {:<20} {:>6.1} [{:>5.1}-{:>5.1}]  AUC {:.3}  P@20 {:.3}  fails {:>4}  tracker {:.0} fps  conf-AUC {}",
         "MEAN",
         100.0 * m.mean_iou,
@@ -260,14 +260,14 @@ fn variant_mean(var: &Variant, acc: &mut VariantAcc) -> (Value, Value) {
         fmt_share(conf)
     );
     let det = acc.pool.detection();
-    print_detection("pooled", &det);
+    print_detection("pooled", &det)?;
     let mean = json!({
         "mean_iou": m.mean_iou, "auc": m.auc, "precision_20px": m.precision_20px, "failures": m.failures,
         "lost_recall": m.lost_recall, "false_lost": m.false_lost,
         "bobot": m.bobot, "tracker_fps": mfps, "seed_min_mean_iou": lo, "seed_max_mean_iou": hi,
         "confidence_auc": conf});
     let row = json!({"variant": var.name, "mean": mean, "pooled": det, "sequences": std::mem::take(&mut acc.seq_rows)});
-    (mean, row)
+    Ok((mean, row))
 }
 
 /// The sequence names of the inputs, each once, in their order.
@@ -284,9 +284,7 @@ fn sequence_names(data: &[(u64, std::sync::Arc<Data>)]) -> Vec<String> {
 /// detection pooled over the protocols, render the OPE runs, and return the JSON. The runs
 /// that failed go to `errors`.
 pub(super) fn tables(
-    a: &EvalArgs,
-    protocols: &[Protocol],
-    variants: &[Variant],
+    plan: &EvalPlan,
     data: &[(u64, std::sync::Arc<Data>)],
     results: &[JobResult],
     errors: &mut Vec<String>,
@@ -297,21 +295,22 @@ pub(super) fn tables(
         protocols: serde_json::Map::new(),
         failure_detection: Vec::new(),
     };
+    let (protocols, variants) = (&plan.protocols, &plan.variants);
     let names = sequence_names(data);
     // every protocol's frames per variant, for the failure detection over all of them
     let mut all_frames: Vec<Pool> = vec![Pool::default(); variants.len()];
     for (pi, &p) in protocols.iter().enumerate() {
         if pi > 0 {
-            println!();
+            outln!();
         }
-        println!(
+        outln!(
             "{}: mean IoU % per sequence (mean over seeds {:?}, [min-max])",
             heading(p),
-            a.seed
+            plan.seeds
         );
         let mut p_variants = Vec::new();
         for (vi, var) in variants.iter().enumerate() {
-            println!("\n{}", var.name);
+            outln!("\n{}", var.name);
             let units = units(p, vi, data, results, errors);
             let mut acc = VariantAcc::default();
             for name in &names {
@@ -321,9 +320,8 @@ pub(super) fn tables(
                     .collect();
                 if !mine.is_empty() {
                     sequence(
-                        a,
+                        plan,
                         p,
-                        variants,
                         vi,
                         data,
                         name,
@@ -333,11 +331,11 @@ pub(super) fn tables(
                     )?;
                 }
             }
-            let (mean, row) = variant_mean(var, &mut acc);
+            let (mean, row) = variant_mean(var, &mut acc)?;
             if pi == 0 {
-                // the headline protocol's rows, as the JSON had them before protocols
+                // the headline protocol's rows (OPE's when it ran)
                 out.variants.push(
-                    json!({"variant": var.name, "set": a.set, "protocol": p.key(), "mean": mean}),
+                    json!({"variant": var.name, "set": plan.set, "protocol": p.key(), "mean": mean}),
                 );
             }
             p_variants.push(row);
@@ -346,7 +344,7 @@ pub(super) fn tables(
         out.protocols
             .insert(p.key().into(), json!({"variants": p_variants}));
     }
-    failure_detection(protocols, variants, &all_frames, &mut out);
+    failure_detection(protocols, variants, &all_frames, &mut out)?;
     Ok(out)
 }
 
@@ -357,10 +355,10 @@ fn failure_detection(
     variants: &[Variant],
     all_frames: &[Pool],
     out: &mut Tables,
-) {
+) -> Result<()> {
     let keys: Vec<&str> = protocols.iter().map(|p| p.key()).collect();
     if protocols.len() > 1 {
-        println!(
+        outln!(
             "\nfailure detection pooled over all runs of {}",
             keys.join(", ")
         );
@@ -368,19 +366,20 @@ fn failure_detection(
     for (var, pool) in variants.iter().zip(all_frames) {
         let mut det = pool.detection();
         if protocols.len() > 1 {
-            println!("{}", var.name);
-            print_detection("all", &det);
+            outln!("{}", var.name);
+            print_detection("all", &det)?;
         }
         det["variant"] = json!(var.name);
         det["protocols"] = json!(keys);
         out.failure_detection.push(det);
     }
+    Ok(())
 }
 
 /// One line of failure detection from [`Pool::detection`]'s JSON.
-fn print_detection(label: &str, d: &Value) {
+fn print_detection(label: &str, d: &Value) -> Result<()> {
     let share = |k: &str| fmt_share(d[k].as_f64());
-    println!(
+    outln!(
         "  {label}: {} runs, {} frames; IoU 0: {} frames, {} flagged lost (lost-recall {}); IoU >= 0.5: {} frames, {} flagged lost (false-lost {}); conf-AUC {}",
         d["runs"],
         d["frames"],
@@ -392,24 +391,24 @@ fn print_detection(label: &str, d: &Value) {
         share("false_lost"),
         share("confidence_auc")
     );
+    Ok(())
 }
 
 /// `--render`: the contact sheet of an OPE run, DIR/<sequence>.png (one variant and seed)
 /// or DIR/<sequence>.<variant>.seed<N>.png; every frame of the first variant's first seed
 /// under DIR/<sequence>/.
 fn render(
-    a: &EvalArgs,
-    variants: &[Variant],
+    plan: &EvalPlan,
     data: &[(u64, std::sync::Arc<Data>)],
     job: Job,
     res: &RunResult,
 ) -> Result<()> {
-    let Some(dir) = &a.render else {
+    let Some(dir) = &plan.outputs.render else {
         return Ok(());
     };
     let seq = &data[job.d].1;
-    let every = job.v == 0 && data[job.d].0 == a.seed[0];
-    let sheet = dir.join(format!("{}.png", run_stem(a, variants, data, job)));
+    let every = job.v == 0 && data[job.d].0 == plan.seeds[0];
+    let sheet = dir.join(format!("{}.png", run_stem(plan, data, job)));
     let frames_dir = every.then(|| dir.join(seq.name()));
     let mut get = |i: usize| match seq.as_ref() {
         Data::Disk(s) => s.frames.get(i).and_then(|p| Frame::load(p).ok()),
