@@ -1,4 +1,4 @@
-//! Boxes in pixel coordinates, IoU, clamping.
+//! Boxes in pixel coordinates, IoU, clamping, a polygon's bounding box.
 //!
 //! Inside the library a box is `(x, y, w, h)` with `(x, y)` the top-left corner in
 //! **0-based** pixel coordinates (continuous: pixel `i` covers `[i, i+1)`). OTB files are
@@ -109,6 +109,19 @@ impl std::fmt::Display for BBox {
 /// A sample position: integer pixel coordinates `(x, y)`, 0-based.
 /// Keep in sync with `shaders/common.wgsl` (`vec2<u32>`).
 pub type Point = [u32; 2];
+
+/// The axis-aligned box of a polygon: x from the smallest to the largest x of its points,
+/// y likewise (what the VOT toolkit's rectangle conversion of a polygon gives).
+pub fn polygon_bbox(p: &[(f32, f32)]) -> BBox {
+    let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+    for &(x, y) in p {
+        x0 = x0.min(x);
+        y0 = y0.min(y);
+        x1 = x1.max(x);
+        y1 = y1.max(y);
+    }
+    BBox::new(x0, y0, x1 - x0, y1 - y0)
+}
 
 #[cfg(test)]
 mod tests {

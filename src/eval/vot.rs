@@ -70,7 +70,7 @@ pub fn parse_region_line(line: &str) -> std::result::Result<Option<BBox>, String
         4 => BBox::new(v[0], v[1], v[2], v[3]),
         n if n >= 6 && n % 2 == 0 => {
             let p: Vec<(f32, f32)> = v.chunks_exact(2).map(|c| (c[0], c[1])).collect();
-            crate::trax::region::polygon_bbox(&p)
+            crate::geometry::polygon_bbox(&p)
         }
         n => {
             return Err(format!(

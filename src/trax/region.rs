@@ -3,7 +3,7 @@
 //! axis-aligned bounding box (min/max of its x and of its y). Masks (`mask:…`) are not
 //! accepted (the hello does not offer them).
 
-use crate::geometry::BBox;
+use crate::geometry::{BBox, polygon_bbox};
 
 /// A region as the client sent it.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,19 +66,6 @@ impl Region {
             Region::Polygon(p) => polygon_bbox(p),
         }
     }
-}
-
-/// The axis-aligned box of a polygon: x from the smallest to the largest x of its points,
-/// y likewise (what the VOT toolkit's rectangle conversion of a polygon gives).
-pub fn polygon_bbox(p: &[(f32, f32)]) -> BBox {
-    let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
-    for &(x, y) in p {
-        x0 = x0.min(x);
-        y0 = y0.min(y);
-        x1 = x1.max(x);
-        y1 = y1.max(y);
-    }
-    BBox::new(x0, y0, x1 - x0, y1 - y0)
 }
 
 /// A box as a TraX rectangle argument: each number in the shortest form that reads back
