@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The ablation tables of docs/results.md, one row per variant, seeds 1,2,3 (SEEDS=...), CPU.
+# The ablation tables of docs/journal.md, one row per variant, seeds 1,2,3 (SEEDS=...), CPU.
 #
 #   scripts/ablation.sh cf   [DATA]  > cf.md     the default and its correlation filter, one
 #                                                ingredient per row, on every clip of DATA
