@@ -31,7 +31,8 @@
 use crate::colour::{ColourNorm, ColourStats};
 use crate::config::TrackerConfig;
 use crate::error::{Error, Result};
-use crate::eval::batch::{Lane, Lockstep, par_each};
+use crate::eval::batch::{Lane, Lockstep};
+use crate::eval::queue::par_each;
 use crate::evaluator::cpu::CpuEvaluator;
 use crate::evaluator::gpu::{BatchItem, GpuContext};
 use crate::frame::Frame;

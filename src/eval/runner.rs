@@ -241,7 +241,8 @@ pub struct Job<'a> {
     pub source: FrameSource<'a>,
 }
 
-/// Run `n` jobs on `threads` worker threads (scoped: all joined before this returns), each
+/// Run `n` jobs on `threads` threads of the one work queue ([`crate::eval::queue::drain`]:
+/// scoped, the caller's among them, all joined before this returns), each
 /// job made by `job(k)` on the thread that runs it (so a disk source starts decoding only
 /// when its run starts; a job that cannot be made is that job's error), `done(k, result)`
 /// on the worker thread as each job `k` completes (e.g. to write its files at once, so
@@ -254,30 +255,16 @@ pub fn run_parallel<'a>(
     job: impl Fn(usize) -> Result<Job<'a>> + Sync,
     done: impl Fn(usize, &Result<RunResult>) + Sync,
 ) -> Vec<Result<RunResult>> {
-    use std::sync::Mutex;
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<(usize, Result<RunResult>)>> = Mutex::new(Vec::with_capacity(n));
-    std::thread::scope(|sc| {
-        for _ in 0..threads.clamp(1, n.max(1)) {
-            sc.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    if k >= n {
-                        break;
-                    }
-                    let r = if cancelled() {
-                        Err(Error::Interrupted)
-                    } else {
-                        job(k).and_then(|Job { cfg, init, source }| {
-                            run(&cfg, init, source, opts, |_| {})
-                        })
-                    };
-                    done(k, &r);
-                    results.lock().expect("no panics while held").push((k, r));
-                }
-            });
-        }
+    let results = std::sync::Mutex::new(Vec::with_capacity(n));
+    let threads = threads.clamp(1, n.max(1));
+    crate::eval::queue::drain(0..n, threads, |k| {
+        let r = if cancelled() {
+            Err(Error::Interrupted)
+        } else {
+            job(k).and_then(|Job { cfg, init, source }| run(&cfg, init, source, opts, |_| {}))
+        };
+        done(k, &r);
+        results.lock().expect("no panics while held").push((k, r));
     });
     let mut r = results.into_inner().expect("threads joined");
     r.sort_by_key(|(k, _)| *k);
