@@ -1,7 +1,7 @@
 //! Every shader parses and validates with naga, without a GPU; the kernel and binding
 //! tables the host builds its pipelines from agree with the WGSL source.
 
-use llnf_track::evaluator::gpu::{Access, BINDINGS, COMMON_FILE, KERNELS, shader_source};
+use llnf_track::evaluator::gpu::{Access, BINDINGS, COMMON_FILE, Count, KERNELS, shader_source};
 
 fn module() -> naga::Module {
     let src = shader_source();
@@ -104,7 +104,8 @@ fn wgsl_bindings_and_struct_sizes_match_the_host() {
 }
 
 /// Each kernel's entry point uses exactly the bindings its row lists (so the table says
-/// what a kernel reads and writes), and writes its output.
+/// what a kernel reads and writes), and writes its output, whose buffer holds the
+/// kernel's floats for every point (the buffer is sized from the binding's row).
 #[test]
 fn each_kernel_uses_the_bindings_its_row_lists() {
     let module = module();
@@ -142,6 +143,13 @@ fn each_kernel_uses_the_bindings_its_row_lists() {
             "{} does not write its output binding {}",
             k.entry,
             k.output
+        );
+        let row = &BINDINGS[k.output as usize];
+        assert_eq!(
+            (row.count, row.host_bytes),
+            (Count::PerPoint(k.floats_per_point), size_of::<f32>()),
+            "{}: the output buffer's row vs the kernel's floats per point",
+            k.entry
         );
     }
 }

@@ -1,11 +1,11 @@
 //! Per call: grow the buffers when a call needs more, pack the frame crops, points,
 //! targets and rules, dispatch, and read the outputs back (one submit, one readback).
 
-use super::kernels::{self, BINDINGS, KernelId};
+use super::kernels::{self, Access, BINDINGS, GLOBALS, KernelId, PIXELS, POINTS, RULES, TARGETS};
 use super::layout::{Buffers, Caps, Crop, GpuGlobals, GpuRule, GpuTarget, NO_LUT};
 use super::{BatchItem, GpuContext, WORKGROUP, gpu_err};
 use crate::error::{Error, Result};
-use crate::features::{FEAT_DIM, HueMode};
+use crate::features::HueMode;
 use std::sync::atomic::Ordering;
 
 // States of the staging buffer's map request.
@@ -15,7 +15,8 @@ pub(super) const MAP_DONE: u8 = 2;
 pub(super) const MAP_FAILED: u8 = 3;
 
 impl GpuContext {
-    /// Every buffer of the context, each created through `buffer`, which counts it.
+    /// Every buffer of the context: one per row of [`BINDINGS`], its size and usage from
+    /// the row, and the staging buffer sized for the widest kernel's output; each counted.
     pub(super) fn make_buffers(device: &wgpu::Device, c: Caps, count: &mut usize) -> Buffers {
         let mut buffer = |label: &str, bytes: u64, usage: wgpu::BufferUsages| {
             *count += 1;
@@ -26,34 +27,23 @@ impl GpuContext {
                 mapped_at_creation: false,
             })
         };
-        let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+        use wgpu::BufferUsages as U;
+        let bound = BINDINGS
+            .iter()
+            .map(|b| {
+                let usage = match b.access {
+                    Access::Uniform => U::UNIFORM | U::COPY_DST,
+                    Access::Read => U::STORAGE | U::COPY_DST,
+                    Access::ReadWrite => U::STORAGE | U::COPY_DST | U::COPY_SRC,
+                };
+                buffer(b.name, c.bytes(b), usage)
+            })
+            .collect();
         let widest = kernels::KERNELS.iter().map(|k| k.floats_per_point).max();
         let out_bytes = c.points * widest.unwrap_or(1) as u64 * 4;
         Buffers {
-            globals: buffer(
-                "globals",
-                std::mem::size_of::<GpuGlobals>() as u64,
-                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            ),
-            pixels: buffer("pixels", c.pixels * 4, storage),
-            points: buffer("points", c.points * 16, storage),
-            targets: buffer(
-                "targets",
-                c.targets * std::mem::size_of::<GpuTarget>() as u64,
-                storage,
-            ),
-            rules: buffer(
-                "rules",
-                c.rules * std::mem::size_of::<GpuRule>() as u64,
-                storage,
-            ),
-            feats: buffer("feats", out_bytes, storage | wgpu::BufferUsages::COPY_SRC),
-            ys: buffer("ys", c.points * 4, storage | wgpu::BufferUsages::COPY_SRC),
-            staging: buffer(
-                "staging",
-                out_bytes,
-                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            ),
+            bound,
+            staging: buffer("staging", out_bytes, U::MAP_READ | U::COPY_DST),
         }
     }
 
@@ -97,7 +87,7 @@ impl GpuContext {
         if caps == self.caps {
             return Ok(());
         }
-        let biggest = (caps.pixels * 4).max(caps.points * FEAT_DIM as u64 * 4);
+        let biggest = BINDINGS.iter().map(|b| caps.bytes(b)).max().unwrap_or(0);
         if biggest > self.max_storage {
             return Err(Error::Gpu(format!(
                 "a batch needs a {biggest}-byte storage buffer, above this adapter's limit of {} bytes: use fewer points or targets per call",
@@ -236,22 +226,22 @@ impl GpuContext {
     fn upload(&self, n: u64) {
         let q = &self.queue;
         q.write_buffer(
-            &self.bufs.globals,
+            self.bufs.by_binding(GLOBALS),
             0,
             bytemuck::bytes_of(&GpuGlobals {
                 n_points: n as u32,
                 _pad: [0; 3],
             }),
         );
-        q.write_buffer(&self.bufs.pixels, 0, bytemuck::cast_slice(&self.pixel_data));
-        q.write_buffer(&self.bufs.points, 0, bytemuck::cast_slice(&self.point_data));
+        q.write_buffer(self.bufs.by_binding(PIXELS), 0, bytemuck::cast_slice(&self.pixel_data));
+        q.write_buffer(self.bufs.by_binding(POINTS), 0, bytemuck::cast_slice(&self.point_data));
         q.write_buffer(
-            &self.bufs.targets,
+            self.bufs.by_binding(TARGETS),
             0,
             bytemuck::cast_slice(&self.target_data),
         );
         if !self.rule_data.is_empty() {
-            q.write_buffer(&self.bufs.rules, 0, bytemuck::cast_slice(&self.rule_data));
+            q.write_buffer(self.bufs.by_binding(RULES), 0, bytemuck::cast_slice(&self.rule_data));
         }
     }
 

@@ -30,6 +30,23 @@ pub struct Binding {
     /// Bytes of one element on the host: the Rust twin's `size_of` (for an array, the WGSL
     /// array stride; for the uniform, the struct's size).
     pub host_bytes: usize,
+    /// How many elements its buffer holds: the buffer is made from this row alone.
+    pub count: Count,
+}
+
+/// The elements of a binding's buffer, in the capacities the buffers grow by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Count {
+    /// One (the uniform).
+    One,
+    /// One per pixel of the uploaded crops.
+    Pixels,
+    /// `n` per sample point.
+    PerPoint(usize),
+    /// One per target of the batch.
+    Targets,
+    /// One per rule of all the batch's models.
+    Rules,
 }
 
 /// Binding numbers, by name (indices into [`BINDINGS`]).
@@ -48,42 +65,49 @@ pub const BINDINGS: [Binding; 7] = [
         name: "globals",
         access: Access::Uniform,
         host_bytes: size_of::<GpuGlobals>(),
+        count: Count::One,
     },
     Binding {
         index: PIXELS,
         name: "pixels",
         access: Access::Read,
         host_bytes: size_of::<u32>(),
+        count: Count::Pixels,
     },
     Binding {
         index: POINTS,
         name: "points",
         access: Access::Read,
         host_bytes: size_of::<[u32; 4]>(),
+        count: Count::PerPoint(1),
     },
     Binding {
         index: TARGETS,
         name: "targets",
         access: Access::Read,
         host_bytes: size_of::<GpuTarget>(),
+        count: Count::Targets,
     },
     Binding {
         index: RULES,
         name: "rules",
         access: Access::Read,
         host_bytes: size_of::<GpuRule>(),
+        count: Count::Rules,
     },
     Binding {
         index: FEATS_OUT,
         name: "feats_out",
         access: Access::ReadWrite,
         host_bytes: size_of::<f32>(),
+        count: Count::PerPoint(FEAT_DIM),
     },
     Binding {
         index: Y_OUT,
         name: "y_out",
         access: Access::ReadWrite,
         host_bytes: size_of::<f32>(),
+        count: Count::PerPoint(1),
     },
 ];
 

@@ -53,32 +53,17 @@ impl GpuRule {
     }
 }
 
-/// One buffer per row of [`BINDINGS`](super::kernels::BINDINGS), and the staging buffer.
+/// One buffer per row of [`BINDINGS`](super::kernels::BINDINGS), in binding order, and
+/// the staging buffer.
 pub(super) struct Buffers {
-    pub(super) globals: wgpu::Buffer,
-    pub(super) pixels: wgpu::Buffer,
-    pub(super) points: wgpu::Buffer,
-    pub(super) targets: wgpu::Buffer,
-    pub(super) rules: wgpu::Buffer,
-    pub(super) feats: wgpu::Buffer,
-    pub(super) ys: wgpu::Buffer,
+    pub(super) bound: Vec<wgpu::Buffer>,
     pub(super) staging: wgpu::Buffer,
 }
 
 impl Buffers {
     /// The buffer bound at `binding`.
     pub(super) fn by_binding(&self, binding: u32) -> &wgpu::Buffer {
-        use super::kernels::*;
-        match binding {
-            GLOBALS => &self.globals,
-            PIXELS => &self.pixels,
-            POINTS => &self.points,
-            TARGETS => &self.targets,
-            RULES => &self.rules,
-            FEATS_OUT => &self.feats,
-            Y_OUT => &self.ys,
-            _ => unreachable!("binding {binding} is not in BINDINGS"),
-        }
+        &self.bound[binding as usize]
     }
 }
 
@@ -89,6 +74,21 @@ pub(super) struct Caps {
     pub(super) points: u64,
     pub(super) targets: u64,
     pub(super) rules: u64,
+}
+
+impl Caps {
+    /// The bytes of a binding's buffer at these capacities.
+    pub(super) fn bytes(&self, b: &super::kernels::Binding) -> u64 {
+        use super::kernels::Count;
+        let n = match b.count {
+            Count::One => 1,
+            Count::Pixels => self.pixels,
+            Count::PerPoint(k) => self.points * k as u64,
+            Count::Targets => self.targets,
+            Count::Rules => self.rules,
+        };
+        n * b.host_bytes as u64
+    }
 }
 
 /// One frame's crop in a batch: the union of the windows of the items on that frame (the

@@ -30,7 +30,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 
 pub use kernels::{
-    Access, BINDINGS, Binding, COMMON_FILE, KERNELS, Kernel, KernelId, shader_source,
+    Access, BINDINGS, Binding, COMMON_FILE, Count, KERNELS, Kernel, KernelId, shader_source,
 };
 
 /// Invocations per workgroup: `WORKGROUP` of `shaders/common.wgsl` (tests/shaders.rs reads it
