@@ -132,7 +132,7 @@ fn initialisation(c: &mut Criterion) {
 }
 
 fn end_to_end_vs_decode(c: &mut Criterion) {
-    // the same frames as JPEG files: BoBoT-ped-a (issue #21's clip) or Crossing when there,
+    // the same frames as JPEG files: BoBoT-ped-a (the speed table's clip) or Crossing when there,
     // else a synthetic sequence
     let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/otb");
     let real = ["BoBoT-ped-a", "Crossing"]

@@ -7,7 +7,13 @@ Reports
       `super::` resolved against the file's place, names re-exported at the crate root
       resolved through lib.rs's `pub use`);
   (b) files in src/ over 500 lines;
-  (c) functions over 80 lines outside `#[cfg(test)]` modules.
+  (c) functions over 80 lines outside `#[cfg(test)]` modules;
+  (d) paths under src/, shaders/, docs/ and tests/ cited in comments (of the Rust sources
+      of src/, tests/, benches/ and python/src/, and of the shaders) and in the documents
+      (README.md, docs/*.md) that do not exist (a path with a wildcard or placeholder,
+      `tests/*.rs`, `docs/<name>.md`, `shaders/NAME.wgsl`, is not a citation of one file);
+  (e) comments and documents that name an issue or pull request by number ("issue 6",
+      "issue #21", "#20's"): a document says what the product does and what was measured.
 
 The library (lib.rs) and the binary (main.rs) are separate crates whose top-level modules
 have distinct names, so one graph holds both; the crate roots themselves are not modules.
@@ -25,10 +31,14 @@ MAX_FN_LINES = 80
 ROOTS = ("lib.rs", "main.rs")
 
 
-def strip_code(text):
+def strip_code(text, keep_comments=False):
     """The text with comments, string and char literals blanked out (newlines kept), so
-    that braces and paths are only the code's."""
+    that braces and paths are only the code's; with `keep_comments`, the comments alone
+    (everything else blanked)."""
     out = []
+    # what a comment and what the rest become
+    comment = (lambda t: t) if keep_comments else (lambda t: re.sub(r"[^\n]", " ", t))
+    other = (lambda t: re.sub(r"[^\n]", " ", t)) if keep_comments else (lambda t: t)
     i, n = 0, len(text)
     while i < n:
         c = text[i]
@@ -36,7 +46,7 @@ def strip_code(text):
         if c == "/" and nxt == "/":
             j = text.find("\n", i)
             j = n if j < 0 else j
-            out.append(" " * (j - i))
+            out.append(comment(text[i:j]))
             i = j
         elif c == "/" and nxt == "*":
             depth, j = 1, i + 2
@@ -47,7 +57,7 @@ def strip_code(text):
                     depth, j = depth - 1, j + 2
                 else:
                     j += 1
-            out.append(re.sub(r"[^\n]", " ", text[i:j]))
+            out.append(comment(text[i:j]))
             i = j
         elif c == "r" and re.match(r'r#*"', text[i:]) and not (
             i and (text[i - 1].isalnum() or text[i - 1] == "_")
@@ -72,10 +82,10 @@ def strip_code(text):
                 out.append(" " * len(m.group(0)))
                 i += len(m.group(0))
             else:
-                out.append(c)
+                out.append(other(c))
                 i += 1
         else:
-            out.append(c)
+            out.append(other(c))
             i += 1
     return "".join(out)
 
@@ -297,6 +307,58 @@ def long_functions(code):
     return out
 
 
+# a cited path: src/…, shaders/…, docs/…, tests/… (not inside a longer path such as
+# python/tests/… or ../shared/…), ending in a letter or digit
+CITED = re.compile(r"(?<![\w./-])((?:src|shaders|docs|tests)/[\w./-]*[\w])")
+# what makes a cited path a pattern rather than one file: a wildcard or placeholder after it
+PATTERN_NEXT = ("*", "<", "{", "\u2026", "X", "N")
+ISSUE = re.compile(
+    r"(?i)\b(?:issues?|pull requests?|PRs?)\s*#?\d+|(?<![\w&#/])#\d{1,4}(?![\w-])"
+)
+
+
+def prose_files(root):
+    """(path, text of its comments or whole text) of every file whose prose is checked."""
+    for sub in ("src", "tests", "benches", os.path.join("python", "src")):
+        for path in rust_files(os.path.join(root, sub)):
+            yield path, strip_code(open(path, encoding="utf-8").read(), keep_comments=True)
+    shaders = os.path.join(root, "shaders")
+    for f in sorted(os.listdir(shaders)) if os.path.isdir(shaders) else []:
+        if f.endswith(".wgsl"):
+            path = os.path.join(shaders, f)
+            yield path, strip_code(open(path, encoding="utf-8").read(), keep_comments=True)
+    docs = [os.path.join(root, "README.md")]
+    ddir = os.path.join(root, "docs")
+    if os.path.isdir(ddir):
+        docs += [os.path.join(ddir, f) for f in sorted(os.listdir(ddir)) if f.endswith(".md")]
+    for path in docs:
+        if os.path.exists(path):
+            yield path, open(path, encoding="utf-8").read()
+
+
+def prose_findings(root):
+    """(file, line, what) of every missing cited path and every issue number."""
+    out = []
+    for path, text in prose_files(root):
+        rel = os.path.relpath(path, root).replace(os.sep, "/")
+        for m in CITED.finditer(text):
+            cited = m.group(1).rstrip(".")
+            nxt = text[m.end() : m.end() + 1]
+            if nxt in PATTERN_NEXT or (nxt == "/" and text[m.end() + 1 : m.end() + 2] in PATTERN_NEXT):
+                continue
+            # a placeholder in capitals: shaders/NAME.wgsl
+            stem = cited.rsplit("/", 1)[-1].split(".")[0]
+            if stem.isupper() and not os.path.exists(os.path.join(root, cited)):
+                continue
+            if not os.path.exists(os.path.join(root, cited)):
+                line = text.count("\n", 0, m.start()) + 1
+                out.append((rel, line, f"cites {cited}, which does not exist"))
+        for m in ISSUE.finditer(text):
+            line = text.count("\n", 0, m.start()) + 1
+            out.append((rel, line, f"names an issue: {m.group(0)!r}"))
+    return out
+
+
 def main(argv):
     if len(argv) > 2 or (len(argv) == 2 and argv[1] in ("-h", "--help")):
         print(__doc__.strip(), file=sys.stderr)
@@ -340,14 +402,20 @@ def main(argv):
         print(f"long file: {rel}: {n} lines (limit {MAX_FILE_LINES})")
     for rel, line, name, n in long_fns:
         print(f"long function: {rel}:{line}: fn {name}: {n} lines (limit {MAX_FN_LINES})")
-    findings = len(comps) + len(long_files) + len(long_fns)
+    prose = prose_findings(os.path.dirname(src))
+    for rel, line, what in prose:
+        print(f"prose: {rel}:{line}: {what}")
+    findings = len(comps) + len(long_files) + len(long_fns) + len(prose)
     if findings:
         print(
             f"check_structure: {len(comps)} cycle(s), {len(long_files)} long file(s), "
-            f"{len(long_fns)} long function(s)"
+            f"{len(long_fns)} long function(s), {len(prose)} prose finding(s)"
         )
         return 1
-    print(f"check_structure: {len(tops)} top-level modules, no cycle, no long file or function")
+    print(
+        f"check_structure: {len(tops)} top-level modules, no cycle, no long file or function, "
+        "every cited path there, no issue number"
+    )
     return 0
 
 

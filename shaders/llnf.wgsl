@@ -1,4 +1,4 @@
-// The LLNF model, paper eq. 7–9 — the GPU twin of src/model/llnf.rs.
+// The LLNF model, paper eq. 7–9 — the GPU twin of src/model/llnf/mod.rs.
 //   A_r = a_r · x + a0_r                      (eq. 7)
 //   w_r = exp(−(x − c_r)ᵀ Σ_r⁻¹ (x − c_r))     (eq. 8, Σ diagonal)
 //   y   = Σ w_r A_r / Σ w_r                   (eq. 9)

@@ -38,7 +38,7 @@ pub mod simd;
 pub mod tracker;
 pub mod trax;
 
-/// [`eval::multi`], at the path `llnf_track::multi` it has always had.
+/// [`eval::multi`], also at the path `llnf_track::multi`.
 pub use eval::multi;
 
 pub use config::{Estimator, Preset, TrackerConfig};

@@ -1,4 +1,4 @@
-//! `update` on the CPU evaluator allocates nothing once its buffers have grown (issue 6):
+//! `update` on the CPU evaluator allocates nothing once its buffers have grown:
 //! a counting global allocator watches 40 updates after 10 warm-up frames.
 
 use llnf_track::eval::synth;

@@ -252,8 +252,8 @@ fn confidence_auc_is_the_rank_statistic_of_the_files() {
     );
 }
 
-/// The JSON of all three protocols: the keys scripts read before protocols are there as
-/// they were, with `protocol` on every run row; `protocols` has each protocol's
+/// The JSON of all three protocols: the keys of an OPE-only eval are there, with
+/// `protocol` on every run row; `protocols` has each protocol's
 /// per-sequence rows with the seed spread and the pooled failure detection.
 #[test]
 fn json_of_all_protocols_keeps_the_ope_keys() {
