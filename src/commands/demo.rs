@@ -25,11 +25,19 @@ pub(super) fn demo(a: DemoArgs) -> Result<i32> {
     let cfg = a.tracker.config(a.seed)?;
     outln!(
         "llnf-track demo: synthetic set (seed {}), preset {}, clusterer {}",
-        a.seed, cfg.preset, cfg.clustering.clusterer
+        a.seed,
+        cfg.preset,
+        cfg.clustering.clusterer
     );
     outln!(
         "{:<14} {:>8} {:>7} {:>7} {:>6} {:>9} {:>9}",
-        "sequence", "meanIoU%", "AUC", "P@20", "fails", "init ms", "trk fps"
+        "sequence",
+        "meanIoU%",
+        "AUC",
+        "P@20",
+        "fails",
+        "init ms",
+        "trk fps"
     );
     let mut all = Vec::new();
     for (k, name) in scenarios(&a.scenario)?.into_iter().enumerate() {

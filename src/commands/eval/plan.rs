@@ -135,7 +135,6 @@ impl EvalPlan {
             quiet: a.shared.quiet,
         })
     }
-
 }
 
 /// Every preset × clusterer × hue of the flags, with `--set` applied and validated.

@@ -1,10 +1,10 @@
 //! `eval --report DIR`: the success and precision plots of every protocol, with the
 //! `--compare` trackers' OPE result folders scored on the same sequences.
 
-use super::inputs::Data;
-use super::summary::units;
 use super::JobResult;
+use super::inputs::Data;
 use super::plan::EvalPlan;
+use super::summary::units;
 use crate::cli::Protocol;
 use anyhow::Result;
 use llnf_track::eval::metrics::score;

@@ -5,8 +5,8 @@
 //! decoded and dropped).
 
 use super::inputs::{Data, read_results};
-use super::resume::{self, Record};
 use super::plan::{EvalPlan, Mode};
+use super::resume::{self, Record};
 use super::{Job, run_stem};
 use crate::commands::progress_bar;
 use anyhow::Result;

@@ -4,8 +4,8 @@
 //! OPE runs (`--render`); the report (`--report`, plots per protocol) is [`super::report`].
 
 use super::inputs::Data;
-use super::pool::Pool;
 use super::plan::{EvalPlan, Variant};
+use super::pool::Pool;
 use super::{Job, JobResult, run_stem};
 use crate::cli::Protocol;
 use crate::commands::mean_scores;
@@ -319,16 +319,7 @@ pub(super) fn tables(
                     .filter(|u| data[u.d].1.name() == name)
                     .collect();
                 if !mine.is_empty() {
-                    sequence(
-                        plan,
-                        p,
-                        vi,
-                        data,
-                        name,
-                        &mine,
-                        &mut acc,
-                        &mut out.runs,
-                    )?;
+                    sequence(plan, p, vi, data, name, &mine, &mut acc, &mut out.runs)?;
                 }
             }
             let (mean, row) = variant_mean(var, &mut acc)?;

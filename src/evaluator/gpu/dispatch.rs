@@ -233,15 +233,27 @@ impl GpuContext {
                 _pad: [0; 3],
             }),
         );
-        q.write_buffer(self.bufs.by_binding(PIXELS), 0, bytemuck::cast_slice(&self.pixel_data));
-        q.write_buffer(self.bufs.by_binding(POINTS), 0, bytemuck::cast_slice(&self.point_data));
+        q.write_buffer(
+            self.bufs.by_binding(PIXELS),
+            0,
+            bytemuck::cast_slice(&self.pixel_data),
+        );
+        q.write_buffer(
+            self.bufs.by_binding(POINTS),
+            0,
+            bytemuck::cast_slice(&self.point_data),
+        );
         q.write_buffer(
             self.bufs.by_binding(TARGETS),
             0,
             bytemuck::cast_slice(&self.target_data),
         );
         if !self.rule_data.is_empty() {
-            q.write_buffer(self.bufs.by_binding(RULES), 0, bytemuck::cast_slice(&self.rule_data));
+            q.write_buffer(
+                self.bufs.by_binding(RULES),
+                0,
+                bytemuck::cast_slice(&self.rule_data),
+            );
         }
     }
 
