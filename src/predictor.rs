@@ -43,6 +43,10 @@ pub struct PredictorConfig {
     /// Largest size change of one prediction step (factor ≥ 1; 0 = no clamp, eq. 10 as
     /// written).
     pub max_scale_step: f32,
+    /// Largest move of a prediction from the last box's centre, in the box's mean sides per
+    /// frame (0 = no clamp). Applied by the tracker's motion stage, not the swarm: the
+    /// swarm's state keeps eq. 10's prediction.
+    pub max_step: f32,
     /// While the target is not observed, the position coasts on the last velocity times
     /// this factor per frame (0 = hold the last state, 0..1).
     pub coast: f32,
@@ -57,6 +61,7 @@ impl Default for PredictorConfig {
             mutation: 0.0,
             velocity_gain: 1.0,
             max_scale_step: 1.1,
+            max_step: 0.0,
             coast: 0.0,
         }
     }

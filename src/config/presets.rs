@@ -165,6 +165,7 @@ pub fn default() -> TrackerConfig {
         predictor: PredictorConfig {
             mutation: 0.05,
             velocity_gain: 0.7,
+            max_step: 0.5,
             ..PredictorConfig::default()
         },
         cf: CfConfig::default(),

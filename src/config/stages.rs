@@ -299,6 +299,13 @@ pub struct ConfidenceConfig {
     /// peak at `reacquire` of the reference, some LLNF contrast, the box in the frame); 0:
     /// none (`cf_coast_frames`).
     pub coast_frames: u32,
+    /// A lost frame whose peak has the filter's response at least this share of the
+    /// reference (and some LLNF contrast, the box in the frame) moves the box there and the
+    /// swarm with it, still flagged lost and learning nothing: a target that turned or
+    /// deformed is followed while the flag says it is not confirmed; below it the box is
+    /// held, as where an occluder hides the target (≥ `reacquire`: never;
+    /// `cf_follow_lost`).
+    pub follow_lost: f32,
     /// The reported confidence says what the found flag says: the weaker cue `x` mapped
     /// from `[−1, 1.5]` onto `q ∈ [0, 1]`, reported as `½ + ½·q` on a found frame and `½·q`
     /// on a lost one, so a found frame always reports at least ½ and a lost one less; off,
@@ -331,6 +338,7 @@ impl Default for ConfidenceConfig {
             reacquire_scale_frames: 10,
             lost_scales: 3,
             coast_frames: 30,
+            follow_lost: 0.2,
             flag_confidence: true,
             refound_frames: 20.0,
         }

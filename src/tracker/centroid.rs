@@ -67,6 +67,7 @@ impl Centroid {
             score,
             confidence: score,
             found: false,
+            follows: false,
             jumped: false,
             level: None,
         };

@@ -43,6 +43,9 @@ pub(super) struct Estimate {
     /// where the fused estimate reports the weaker of its two cues.
     pub confidence: f32,
     pub found: bool,
+    /// Not found, but the box is the estimate's (it follows the evidence, flagged lost):
+    /// the track moves there and the swarm observes it; nothing learns from it.
+    pub follows: bool,
     /// The box is a re-detection away from the track (the swarm restarts there).
     pub jumped: bool,
     /// The level the confidence is judged against after this frame; `None` where the

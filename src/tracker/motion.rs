@@ -41,7 +41,18 @@ impl Motion {
     /// The predicted box of the next frame, given the last estimate `last` (`None` before
     /// `start`).
     pub(super) fn predict(&mut self, last: &BBox) -> Option<BBox> {
-        let predicted = self.swarm.as_mut()?.predict();
+        let mut predicted = self.swarm.as_mut()?.predict();
+        let k = self.cfg.max_step;
+        if k > 0.0 {
+            // a swarm that learnt its velocity from a window drifting over a flat response
+            // runs ahead of it, and the window with it: never more than k sides a frame
+            let m = k * 0.5 * (last.w + last.h);
+            let cx = predicted.cx().clamp(last.cx() - m, last.cx() + m);
+            let cy = predicted.cy().clamp(last.cy() - m, last.cy() + m);
+            if (cx, cy) != (predicted.cx(), predicted.cy()) {
+                predicted = BBox::from_center(cx, cy, predicted.w, predicted.h);
+            }
+        }
         Some(if self.predict_size {
             predicted
         } else {
@@ -55,7 +66,10 @@ impl Motion {
             return;
         };
         let restart = e.jumped || (e.found && was_lost && self.restart_on_reacquire);
-        if !e.found {
+        if e.follows && !e.found {
+            // a box followed while lost: the swarm moves with it
+            swarm.observe(Some(&e.bbox), rng);
+        } else if !e.found {
             swarm.observe(None, rng);
         } else if restart {
             // the velocity into a re-detected box is not the target's motion
@@ -78,6 +92,7 @@ mod tests {
             score: 1.0,
             confidence: 1.0,
             found: true,
+            follows: false,
             jumped: false,
             level: None,
         }
@@ -123,5 +138,28 @@ mod tests {
             (p.cx() - away.cx()).abs() < 10.0 && (p.cy() - away.cy()).abs() < 10.0,
             "{p}"
         );
+    }
+
+    /// A swarm that learnt 40 px a frame predicts at most half the box's mean side (15 px)
+    /// from the last box with `predictor_max_step = 0.5`; with 0, the whole 40 px.
+    #[test]
+    fn the_prediction_moves_at_most_max_step_sides_a_frame() {
+        let run = |max_step: f32| {
+            let mut rng = Rng::seed_from_u64(0);
+            let mut cfg = TrackerConfig::default();
+            cfg.predictor.max_step = max_step;
+            let mut m = Motion::new(&cfg);
+            let mut b = BBox::new(100.0, 100.0, 20.0, 40.0);
+            m.start(&b, 2000, 480, &mut rng);
+            for _ in 0..30 {
+                m.predict(&b);
+                b = BBox::new(b.x + 40.0, b.y, 20.0, 40.0);
+                m.follow(&found(b), false, &mut rng);
+            }
+            m.predict(&b).unwrap().cx() - b.cx()
+        };
+        let (clamped, free) = (run(0.5), run(0.0));
+        assert!((clamped - 15.0).abs() < 1e-3, "{clamped}");
+        assert!(free > 35.0, "{free}");
     }
 }

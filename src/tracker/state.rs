@@ -78,15 +78,19 @@ impl State {
         }
     }
 
-    /// After a frame's estimate: a found box is the new one; not found, the best guess is
-    /// the prediction `pred` (the swarm coasts or holds).
+    /// After a frame's estimate: a found box is the new one; not found, the estimate's box
+    /// where it follows the evidence, else the prediction `pred` (the swarm holds).
     pub(super) fn follow(&mut self, e: &Estimate, pred: &BBox) {
         if e.found {
             self.bbox = e.bbox;
             self.lost_frames = 0;
         } else {
             self.lost_frames += 1;
-            self.bbox = pred.keep_center_inside(self.width, self.height);
+            self.bbox = if e.follows {
+                e.bbox
+            } else {
+                pred.keep_center_inside(self.width, self.height)
+            };
         }
     }
 }
@@ -134,6 +138,7 @@ mod tests {
             score: 0.0,
             confidence: 0.0,
             found: false,
+            follows: false,
             jumped: false,
             level: None,
         };
@@ -166,10 +171,28 @@ mod tests {
             score: 0.0,
             confidence: 0.0,
             found: false,
+            follows: false,
             jumped: false,
             level: None,
         };
         st.follow(&e, &BBox::new(120.0, 50.0, 10.0, 10.0));
         assert!(st.bbox.cx() <= 100.0 && st.bbox.w == 10.0, "{}", st.bbox);
+    }
+
+    /// A lost frame whose box follows its evidence moves the track there, still lost.
+    #[test]
+    fn a_lost_box_that_follows_is_taken_and_the_loss_goes_on() {
+        let mut st = State::start(100, 100, BBox::new(10.0, 10.0, 10.0, 10.0));
+        let e = Estimate {
+            bbox: BBox::new(40.0, 30.0, 10.0, 10.0),
+            score: 0.25,
+            confidence: 0.3,
+            found: false,
+            follows: true,
+            jumped: false,
+            level: None,
+        };
+        st.follow(&e, &BBox::new(10.0, 10.0, 10.0, 10.0));
+        assert_eq!((st.bbox, st.lost_frames), (e.bbox, 1));
     }
 }

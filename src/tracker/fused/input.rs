@@ -32,6 +32,8 @@ pub(in crate::tracker) struct Fused {
     /// the found flag folded in (`cf_flag_confidence`).
     pub confidence: f32,
     pub found: bool,
+    /// Lost, but the box follows the peak (`cf_follow_lost`).
+    pub follows: bool,
     /// The box is still the re-check's after the fusion.
     pub jumped: bool,
 }

@@ -45,6 +45,8 @@ pub(super) struct FusedEstimator {
     factor: f32,
     /// Found at least once since `init`.
     found_once: bool,
+    /// The last frame was lost and its box followed its peak (`cf_follow_lost`).
+    followed: bool,
     /// The scale filter learns its last pyramid with the target this many steps off, before
     /// it is next used (see [`FusedEstimator::train_pending`]).
     pending_scale: Option<f32>,
@@ -72,6 +74,7 @@ impl FusedEstimator {
             base: (b.w, b.h),
             factor: 1.0,
             found_once: false,
+            followed: false,
             pending_scale: None,
             grey: GreyPlane::default(),
             resize_left: 0,
@@ -222,9 +225,12 @@ impl FusedEstimator {
         }
         let establishing = self.cues.establishing();
         let conf = self.cues.flag(&best);
+        // a loss ends at `reacquire` (hysteresis against a look-alike elsewhere), one whose
+        // box went on following the target at `lost`
+        let end = if self.followed { c.lost } else { c.reacquire };
         let mut found = establishing
             || if f.lost {
-                conf >= c.reacquire && self.inside(f, &best)
+                conf >= end && self.inside(f, &best)
             } else {
                 conf >= c.lost
             };
@@ -264,6 +270,9 @@ impl FusedEstimator {
             }
         }
         self.coast.follow(found.then_some((cx, cy)), f.lost);
+        // lost, the box follows a peak the cues still support (`cf_follow_lost`)
+        let follows = !found && self.cues.clear(best, Gate::Follow) && self.inside(f, best);
+        self.followed = follows;
         let (nw, nh) = self.size();
         self.refound = if found {
             self.refound.map(|k| k.saturating_add(1))
@@ -275,6 +284,7 @@ impl FusedEstimator {
             score: conf,
             confidence: self.reported(best, found),
             found,
+            follows,
             jumped,
         }
     }

@@ -105,6 +105,7 @@ impl Search {
                 score: contrast,
                 confidence: contrast,
                 found,
+                follows: false,
                 jumped,
             },
             Some(app) => {
@@ -135,6 +136,7 @@ impl Search {
             score: f.score,
             confidence: f.confidence,
             found: f.found,
+            follows: f.follows,
             jumped: f.jumped,
             level: Some(level),
         }

@@ -64,7 +64,7 @@ impl Cue for ColourCue {
     fn floor(&self, gate: Gate) -> Floor {
         match gate {
             Gate::Doubt | Gate::Reacquire => Floor::at_least(self.conf.weak_colour),
-            Gate::Far => Floor {
+            Gate::Far | Gate::Follow => Floor {
                 value: 0.0,
                 strict: true,
             },

@@ -83,6 +83,7 @@ impl Cue for FilterCue {
         match gate {
             Gate::Doubt => Floor::at_least(c.lost * self.refv),
             Gate::Far | Gate::Reacquire => Floor::at_least(c.reacquire * self.refv),
+            Gate::Follow => Floor::at_least(c.follow_lost * self.refv),
         }
     }
 

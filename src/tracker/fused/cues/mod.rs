@@ -61,6 +61,8 @@ pub(super) enum Gate {
     /// A peak ends a loss from a window other than the first (the coast window, another
     /// size while lost).
     Reacquire,
+    /// A lost frame's box follows its peak (still lost).
+    Follow,
 }
 
 /// A floor on a cue's value (in the cue's own units).

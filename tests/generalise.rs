@@ -1,0 +1,105 @@
+//! Failure modes of real footage the default was not built on, each against the ingredient
+//! that mends it: a target that turns or deforms is followed while flagged lost instead of
+//! held where it was (Skating2-1), and a prediction that runs away over a panning, uniform
+//! background no longer tips a run to another sprinter with the seed (Bolt2). Floors a few
+//! points under what was measured; CPU backend; SKIP without `../shared/data`.
+
+mod common;
+
+use llnf_track::eval::metrics::score;
+use llnf_track::eval::runner::{FrameSource, RunOptions, run};
+use llnf_track::frame::Frame;
+use llnf_track::{BBox, Backend, TrackerConfig};
+
+/// A clip's frames and ground truth.
+struct Clip {
+    frames: Vec<Frame>,
+    gt: Vec<Option<BBox>>,
+}
+
+fn clip(name: &str, test: &str) -> Option<Clip> {
+    let dir = common::otb(name, test)?;
+    let seq = llnf_track::eval::formats::open_otb(&dir).unwrap();
+    let frames = seq.frames.iter().map(|p| Frame::load(p).unwrap()).collect();
+    Some(Clip {
+        frames,
+        gt: seq.groundtruth,
+    })
+}
+
+/// Mean IoU % of one run from the first ground-truth box.
+fn mean_iou(c: &Clip, cfg: &TrackerConfig) -> f64 {
+    let opts = RunOptions {
+        backend: Backend::Cpu,
+        strict: true,
+        quiet: true,
+    };
+    let r = run(
+        cfg,
+        c.gt[0].unwrap(),
+        FrameSource::memory(&c.frames),
+        opts,
+        |_| {},
+    )
+    .unwrap();
+    100.0 * score(&c.gt, &r.reported(), &r.boxes()).mean_iou
+}
+
+fn with(seed: u64, sets: &[(&str, &str)]) -> TrackerConfig {
+    let mut cfg = TrackerConfig {
+        seed,
+        ..TrackerConfig::default()
+    };
+    for (k, v) in sets {
+        cfg.set(k, v).unwrap();
+    }
+    cfg
+}
+
+/// Skating2-1: the skater turns and her partner passes in front; the filter's response falls
+/// under `cf_lost` of its reference for long stretches while she is in the window. Held
+/// there, the box stays while she skates on (seed 0: 29.7 %); followed, still flagged lost and
+/// learning nothing, it stays on her (47.3 %).
+#[test]
+fn a_turning_target_is_followed_not_held() {
+    let Some(c) = clip("Skating2-1", "a_turning_target_is_followed_not_held") else {
+        return;
+    };
+    let followed = mean_iou(&c, &with(0, &[]));
+    let held = mean_iou(&c, &with(0, &[("cf_follow_lost", "10")]));
+    eprintln!("Skating2-1 seed 0: followed {followed:.1} %, held {held:.1} %");
+    assert!(followed >= SKATING_FLOOR, "followed: {followed:.1} %");
+    assert!(
+        followed >= held + 10.0,
+        "following gains too little to test it: {followed:.1} against {held:.1} %"
+    );
+}
+
+/// Bolt2: the camera pans with the sprinter over a track whose lines look alike everywhere.
+/// The swarm learnt a velocity from a window that drifted on that flat response and ran
+/// ahead, the window with it, onto another sprinter on some seeds (0-2: 13.4 / 68.9 / 2.3 %,
+/// and 4.0 / 68.9 / 20.7 % with the box followed while lost). With the prediction's move
+/// clamped to half a side a frame, no seed tips (59.0-68.9 %).
+#[test]
+fn a_runaway_prediction_does_not_tip_the_run_with_the_seed() {
+    let Some(c) = clip(
+        "Bolt2",
+        "a_runaway_prediction_does_not_tip_the_run_with_the_seed",
+    ) else {
+        return;
+    };
+    let clamped: Vec<f64> = (0..3).map(|s| mean_iou(&c, &with(s, &[]))).collect();
+    let free: Vec<f64> = (0..3)
+        .map(|s| mean_iou(&c, &with(s, &[("predictor_max_step", "0")])))
+        .collect();
+    eprintln!("Bolt2 seeds 0-2: clamped {clamped:.1?} %, free {free:.1?} %");
+    let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(min(&clamped) >= BOLT_FLOOR, "clamped: {clamped:.1?}");
+    assert!(
+        min(&free) < 30.0,
+        "no seed tips without the clamp: {free:.1?}; the case does not test it"
+    );
+}
+
+const SKATING_FLOOR: f64 = 45.0;
+const BOLT_FLOOR: f64 = 56.0;
