@@ -275,10 +275,10 @@ pub struct EvalArgs {
     #[arg(long, value_name = "SEEDS", default_value = "0", value_parser = parse_seeds)]
     pub seed: Seeds,
     /// Evaluation protocols, comma-separated (OTB: Wu, Lim, Yang, CVPR 2013): `ope` one
-    /// pass from the ground-truth box; `tre` 20 runs from evenly spaced start frames
-    /// s_i = floor(i·(L−20)/19), i = 0…19 (a start without a visible ground-truth box moves
-    /// to the next frame that has one), each from that frame's ground truth to the end, a
-    /// sequence's score pooled over the frames of all 20; `sre` 12 runs from the first
+    /// pass from the ground-truth box; `tre` 20 runs from the start frames of OTB's
+    /// splitSeqTRE.m (spread over the frames with a ground-truth box, the last leaving 20
+    /// frames), each from that frame's ground truth to the end, a sequence's score pooled
+    /// over the frames of all 20; `sre` 12 runs from the first
     /// frame with the box perturbed as OTB's toolkit does: moved left, right, up, down by
     /// ceil(10 %) of its width/height, one corner (top-left, top-right, bottom-left,
     /// bottom-right) moved out by 10 % with the opposite corner fixed, or scaled to 0.8,

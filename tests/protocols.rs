@@ -52,11 +52,14 @@ fn seq_with_first_box(dir: &Path, frames: usize, first: &str) -> PathBuf {
     seq
 }
 
-/// TRE over 45 frames: starts floor(i·25/19) = 0,1,2,3,5,6,7,9,10,11,13,14,15,17,18,19,
-/// 21,22,23,25 (by hand); run i's file has 45 − s_i lines and starts on the ground truth
-/// at s_i. Its JSON rows say so, and the sequence's TRE row pools its 20 runs.
+/// TRE over 45 frames: OTB's splitSeqTRE.m starts (the last frame leaving 20 is the 26th,
+/// 1-based starts floor(1 : 26/19 : 26) and 26) 0,1,2,4,5,6,8,9,10,12,13,15,16,17,19,20,
+/// 21,23,24,25, 0-based; run i's file has 45 − s_i lines and starts on the ground truth at
+/// s_i. Its JSON rows say so, and each run's mean IoU is its file's boxes against the ground
+/// truth from s_i on (from frame 0 on it is another number: the target moves). The
+/// sequence's TRE row pools its 20 runs.
 #[test]
-fn tre_runs_start_on_evenly_spaced_frames_from_their_ground_truth() {
+fn tre_runs_start_on_otbs_frames_and_score_from_them() {
     let d = tempfile::tempdir().unwrap();
     let seq = write_seq(d.path(), 45);
     let res = d.path().join("res");
@@ -76,7 +79,7 @@ fn tre_runs_start_on_evenly_spaced_frames_from_their_ground_truth() {
     ]));
     assert!(out.contains("TRE (20 runs"), "{out}");
     let starts = [
-        0, 1, 2, 3, 5, 6, 7, 9, 10, 11, 13, 14, 15, 17, 18, 19, 21, 22, 23, 25,
+        0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 15, 16, 17, 19, 20, 21, 23, 24, 25,
     ];
     let gt = lines(&seq.join("groundtruth_rect.txt"));
     for (i, s) in starts.iter().enumerate() {
@@ -96,6 +99,29 @@ fn tre_runs_start_on_evenly_spaced_frames_from_their_ground_truth() {
         assert_eq!(r["start_frame"], starts[i] + 1, "1-based");
         assert_eq!(r["frames"], 45 - starts[i]);
     }
+    // scored from the run's own start frame: the mean IoU of its file (boxes to 0.01 px)
+    // against the ground truth from s_i, not from frame 0
+    let truth = read_otb_boxes(&seq.join("groundtruth_rect.txt")).unwrap();
+    let mean_iou = |boxes: &[BBox], from: usize| {
+        let t = &truth[from..from + boxes.len()];
+        let s: f64 = t
+            .iter()
+            .zip(boxes)
+            .map(|(g, b)| g.unwrap().iou(b) as f64)
+            .sum();
+        s / boxes.len() as f64
+    };
+    for (i, s) in starts.iter().enumerate().skip(1) {
+        let f = res.join(format!("seq.tre{i:02}.txt"));
+        let boxes: Vec<BBox> = read_otb_boxes(&f).unwrap().into_iter().flatten().collect();
+        assert_eq!(boxes.len(), 45 - s);
+        let (own, from0) = (mean_iou(&boxes, *s), mean_iou(&boxes, 0));
+        let got = rows[i]["mean_iou"].as_f64().unwrap();
+        assert!((got - own).abs() < 2e-3, "tre{i:02}: {got} vs {own}");
+        if *s >= 8 {
+            assert!((own - from0).abs() > 0.05, "tre{i:02}: {own} vs {from0}");
+        }
+    }
     let tre = &v["protocols"]["tre"]["variants"][0];
     let row = &tre["sequences"][0];
     assert_eq!(row["name"], "seq");
@@ -108,13 +134,10 @@ fn tre_runs_start_on_evenly_spaced_frames_from_their_ground_truth() {
     assert_eq!(v["variants"][0]["protocol"], "tre");
 }
 
-/// SRE: the 12 first boxes of OTB's shiftInitBB.m from 101,81,20,40 (by hand: shifts of
-/// ceil(10 %) = 2 and 4 px, corners moved out by round(10 %), scales about the centre
-/// (111, 101) rounded), every run from frame 0 to the end.
-#[test]
-fn sre_runs_start_from_shifted_and_scaled_boxes() {
+/// The first line of each SRE run of a sequence whose first box is `first`.
+fn sre_first_boxes(first: &str, frames: usize) -> Vec<Vec<f64>> {
     let d = tempfile::tempdir().unwrap();
-    let seq = seq_with_first_box(d.path(), 12, "101,81,20,40");
+    let seq = seq_with_first_box(d.path(), frames, first);
     let res = d.path().join("res");
     ok(&run(&[
         "eval",
@@ -127,24 +150,66 @@ fn sre_runs_start_from_shifted_and_scaled_boxes() {
         "--results",
         res.to_str().unwrap(),
     ]));
+    (0..12)
+        .map(|k| {
+            let f = res.join(format!("seq.sre{k:02}.txt"));
+            let l = lines(&f);
+            assert_eq!(l.len(), frames, "{}", f.display());
+            nums(&l[0])
+        })
+        .collect()
+}
+
+/// SRE: the 12 first boxes of OTB's shiftInitBB.m from 41,61,23,31, whose 10 % is
+/// fractional both ways (by hand: shifts of ceil(2.3) = 3 and ceil(3.1) = 4 px where
+/// round would give 2 and 3, corners moved out by round(10 %) from the bottom-right
+/// corner (63, 91), scales about the centre (52.5, 76.5) rounded), every run from frame 0
+/// to the end.
+#[test]
+fn sre_runs_start_from_shifted_and_scaled_boxes() {
     let want: [[f64; 4]; 12] = [
-        [99.0, 81.0, 20.0, 40.0],  // left
-        [103.0, 81.0, 20.0, 40.0], // right
-        [101.0, 77.0, 20.0, 40.0], // up
-        [101.0, 85.0, 20.0, 40.0], // down
-        [99.0, 77.0, 22.0, 44.0],  // top-left corner out, bottom-right fixed at (120, 120)
-        [101.0, 77.0, 22.0, 44.0], // top-right
-        [99.0, 81.0, 22.0, 44.0],  // bottom-left
-        [101.0, 81.0, 22.0, 44.0], // bottom-right
-        [103.0, 85.0, 16.0, 32.0], // × 0.8
-        [102.0, 83.0, 18.0, 36.0], // × 0.9
-        [100.0, 79.0, 22.0, 44.0], // × 1.1
-        [99.0, 77.0, 24.0, 48.0],  // × 1.2
+        [38.0, 61.0, 23.0, 31.0], // left
+        [44.0, 61.0, 23.0, 31.0], // right
+        [41.0, 57.0, 23.0, 31.0], // up
+        [41.0, 65.0, 23.0, 31.0], // down
+        [39.0, 58.0, 25.0, 34.0], // top-left out to (round(38.7), round(57.9))
+        [41.0, 58.0, 25.0, 34.0], // top-right: right edge round(65.3) = 65
+        [39.0, 61.0, 25.0, 34.0], // bottom-left: bottom round(94.1) = 94
+        [41.0, 61.0, 25.0, 34.0], // bottom-right
+        [43.0, 64.0, 18.0, 25.0], // × 0.8: round(43.3, 64.1, 18.4, 24.8)
+        [42.0, 63.0, 21.0, 28.0], // × 0.9: round(42.15, 62.55, 20.7, 27.9)
+        [40.0, 59.0, 25.0, 34.0], // × 1.1: round(39.85, 59.45, 25.3, 34.1)
+        [39.0, 58.0, 28.0, 37.0], // × 1.2: round(38.7, 57.9, 27.6, 37.2)
     ];
+    let got = sre_first_boxes("41,61,23,31", 8);
     for (k, w) in want.iter().enumerate() {
-        let f = res.join(format!("seq.sre{k:02}.txt"));
-        assert_eq!(lines(&f).len(), 12, "{}", f.display());
-        assert_box(&f, w);
+        assert_eq!(got[k], w, "sre{k:02}");
+    }
+}
+
+/// SRE at the frame's top-left corner, 1,1,23,31 in the 320 × 240 frame: OTB's boxes reach
+/// outside it (left −2,1,23,31; up 1,−3,23,31; top-left −1,−2,25,34; × 1.1 0,−1,25,34;
+/// × 1.2 −1,−2,28,37) and each run starts from that box clipped to the frame (the part
+/// inside kept, as every first box), which is its file's first line.
+#[test]
+fn sre_runs_at_the_frame_edge_start_from_the_clipped_box() {
+    let want: [[f64; 4]; 12] = [
+        [1.0, 1.0, 20.0, 31.0], // left: −2…20 → 1…20
+        [4.0, 1.0, 23.0, 31.0], // right
+        [1.0, 1.0, 23.0, 27.0], // up: −3…27 → 1…27
+        [1.0, 5.0, 23.0, 31.0], // down
+        [1.0, 1.0, 23.0, 31.0], // top-left: −1…23 × −2…31
+        [1.0, 1.0, 25.0, 31.0], // top-right: 1…25 × −2…31
+        [1.0, 1.0, 23.0, 34.0], // bottom-left: −1…23 × 1…34
+        [1.0, 1.0, 25.0, 34.0], // bottom-right
+        [3.0, 4.0, 18.0, 25.0], // × 0.8
+        [2.0, 3.0, 21.0, 28.0], // × 0.9
+        [1.0, 1.0, 24.0, 32.0], // × 1.1: 0…24 × −1…32
+        [1.0, 1.0, 26.0, 34.0], // × 1.2: −1…26 × −2…34
+    ];
+    let got = sre_first_boxes("1,1,23,31", 4);
+    for (k, w) in want.iter().enumerate() {
+        assert_eq!(got[k], w, "sre{k:02}");
     }
 }
 
@@ -529,7 +594,8 @@ fn tre_of_a_video_file_starts_at_its_frame() {
         res.to_str().unwrap(),
     ]));
     let gt = lines(&vids.join("clip.txt"));
-    // 24 frames: s_i = floor(i·4/19) → run 19 starts at 4, run 10 at 2
+    // 24 frames: the last frame leaving 20 is the 5th (E = 5): run 19 starts at 4, run 10
+    // on floor(10·5/19) = 2
     for (i, s) in [(19usize, 4usize), (10, 2), (0, 0)] {
         let f = res.join(format!("clip.tre{i:02}.txt"));
         assert_eq!(lines(&f).len(), 24 - s, "{}", f.display());
@@ -537,8 +603,9 @@ fn tre_of_a_video_file_starts_at_its_frame() {
     }
 }
 
-/// TRE through the GPU lockstep batches: the same start frames and files as on the CPU
-/// (SKIP without an adapter unless LLNF_REQUIRE_GPU=1).
+/// TRE through the GPU lockstep batches: the same start frames as on the CPU and, run by
+/// run, the CPU run's files within the parity tolerance (boxes 0.05 px, scores 1e-3, found
+/// flags equal; SKIP without an adapter unless LLNF_REQUIRE_GPU=1).
 #[test]
 fn tre_runs_in_gpu_batches() {
     if common::gpu_context("tre_runs_in_gpu_batches").is_none() {
@@ -546,26 +613,60 @@ fn tre_runs_in_gpu_batches() {
     }
     let d = tempfile::tempdir().unwrap();
     let seq = write_seq(d.path(), 22);
-    let res = d.path().join("res");
-    let o = run(&[
-        "eval",
-        seq.to_str().unwrap(),
-        "--protocol",
-        "tre",
-        "--backend",
-        "gpu",
-        "--batch-size",
-        "8",
-        "--results",
-        res.to_str().unwrap(),
-    ]);
-    ok(&o);
-    assert!(stderr(&o).contains("in GPU batches"), "{}", stderr(&o));
+    let eval = |backend: &str| {
+        let res = d.path().join(backend);
+        let mut args = vec![
+            "eval",
+            seq.to_str().unwrap(),
+            "--protocol",
+            "tre",
+            "--backend",
+            backend,
+            "--results",
+            res.to_str().unwrap(),
+        ];
+        if backend == "gpu" {
+            args.extend(["--batch-size", "8"]);
+        }
+        let o = run(&args);
+        ok(&o);
+        (res, stderr(&o))
+    };
+    let (res, e) = eval("gpu");
+    assert!(e.contains("in GPU batches"), "{e}");
+    let (cpu, _) = eval("cpu");
     let gt = lines(&seq.join("groundtruth_rect.txt"));
-    // 22 frames: s_i = floor(i·2/19): 0 for i < 10, 1 for 10…18, 2 for 19
-    for (i, s) in [(0usize, 0usize), (9, 0), (10, 1), (19, 2)] {
+    // 22 frames: the last frame leaving 20 is the 3rd (E = 3): floor(k·3/19) is 0 for
+    // k < 7, 1 for 7…12, 2 for 13…18, and run 19 starts on 2
+    for (i, s) in [(0usize, 0usize), (6, 0), (7, 1), (12, 1), (13, 2), (19, 2)] {
         let f = res.join(format!("seq.tre{i:02}.txt"));
         assert_eq!(lines(&f).len(), 22 - s, "{}", f.display());
         assert_box(&f, &nums(&gt[s]));
+    }
+    for i in 0..20 {
+        let name = |ext: &str| format!("seq.tre{i:02}.{ext}");
+        let (g, c) = (lines(&res.join(name("txt"))), lines(&cpu.join(name("txt"))));
+        assert_eq!(g.len(), c.len(), "{}", name("txt"));
+        for (k, (a, b)) in g.iter().zip(&c).enumerate() {
+            let close = nums(a)
+                .iter()
+                .zip(nums(b))
+                .all(|(x, y)| (x - y).abs() <= 0.05);
+            assert!(close, "{} line {}: gpu {a} cpu {b}", name("txt"), k + 1);
+        }
+        let (g, c) = (
+            lines(&res.join(name("scores.csv"))),
+            lines(&cpu.join(name("scores.csv"))),
+        );
+        assert_eq!(g.len(), c.len(), "{}", name("scores.csv"));
+        for (a, b) in g.iter().zip(&c).skip(1) {
+            let (x, y) = (nums(a), nums(b));
+            assert_eq!(x[..2], y[..2], "{}: gpu {a} cpu {b}", name("scores.csv"));
+            assert!(
+                (x[2] - y[2]).abs() <= 1e-3,
+                "{}: gpu {a} cpu {b}",
+                name("scores.csv")
+            );
+        }
     }
 }

@@ -6,7 +6,7 @@
 pub enum Protocol {
     /// One-pass evaluation: one run from the first frame's ground-truth box.
     Ope,
-    /// Temporal robustness: 20 runs from evenly spaced start frames.
+    /// Temporal robustness: 20 runs from the start frames of OTB's splitSeqTRE.m.
     Tre,
     /// Spatial robustness: 12 runs from a shifted or scaled first box.
     Sre,

@@ -5,10 +5,10 @@
 //! leaves a choice.
 //!
 //! - OPE: one run from frame 0 and its ground-truth box.
-//! - TRE: [`TRE_RUNS`] runs starting at `s_i = floor(i·(L − 20)/19)`, `i = 0…19` (the last
-//!   keeps at least [`TRE_MIN_FRAMES`] frames, OTB's minimum segment), each from that frame's
-//!   ground truth to the end of the sequence; a start frame without a visible ground-truth
-//!   box moves to the next frame that has one (the previous one if none follows).
+//! - TRE: [`TRE_RUNS`] runs as OTB's `splitSeqTRE.m` chooses their start frames: over the
+//!   frames whose ground-truth box OTB accepts, the last one that leaves at least
+//!   [`TRE_MIN_FRAMES`] frames ends the range and 20 starts are spread over it (see
+//!   [`tre_starts`]); each run tracks from its frame's ground truth to the end.
 //! - SRE: [`SRE`]'s 12 perturbations of frame 0's box, as OTB's `shiftInitBB.m` makes them.
 
 use crate::cli::Protocol;
@@ -49,21 +49,50 @@ impl RunSpec {
     }
 }
 
-/// TRE's start frames for a sequence of `len` frames: `floor(i·(len − 20)/19)` for
-/// `i = 0…19` (all 0 when `len ≤ 20`), each moved to the next frame with a visible
-/// ground-truth box in `gt` (to the previous one when no later frame has one). Starts may
-/// coincide (short sequences, long occlusions): every one is run, as OTB's toolkit does,
-/// so that a sequence always has 20 segments.
+/// Whether OTB's `splitSeqTRE.m` lets a TRE segment start on a frame with ground truth `b`:
+/// a finite box whose four numbers, in OTB's 1-based pixels, are all positive (`x + 1 > 0`,
+/// `y + 1 > 0` here, where boxes are 0-based; `w > 0`, `h > 0`).
+pub(super) fn tre_candidate(b: Option<BBox>) -> bool {
+    b.is_some_and(|b| b.is_valid() && b.x + 1.0 > 0.0 && b.y + 1.0 > 0.0)
+}
+
+/// TRE's start frames for a sequence of `len` frames with ground truth `gt`, as OTB's
+/// `splitSeqTRE.m` (segNum = 20, minNum = 20) chooses them:
+///
+/// 1. the candidates `c_1 < c_2 < …` are the frames whose box [`tre_candidate`] accepts;
+/// 2. `E` is the largest `e` with `len − c_e ≥ 20` (0-based `c_e`: the segment from there
+///    keeps at least 20 frames);
+/// 3. OTB's starts are `c` at the 1-based positions `floor(1 : E/19 : E)` and then `E`;
+///    `floor(1 + k·E/19) = 1 + floor(k·E/19)`, so here, 0-based, run `k < 19` starts on
+///    `c[floor(k·E/19)]` and run 19 on `c[E − 1]`.
+///
+/// For `E ≥ 19` the colon range has 19 terms and this is OTB's list exactly. For `E < 19`
+/// (a sequence with fewer than 38 frames of accepted boxes) the range has fewer terms, so
+/// OTB runs fewer than 20 segments; here run `k` past the range's end falls on
+/// `floor(k·E/19) = E − 1`, the last start repeated, so that a sequence always has 20
+/// segments. When no candidate leaves 20 frames (`len < 20`; OTB's toolkit stops with an
+/// error there) every run starts on the first candidate. A first box that OTB does not
+/// accept (one reaching a pixel or more past the left or top edge) moves run 0 to the next
+/// frame it accepts, as in OTB. The files of OTB's `initOmit/` folder, which name frames of
+/// OTB's own sequences, are not read.
 pub(super) fn tre_starts(gt: &[Option<BBox>], len: usize) -> Vec<usize> {
-    let visible = |i: usize| gt.get(i).copied().flatten().is_some_and(|b| b.is_valid());
-    let span = len.saturating_sub(TRE_MIN_FRAMES);
+    let cands: Vec<usize> = (0..len)
+        .filter(|&i| tre_candidate(gt.get(i).copied().flatten()))
+        .collect();
+    if cands.is_empty() {
+        return vec![0; TRE_RUNS];
+    }
+    let e = cands
+        .iter()
+        .rposition(|&c| len - c >= TRE_MIN_FRAMES)
+        .map_or(1, |p| p + 1);
     (0..TRE_RUNS)
-        .map(|i| {
-            let s = i * span / (TRE_RUNS - 1);
-            (s..len)
-                .find(|&j| visible(j))
-                .or_else(|| (0..s.min(len)).rev().find(|&j| visible(j)))
-                .unwrap_or(0)
+        .map(|k| {
+            if k + 1 == TRE_RUNS {
+                cands[e - 1]
+            } else {
+                cands[k * e / (TRE_RUNS - 1)]
+            }
         })
         .collect()
 }
@@ -178,43 +207,151 @@ mod tests {
         BBox::new(x, y, w, h)
     }
 
-    /// Hand-computed: L = 120 (Crossing): s_i = floor(i·100/19).
+    /// OTB's starts, 0-based, for two lengths whose every frame has a box: L = 45 (E = 26:
+    /// floor(1 + k·26/19) − 1) and L = 120 (Crossing; E = 101: floor(1 + k·101/19) − 1); the
+    /// last leaves exactly 20 frames.
     #[test]
-    fn tre_starts_are_evenly_spaced_and_keep_20_frames() {
+    fn tre_starts_are_otbs_split_seq_tre() {
         let gt = vec![Some(b(1.0, 1.0, 5.0, 5.0)); 120];
+        assert_eq!(
+            tre_starts(&gt[..45], 45),
+            [
+                0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 15, 16, 17, 19, 20, 21, 23, 24, 25
+            ]
+        );
         let s = tre_starts(&gt, 120);
         assert_eq!(
             s,
             [
-                0, 5, 10, 15, 21, 26, 31, 36, 42, 47, 52, 57, 63, 68, 73, 78, 84, 89, 94, 100
+                0, 5, 10, 15, 21, 26, 31, 37, 42, 47, 53, 58, 63, 69, 74, 79, 85, 90, 95, 100
             ]
         );
         assert_eq!(120 - s[19], TRE_MIN_FRAMES);
-        // short: all from 0; 39 frames: 0..19 one apart
+        // L = 30: E = 11, OTB's range has 18 terms and then 11; runs 18 and 19 both start
+        // on the last start, 10
+        assert_eq!(
+            tre_starts(&gt[..30], 30),
+            [0, 0, 1, 1, 2, 2, 3, 4, 4, 5, 5, 6, 6, 7, 8, 8, 9, 9, 10, 10]
+        );
+        // shorter than 20 frames: every run from the first frame
         assert_eq!(tre_starts(&gt[..15], 15), vec![0; 20]);
-        assert_eq!(tre_starts(&gt[..39], 39), (0..20).collect::<Vec<_>>());
     }
 
+    /// Frames without a box OTB accepts are dropped before the starts are spread: L = 60,
+    /// no box on frames 5…8 and 38…44, frame 1's box at x = −1 (OTB's x = 0, refused) and
+    /// frame 2's at x = −0.5 (OTB's 0.5, kept). Candidates 0, 2, 3, 4, 9…37, 45…59; the last
+    /// with 20 frames left is 37, the 33rd (E = 33); run k starts on candidate
+    /// floor(k·33/19), run 19 on the 33rd.
     #[test]
-    fn tre_start_without_ground_truth_moves_to_the_next_visible_frame() {
-        let mut gt = vec![Some(b(1.0, 1.0, 5.0, 5.0)); 120];
-        // frames 5..=7 occluded (s_1 = 5 → 8), the last 22 frames too (s_19 = 100 → 97)
-        for g in &mut gt[5..8] {
-            *g = None;
+    fn tre_starts_skip_frames_without_an_accepted_box() {
+        let mut gt = vec![Some(b(1.0, 1.0, 5.0, 5.0)); 60];
+        for i in (5..9).chain(38..45) {
+            gt[i] = None;
         }
-        for g in &mut gt[98..] {
-            *g = None;
-        }
-        gt[97] = Some(b(2.0, 2.0, 5.0, 5.0));
-        let s = tre_starts(&gt, 120);
-        assert_eq!(s[1], 8);
-        assert_eq!(s[19], 97);
+        gt[1] = Some(b(-1.0, 3.0, 5.0, 5.0));
+        gt[2] = Some(b(-0.5, 3.0, 5.0, 5.0));
+        gt[37] = Some(b(2.0, 2.0, 5.0, 5.0));
+        let s = tre_starts(&gt, 60);
+        assert_eq!(
+            s,
+            [
+                0, 2, 4, 10, 11, 13, 15, 17, 18, 20, 22, 24, 25, 27, 29, 31, 32, 34, 36, 37
+            ]
+        );
         // a run starts from its own frame's box
-        let r = runs(&[Protocol::Tre], &gt, 120);
+        let r = runs(&[Protocol::Tre], &gt, 60);
         assert_eq!(r.len(), 20);
-        assert_eq!((r[19].start, r[19].init), (97, b(2.0, 2.0, 5.0, 5.0)));
+        assert_eq!((r[19].start, r[19].init), (37, b(2.0, 2.0, 5.0, 5.0)));
+        assert_eq!((r[1].start, r[1].init), (2, b(-0.5, 3.0, 5.0, 5.0)));
         assert_eq!(r[7].label(), "tre07");
         assert_eq!(r[7].suffix(), ".tre07");
+    }
+
+    /// OTB's boxes (1-based) of a box whose 10 % is fractional in both directions, one with
+    /// fractions below ½ (23 × 31: 2.3 and 3.1, where `ceil` gives 3 and 4, `round` 2 and 3)
+    /// and one above (27 × 46: 2.7 and 4.6, where `floor` and `round` differ), and of the
+    /// same 23 × 31 box at the frame's top-left corner, where the boxes reach outside the
+    /// frame (left as computed here; the tracker clips a first box to the frame). By hand
+    /// after shiftInitBB.m.
+    #[test]
+    fn sre_boxes_round_as_otb_at_fractional_shifts_and_the_edge() {
+        let otb = |g: [f32; 4], k| {
+            let r = sre_box(b(g[0] - 1.0, g[1] - 1.0, g[2], g[3]), k);
+            [r.x + 1.0, r.y + 1.0, r.w, r.h]
+        };
+        let cases: [([f32; 4], [[f32; 4]; 12]); 3] = [
+            (
+                // shifts ceil(2.3) = 3, ceil(3.1) = 4; bottom-right corner (63, 91):
+                // round(38.7) = 39, round(57.9) = 58, round(65.3) = 65, round(94.1) = 94;
+                // centre (52.5, 76.5)
+                [41.0, 61.0, 23.0, 31.0],
+                [
+                    [38.0, 61.0, 23.0, 31.0],
+                    [44.0, 61.0, 23.0, 31.0],
+                    [41.0, 57.0, 23.0, 31.0],
+                    [41.0, 65.0, 23.0, 31.0],
+                    [39.0, 58.0, 25.0, 34.0],
+                    [41.0, 58.0, 25.0, 34.0],
+                    [39.0, 61.0, 25.0, 34.0],
+                    [41.0, 61.0, 25.0, 34.0],
+                    // 18.4 × 24.8 from (43.3, 64.1)
+                    [43.0, 64.0, 18.0, 25.0],
+                    // 20.7 × 27.9 from (42.15, 62.55)
+                    [42.0, 63.0, 21.0, 28.0],
+                    // 25.3 × 34.1 from (39.85, 59.45)
+                    [40.0, 59.0, 25.0, 34.0],
+                    // 27.6 × 37.2 from (38.7, 57.9)
+                    [39.0, 58.0, 28.0, 37.0],
+                ],
+            ),
+            (
+                // shifts ceil(2.7) = 3, ceil(4.6) = 5; corner (67, 106): round(38.3) = 38,
+                // round(56.4) = 56, round(69.7) = 70, round(110.6) = 111; centre (54.5, 84)
+                [41.0, 61.0, 27.0, 46.0],
+                [
+                    [38.0, 61.0, 27.0, 46.0],
+                    [44.0, 61.0, 27.0, 46.0],
+                    [41.0, 56.0, 27.0, 46.0],
+                    [41.0, 66.0, 27.0, 46.0],
+                    [38.0, 56.0, 30.0, 51.0],
+                    [41.0, 56.0, 30.0, 51.0],
+                    [38.0, 61.0, 30.0, 51.0],
+                    [41.0, 61.0, 30.0, 51.0],
+                    // 21.6 × 36.8 from (43.7, 65.6)
+                    [44.0, 66.0, 22.0, 37.0],
+                    // 24.3 × 41.4 from (42.35, 63.3)
+                    [42.0, 63.0, 24.0, 41.0],
+                    // 29.7 × 50.6 from (39.65, 58.7)
+                    [40.0, 59.0, 30.0, 51.0],
+                    // 32.4 × 55.2 from (38.3, 56.4)
+                    [38.0, 56.0, 32.0, 55.0],
+                ],
+            ),
+            (
+                // at the corner: round(1 − 2.3) = −1, round(1 − 3.1) = −2; centre (12.5, 16.5)
+                [1.0, 1.0, 23.0, 31.0],
+                [
+                    [-2.0, 1.0, 23.0, 31.0],
+                    [4.0, 1.0, 23.0, 31.0],
+                    [1.0, -3.0, 23.0, 31.0],
+                    [1.0, 5.0, 23.0, 31.0],
+                    [-1.0, -2.0, 25.0, 34.0],
+                    [1.0, -2.0, 25.0, 34.0],
+                    [-1.0, 1.0, 25.0, 34.0],
+                    [1.0, 1.0, 25.0, 34.0],
+                    [3.0, 4.0, 18.0, 25.0],
+                    [2.0, 3.0, 21.0, 28.0],
+                    // round(−0.15) = 0, round(−1.05) = −1
+                    [0.0, -1.0, 25.0, 34.0],
+                    [-1.0, -2.0, 28.0, 37.0],
+                ],
+            ),
+        ];
+        for (g, want) in cases {
+            for (k, w) in want.iter().enumerate() {
+                assert_eq!(otb(g, k), *w, "{g:?} {}", SRE[k]);
+            }
+        }
     }
 
     /// Crossing's first box, 205,151,17,50 (OTB 1-based), by hand after shiftInitBB.m.

@@ -79,7 +79,7 @@ fn heading(p: Protocol) -> &'static str {
     match p {
         Protocol::Ope => "OPE (one pass from the ground-truth box)",
         Protocol::Tre => {
-            "TRE (20 runs from evenly spaced start frames; a sequence's frames pooled over them)"
+            "TRE (20 runs from OTB's splitSeqTRE start frames; a sequence's frames pooled over them)"
         }
         Protocol::Sre => {
             "SRE (12 runs from a shifted, corner-moved or scaled first box; frames pooled over them)"
