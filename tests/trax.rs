@@ -154,25 +154,36 @@ fn test_seq(dir: &Path, n: usize) -> (PathBuf, BBox, Vec<PathBuf>) {
     (seq, s.groundtruth[0].unwrap(), s.frames)
 }
 
-/// `track`'s boxes (OTB lines) for `seq` with these flags.
-fn track_lines(seq: &Path, flags: &[&str]) -> Vec<String> {
+/// `track`'s boxes (OTB lines) and `.scores.csv` lines (`frame,found,score`, header
+/// dropped) for `seq` with these flags.
+fn track_lines(seq: &Path, flags: &[&str]) -> (Vec<String>, Vec<String>) {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("track.txt");
     let o = bin()
         .arg("track")
         .arg(seq)
-        .args(["--seed", "3", "-q"])
+        .args(["--seed", "3", "-q", "-o"])
+        .arg(&out)
         .args(flags)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8(o.stdout)
-        .unwrap()
-        .lines()
-        .map(str::to_string)
-        .collect()
+    let read = |p: &Path| -> Vec<String> {
+        std::fs::read_to_string(p)
+            .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+            .lines()
+            .map(str::to_string)
+            .collect()
+    };
+    let scores = read(&d.path().join("track.scores.csv"));
+    assert_eq!(scores[0], "frame,found,score");
+    (read(&out), scores[1..].to_vec())
 }
 
-/// Through TraX the boxes are `track`'s: same frames, same first box, same seed.
-fn assert_trax_equals_track(seq: &Path, flags: &[&str]) {
+/// Through TraX the boxes are `track`'s: same frames, same first box, same seed; and each
+/// state's `confidence` and `found` are that frame's line of `track`'s `.scores.csv`
+/// (4 decimals both). Returns the `(found, confidence)` of every state.
+fn assert_trax_equals_track(seq: &Path, flags: &[&str]) -> Vec<(String, String)> {
     let s = llnf_track::eval::formats::open_sequence(seq, None).unwrap();
     let init = s.groundtruth[0].unwrap();
     let urls: Vec<String> = s.frames.iter().map(|p| file_url(p)).collect();
@@ -185,7 +196,7 @@ fn assert_trax_equals_track(seq: &Path, flags: &[&str]) {
         .iter()
         .map(|m| format_box(&state_box(m)))
         .collect();
-    let theirs = track_lines(seq, flags);
+    let (theirs, scores) = track_lines(seq, flags);
     assert_eq!(ours.len(), theirs.len());
     if let Some(i) = (0..ours.len()).find(|&i| ours[i] != theirs[i]) {
         panic!(
@@ -195,11 +206,40 @@ fn assert_trax_equals_track(seq: &Path, flags: &[&str]) {
             theirs[i]
         );
     }
-    for m in r.states() {
-        let c: f32 = m.get("confidence").unwrap().parse().unwrap();
-        assert!(c.is_finite());
-        assert!(matches!(m.get("found"), Some("0" | "1")));
+    assert_eq!(scores.len(), ours.len());
+    let mut flags_scores = Vec::new();
+    for (i, (m, line)) in r.states().iter().zip(&scores).enumerate() {
+        let (found, conf) = (m.get("found").unwrap(), m.get("confidence").unwrap());
+        assert_eq!(
+            format!("{},{found},{conf}", i + 1),
+            *line,
+            "frame {}: trax found={found} confidence={conf}, track's .scores.csv {line}",
+            i + 1
+        );
+        flags_scores.push((found.to_string(), conf.to_string()));
     }
+    flags_scores
+}
+
+/// The confidence and found flag of every frame are `track`'s, on a scene the target
+/// leaves: the smooth scene's first 9 frames, then 5 grey ones. Both flags occur and the
+/// confidence changes from frame to frame, so a state answering another frame's values
+/// (the previous one's, a constant) fails.
+#[test]
+fn confidence_and_found_equal_tracks_scores_file() {
+    let d = tempfile::tempdir().unwrap();
+    let (seq, _, frames) = test_seq(d.path(), 14);
+    let grey = llnf_track::Frame::from_rgb(320, 240, vec![128; 320 * 240 * 3]).unwrap();
+    for p in &frames[9..] {
+        grey.save(p).unwrap();
+    }
+    let fs = assert_trax_equals_track(&seq, &["--backend", "cpu"]);
+    assert!(
+        fs.iter().any(|f| f.0 == "1") && fs.iter().any(|f| f.0 == "0"),
+        "{fs:?}"
+    );
+    let changes = fs.windows(2).filter(|w| w[0].1 != w[1].1).count();
+    assert!(changes >= 8, "confidences {fs:?}");
 }
 
 #[test]
@@ -391,6 +431,49 @@ fn garbage_ends_in_quit_and_a_non_zero_exit() {
         );
         assert!(!r.stderr.contains("panicked"), "{what}: {}", r.stderr);
         eprintln!("{what}: exit 1 after {secs:.2} s");
+    }
+}
+
+/// The two ends of a session that garbage cannot reach: a message line longer than the
+/// 256 MiB limit (after a frame tracked), and a frame of another size than the first one
+/// mid-session. Each: exit 1, `quit` naming the reason, the states before it answered.
+#[test]
+fn an_oversized_line_or_a_frame_of_another_size_ends_the_session() {
+    let d = tempfile::tempdir().unwrap();
+    let (_, init, frames) = test_seq(d.path(), 2);
+    let start = session(&init, &[file_url(&frames[0])]).replace("@@TRAX:quit\n", "");
+    // 256 MiB + 1 bytes of an argument, then the newline
+    let mut long = start.clone().into_bytes();
+    long.extend_from_slice(b"@@TRAX:frame \"");
+    long.resize(long.len() + (256 << 20) + 1, b'a');
+    long.extend_from_slice(b"\"\n@@TRAX:quit\n");
+    let small = llnf_track::Frame::from_rgb(160, 120, vec![90; 160 * 120 * 3]).unwrap();
+    let other_size = start.clone()
+        + &Message::new(MessageType::Frame)
+            .arg(format!("image:160;120;rgb;{}", base64_encode(&small.rgb)))
+            .to_line()
+        + "@@TRAX:quit\n";
+    for (what, input, why) in [
+        ("oversized line", long, "message 3: longer than 256 MiB"),
+        (
+            "frame of another size",
+            other_size.into_bytes(),
+            "frame 2: frame is 160x120, but the tracker was initialised on 320x240",
+        ),
+    ] {
+        let r = trax(&["--backend", "cpu"], &input);
+        assert_eq!(r.code, Some(1), "{what}: {}", r.stderr);
+        assert_eq!(r.states().len(), 1, "{what}: {}", r.stdout);
+        let reason = r.quit_reason();
+        eprintln!("{what}: quit with {reason:?}");
+        assert!(reason.contains(why), "{what}: {reason}");
+        let line = r.stderr.lines().last().unwrap_or_default();
+        assert!(
+            line.starts_with("llnf-track: error: TraX: ") && line.contains(why),
+            "{what}: {}",
+            r.stderr
+        );
+        assert!(!r.stderr.contains("panicked"), "{what}: {}", r.stderr);
     }
 }
 
