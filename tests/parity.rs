@@ -1,6 +1,7 @@
 //! CPU vs GPU on the same inputs. Tolerances: features within 1e-5 (hue compared on the
 //! circle, since 0 ≡ 1), LLNF outputs within 1e-4; whole sequences: every box coordinate
-//! within 0.05 px on every frame, and 0.01 px on average over the sequence (docs/gpu.md).
+//! within 0.05 px on every frame, and 0.01 px on average over the sequence (docs/gpu.md),
+//! the same found flag and the score within 1e-3 on every frame.
 //! Without an adapter these print SKIP; with
 //! `LLNF_REQUIRE_GPU=1` (CI) they fail instead.
 
@@ -15,7 +16,7 @@ use llnf_track::evaluator::gpu::BatchItem;
 use llnf_track::features::{FEAT_DIM, FeatureParams, HueMode};
 use llnf_track::frame::Frame;
 use llnf_track::model::llnf::{Llnf, Rule};
-use llnf_track::{BBox, Backend, Rng, TrackerConfig};
+use llnf_track::{BBox, Backend, Rng, Track, TrackerConfig};
 use rand::{Rng as _, SeedableRng};
 
 fn random_frame(w: u32, h: u32, rng: &mut Rng) -> Frame {
@@ -249,7 +250,7 @@ fn no_gpu_resources_created_after_the_first_frame() {
     );
 }
 
-fn boxes(backend: Backend, frames: &[Frame], init: BBox, cfg: &TrackerConfig) -> Vec<BBox> {
+fn tracks(backend: Backend, frames: &[Frame], init: BBox, cfg: &TrackerConfig) -> Vec<Track> {
     let opts = RunOptions {
         backend,
         strict: true,
@@ -257,21 +258,28 @@ fn boxes(backend: Backend, frames: &[Frame], init: BBox, cfg: &TrackerConfig) ->
     };
     run(cfg, init, FrameSource::memory(frames), opts, |_| {})
         .unwrap()
-        .boxes()
+        .tracks
 }
 
-fn check_boxes(cpu: &[BBox], gpu: &[BBox]) {
+/// Largest score difference between the CPU's and the GPU's track on a frame.
+const SCORE_TOL: f32 = 1e-3;
+
+/// Every frame: the box within 0.05 px (0.01 px on average), the found flag the same, the
+/// score within [`SCORE_TOL`].
+fn check_tracks(cpu: &[Track], gpu: &[Track]) {
     assert_eq!(
         cpu.len(),
         gpu.len(),
-        "boxes: cpu {} gpu {}",
+        "tracks: cpu {} gpu {}",
         cpu.len(),
         gpu.len()
     );
-    assert!(!cpu.is_empty(), "no boxes to compare");
+    assert!(!cpu.is_empty(), "no tracks to compare");
     let mut max = 0f32;
     let mut sum = 0f32;
-    for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+    let mut max_score = 0f32;
+    for (i, (ct, gt)) in cpu.iter().zip(gpu).enumerate() {
+        let (c, g) = (ct.bbox, gt.bbox);
         let d = (c.x - g.x)
             .abs()
             .max((c.y - g.y).abs())
@@ -285,12 +293,29 @@ fn check_boxes(cpu: &[BBox], gpu: &[BBox]) {
             d <= 0.05,
             "frame {i}: cpu {c} gpu {g} differ by {d} px (max 0.05)"
         );
+        assert_eq!(
+            ct.found, gt.found,
+            "frame {i}: found cpu {} gpu {}",
+            ct.found, gt.found
+        );
+        let ds = (ct.score - gt.score).abs();
+        assert!(
+            ds <= SCORE_TOL,
+            "frame {i}: score cpu {} gpu {} differ by {ds} (max {SCORE_TOL})",
+            ct.score,
+            gt.score
+        );
         max = max.max(d);
         sum += d;
+        max_score = max_score.max(ds);
     }
     let mean = sum / cpu.len() as f32;
     assert!(mean <= 0.01, "mean box difference {mean} px (max 0.01)");
-    eprintln!("whole-sequence parity: max {max} px, mean {mean} px");
+    let lost = cpu.iter().filter(|t| !t.found).count();
+    eprintln!(
+        "whole-sequence parity: max {max} px, mean {mean} px, max score difference {max_score}, {lost} of {} frames lost",
+        cpu.len()
+    );
 }
 
 #[test]
@@ -298,16 +323,16 @@ fn whole_sequence_parity_synthetic() {
     if common::gpu("whole_sequence_parity_synthetic").is_none() {
         return;
     }
-    for name in ["smooth", "distractor", "illumination"] {
+    for name in ["smooth", "distractor", "illumination", "occlusion"] {
         let seq = synth::generate(name, 1).unwrap();
         let cfg = TrackerConfig {
             seed: 1,
             ..TrackerConfig::default()
         };
         let init = seq.groundtruth[0].unwrap();
-        check_boxes(
-            &boxes(Backend::Cpu, &seq.frames, init, &cfg),
-            &boxes(Backend::Gpu, &seq.frames, init, &cfg),
+        check_tracks(
+            &tracks(Backend::Cpu, &seq.frames, init, &cfg),
+            &tracks(Backend::Gpu, &seq.frames, init, &cfg),
         );
     }
 }
@@ -334,9 +359,9 @@ fn real_sequence_parity(name: &str, test: &str) {
     let frames: Vec<Frame> = seq.frames.iter().map(|p| Frame::load(p).unwrap()).collect();
     let cfg = TrackerConfig::default();
     let init = seq.groundtruth[0].unwrap();
-    check_boxes(
-        &boxes(Backend::Cpu, &frames, init, &cfg),
-        &boxes(Backend::Gpu, &frames, init, &cfg),
+    check_tracks(
+        &tracks(Backend::Cpu, &frames, init, &cfg),
+        &tracks(Backend::Gpu, &frames, init, &cfg),
     );
 }
 
@@ -367,9 +392,9 @@ fn lockstep_batch_matches_cpu_runs() {
     for (s, r) in seqs.iter().zip(res) {
         let r = r.unwrap();
         assert_eq!(r.tracks.len(), s.frames.len());
-        check_boxes(
-            &boxes(Backend::Cpu, &s.frames, s.groundtruth[0].unwrap(), &cfg),
-            &r.boxes(),
+        check_tracks(
+            &tracks(Backend::Cpu, &s.frames, s.groundtruth[0].unwrap(), &cfg),
+            &r.tracks,
         );
     }
 }
