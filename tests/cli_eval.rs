@@ -308,6 +308,15 @@ fn shards_cover_the_corpus_and_merge_back() {
     // boxes at full precision), and its speed is its shard's (not 0)
     let rows = |v: &serde_json::Value| v["sequences"].as_array().unwrap().clone();
     assert_eq!(rows(&merged).len(), 8);
+    // the 8 scenes score apart, so a record merged under another sequence's name changes
+    // an exactly compared number
+    let mut ious: Vec<f64> = rows(&whole)
+        .iter()
+        .map(|r| r["mean_iou"].as_f64().unwrap())
+        .collect();
+    ious.sort_by(f64::total_cmp);
+    ious.dedup();
+    assert_eq!(ious.len(), 8, "{ious:?}");
     for m in rows(&merged) {
         let name = m["name"].as_str().unwrap();
         let w = rows(&whole)
@@ -667,8 +676,10 @@ fn variant_lists_name_their_files() {
 }
 
 /// On a GPU, `eval` runs the sequences in lockstep batches (`--batch-size`); `--no-batch`
-/// runs them one by one: the same scores within the parity tolerance, and a sequence whose
-/// frames cannot be read fails alone inside its batch. Gated as every GPU test.
+/// runs them one by one: the same frames and scores within the parity tolerance, and a
+/// sequence whose frames cannot be read fails alone inside its batch. The sequences differ
+/// (scene and length), so that results given to the wrong sequence of a batch change its
+/// row's frames. Gated as every GPU test.
 #[test]
 fn gpu_batches_score_as_one_by_one() {
     if common::gpu_context("gpu_batches_score_as_one_by_one").is_none() {
@@ -676,10 +687,8 @@ fn gpu_batches_score_as_one_by_one() {
     }
     let d = tempfile::tempdir().unwrap();
     let root = d.path().join("set");
-    for k in 0..3 {
-        let s = write_seq(&d.path().join(format!("t{k}")), 8);
-        std::fs::create_dir_all(&root).unwrap();
-        std::fs::rename(s, root.join(format!("s{k}"))).unwrap();
+    for (k, (scene, n)) in [("smooth", 8), ("pan", 9), ("fast", 10)].iter().enumerate() {
+        common::write_scene(&root, &format!("s{k}"), scene, 1, *n);
     }
     // s1's first frame is unreadable: its runs fail, the others of the batch go on
     std::fs::write(root.join("s1/img/0001.png"), b"zz").unwrap();
@@ -720,6 +729,12 @@ fn gpu_batches_score_as_one_by_one() {
     assert_eq!(rows(&batched).len(), 4, "{batched}");
     for (a, b) in rows(&batched).iter().zip(rows(&alone).iter()) {
         assert_eq!((&a["name"], &a["seed"]), (&b["name"], &b["seed"]));
+        let n = if a["name"] == "s0" { 8 } else { 10 };
+        assert_eq!(
+            (&a["frames"], &b["frames"]),
+            (&n.into(), &n.into()),
+            "{a} vs {b}"
+        );
         let (x, y) = (
             a["mean_iou"].as_f64().unwrap(),
             b["mean_iou"].as_f64().unwrap(),

@@ -11,16 +11,30 @@ use std::time::{Duration, Instant};
 
 const SEQS: usize = 6;
 
-/// A corpus folder of `SEQS` small OTB sequences.
+/// Sequence `k` of the corpus: its scene (each a different path, speed or size) and length.
+const SCENES: [(&str, usize); SEQS] = [
+    ("smooth", 30),
+    ("fast", 29),
+    ("scale", 28),
+    ("pan", 27),
+    ("illumination", 26),
+    ("distractor", 25),
+];
+
+/// A corpus folder of `SEQS` small OTB sequences, each another scene and length, so that a
+/// record read back for the wrong sequence changes its row's frames and scores.
 fn corpus(root: &Path) -> PathBuf {
     let c = root.join("corpus");
-    for k in 0..SEQS {
-        let d = root.join(format!("tmp{k}"));
-        let s = common::write_seq(&d, 30);
-        std::fs::create_dir_all(&c).unwrap();
-        std::fs::rename(s, c.join(format!("seq{k}"))).unwrap();
+    for (k, (scene, frames)) in SCENES.iter().enumerate() {
+        common::write_scene(&c, &format!("seq{k}"), scene, 1, *frames);
     }
     c
+}
+
+/// The length of the sequence a run file's stem (`seq<k>...`) names.
+fn frames_of(stem: &str) -> usize {
+    let k: usize = stem[3..4].parse().unwrap();
+    SCENES[k].1
 }
 
 fn eval(corpus: &Path, results: &Path, json: &Path, resume: bool) -> Command {
@@ -57,13 +71,14 @@ fn check_complete(dir: &Path) {
     for e in std::fs::read_dir(dir).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
         if let Some(stem) = name.strip_suffix(".run.json") {
+            let n = frames_of(stem);
             let boxes = std::fs::read_to_string(dir.join(format!("{stem}.txt"))).unwrap();
-            assert_eq!(boxes.lines().count(), 30, "{stem}.txt");
+            assert_eq!(boxes.lines().count(), n, "{stem}.txt");
             let scores = std::fs::read_to_string(dir.join(format!("{stem}.scores.csv"))).unwrap();
-            assert_eq!(scores.lines().count(), 31, "{stem}.scores.csv");
+            assert_eq!(scores.lines().count(), n + 1, "{stem}.scores.csv");
             let v: serde_json::Value =
                 serde_json::from_slice(&std::fs::read(dir.join(&name)).unwrap()).unwrap();
-            assert_eq!(v["result"]["tracks"].as_array().unwrap().len(), 30);
+            assert_eq!(v["result"]["tracks"].as_array().unwrap().len(), n);
         }
     }
 }
@@ -154,6 +169,32 @@ fn killed_runs_resume_to_the_same_json() {
     let o = eval(&corpus, &whole, &whole_json, false).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(records(&whole), total);
+    // the sequences' rows differ: in frames, and in mean IoU within each seed
+    let rows = |p: &Path| -> Vec<(String, u64, u64, f64)> {
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+        v["sequences"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                (
+                    r["name"].as_str().unwrap().to_string(),
+                    r["seed"].as_u64().unwrap(),
+                    r["frames"].as_u64().unwrap(),
+                    r["mean_iou"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    let whole_rows = rows(&whole_json);
+    for a in &whole_rows {
+        assert_eq!(a.2 as usize, frames_of(&a.0), "{a:?}");
+        for b in &whole_rows {
+            if a.0 != b.0 && a.1 == b.1 {
+                assert_ne!(a.3, b.3, "{a:?} and {b:?} score alike");
+            }
+        }
+    }
     // killed (SIGKILL) twice mid-way, resumed each time
     let (res, json) = (d.path().join("res"), d.path().join("res.json"));
     let o = stop_after(eval(&corpus, &res, &json, false), &res, 1, |c| {

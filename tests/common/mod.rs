@@ -63,8 +63,15 @@ pub fn otb(name: &str, test: &str) -> Option<PathBuf> {
 
 /// A small OTB sequence written from the synthetic generator (`frames` of the smooth scene, seed 1).
 pub fn write_seq(dir: &Path, frames: usize) -> PathBuf {
-    let s = llnf_track::eval::synth::generate("smooth", 1).unwrap();
-    let seq = dir.join("seq");
+    write_scene(dir, "seq", "smooth", 1, frames)
+}
+
+/// `dir/name`: an OTB sequence of the first `frames` frames of synthetic scene `scene`
+/// drawn with `seed`. Sequences of one corpus that differ (another scene, seed or length
+/// each) make a result given to the wrong sequence change its numbers.
+pub fn write_scene(dir: &Path, name: &str, scene: &str, seed: u64, frames: usize) -> PathBuf {
+    let s = llnf_track::eval::synth::generate(scene, seed).unwrap();
+    let seq = dir.join(name);
     std::fs::create_dir_all(seq.join("img")).unwrap();
     let mut gt = String::new();
     for i in 0..frames {
