@@ -508,13 +508,19 @@ fn short_groundtruth_is_warned_about() {
     assert!(v["warnings"][0].as_str().unwrap().contains(want), "{v}");
 }
 
-/// `track --render DIR`: every frame with our box drawn (green when found, red when lost),
-/// the rest of the frame untouched, and a contact sheet.
+/// `track --render DIR`: every frame with our box drawn, in the found colour on the frames
+/// `.scores.csv` says found and in the lost colour on the others (the target leaves the
+/// scene after frame 5: grey frames), the rest of the frame untouched, and a contact sheet.
 #[test]
 fn track_render_draws_our_box_on_every_frame() {
     use llnf_track::eval::render::{FOUND, LOST};
     let d = tempfile::tempdir().unwrap();
-    let seq = write_seq(d.path(), 6);
+    let seq = write_seq(d.path(), 10);
+    let grey = llnf_track::Frame::from_rgb(320, 240, vec![128; 320 * 240 * 3]).unwrap();
+    for i in 6..=10 {
+        grey.save(&seq.join("img").join(format!("{i:04}.png")))
+            .unwrap();
+    }
     let (out, ren) = (d.path().join("r.txt"), d.path().join("ren"));
     let o = run(&[
         "track",
@@ -530,7 +536,15 @@ fn track_render_draws_our_box_on_every_frame() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(ren.join("contact_sheet.png").is_file());
     let boxes = boxes_of(&out);
-    assert_eq!(boxes.len(), 6, "one box per frame");
+    assert_eq!(boxes.len(), 10, "one box per frame");
+    let found: Vec<bool> = std::fs::read_to_string(d.path().join("r.scores.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1) == Some("1"))
+        .collect();
+    assert_eq!(found.len(), 10);
+    assert!(found[0] && found.contains(&false), "found flags {found:?}");
     for (i, b) in boxes.iter().enumerate() {
         let name = format!("{:04}.png", i + 1);
         let r = llnf_track::Frame::load(&ren.join(&name)).unwrap();
@@ -543,10 +557,12 @@ fn track_render_draws_our_box_on_every_frame() {
         // the middle of our box's top edge, and of its left edge
         for (x, y) in [(b[0] + b[2] / 2.0, b[1]), (b[0], b[1] + b[3] / 2.0)] {
             let c = px(&r, x, y);
-            // our box is drawn over the truth's
-            assert!(
-                c == FOUND || c == LOST,
-                "{name}: {c:?} at ({x}, {y}) is not our box's colour"
+            // our box is drawn over the truth's, in the colour of the frame's found flag
+            let want = if found[i] { FOUND } else { LOST };
+            assert_eq!(
+                c, want,
+                "{name}: {c:?} at ({x}, {y}), found={}: not our box's colour",
+                found[i]
             );
         }
         // far from the boxes, the frame as it was
