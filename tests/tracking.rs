@@ -307,41 +307,51 @@ fn real(name: &str, test: &str, cfg: &TrackerConfig) -> Option<(Vec<Option<BBox>
     Some((seq.groundtruth, r))
 }
 
+/// Seeds 0–2 of a real sequence: each seed's mean IoU at least `floor` %, and at most 10 %
+/// of the frames with IoU ≥ 0.5 flagged lost.
 fn assert_real_floor(name: &str, floor: f64) {
-    let Some((gt, r)) = real(name, name, &TrackerConfig::default()) else {
-        return;
-    };
-    let s = score(&gt, &r.reported(), &r.boxes());
-    eprintln!(
-        "{name}: mean IoU {:.1} %, AUC {:.3}, P@20 {:.3}, false lost {:?}",
-        100.0 * s.mean_iou,
-        s.auc,
-        s.precision_20px,
-        s.false_lost
-    );
-    assert!(
-        100.0 * s.mean_iou >= floor,
-        "{name} mean IoU {:.1} % below the floor {floor} %",
-        100.0 * s.mean_iou
-    );
-    // found while on the target: at most 10 % of the good frames flagged lost
-    assert!(
-        s.false_lost.unwrap() <= 0.1,
-        "false lost {:?}",
-        s.false_lost
-    );
+    for seed in 0..3 {
+        let cfg = TrackerConfig {
+            seed,
+            ..TrackerConfig::default()
+        };
+        let Some((gt, r)) = real(name, name, &cfg) else {
+            return;
+        };
+        let s = score(&gt, &r.reported(), &r.boxes());
+        eprintln!(
+            "{name} seed {seed}: mean IoU {:.1} %, AUC {:.3}, P@20 {:.3}, false lost {:?}",
+            100.0 * s.mean_iou,
+            s.auc,
+            s.precision_20px,
+            s.false_lost
+        );
+        assert!(
+            100.0 * s.mean_iou >= floor,
+            "{name} seed {seed}: mean IoU {:.1} % below the floor {floor} %",
+            100.0 * s.mean_iou
+        );
+        // found while on the target: at most 10 % of the good frames flagged lost
+        assert!(
+            s.false_lost.unwrap() <= 0.1,
+            "{name} seed {seed}: false lost {:?}",
+            s.false_lost
+        );
+    }
 }
 
-/// The walker shrinks with perspective and casts a shadow; cars pass in front.
+/// The walker shrinks with perspective and casts a shadow; cars pass in front. Measured
+/// 80.9 / 80.8 / 81.2 % (seeds 0–2).
 #[test]
 fn real_sequence_crossing() {
-    assert_real_floor("Crossing", 78.0);
+    assert_real_floor("Crossing", 80.0);
 }
 
-/// A hand-held camera, a walker whose size shrinks, passers-by crossing in front.
+/// A hand-held camera, a walker whose size shrinks, passers-by crossing in front. Measured
+/// 94.8 / 94.9 / 94.6 % (seeds 0–2).
 #[test]
 fn real_sequence_bobot_ped_a() {
-    assert_real_floor("BoBoT-ped-a", 92.0);
+    assert_real_floor("BoBoT-ped-a", 94.0);
 }
 
 /// Around frame 230 of BoBoT-ped-a a passer-by in the same blue jeans crosses in front of
