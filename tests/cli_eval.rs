@@ -217,6 +217,7 @@ fn synth_then_eval_with_report_render_and_results() {
     for f in ["success.png", "precision.png", "overlap_scale.png"] {
         assert!(std::fs::metadata(rep.join(f)).unwrap().len() > 5000, "{f}");
     }
+    success_curve_where_its_values_put_it(&rep.join("success.png"));
     assert_eq!(
         std::fs::read_to_string(res.join("scale.txt"))
             .unwrap()
@@ -236,6 +237,86 @@ fn synth_then_eval_with_report_render_and_results() {
     let iou = v["sequences"][0]["mean_iou"].as_f64().unwrap();
     // a few points under the measured 92.0 %
     assert!(iou > 0.89, "scale sequence from disk: mean IoU {iou}");
+}
+
+/// The chart's curve colours, in the order of the trackers (the report's palette).
+const CURVES: [[u8; 3]; 8] = [
+    [31, 119, 180],
+    [214, 39, 40],
+    [44, 160, 44],
+    [255, 127, 14],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [23, 190, 207],
+];
+
+/// The success plot of `synth_then_eval_with_report_render_and_results`: the peer's boxes
+/// overlap the truth by 1/3 on every frame, so its success is 1 at the thresholds 0…0.30
+/// and 0 from 0.35 on. Read from the pixels: the plotting area from the y axis (the longest
+/// black column: its top is the chart's top value, 1 + 0.075·(curves + 1), its bottom 0)
+/// and the x axis's ticks (the last at 1), then the peer's colour must sit on the row of 1
+/// up to 0.30 and on the row of 0 from 0.35 on, within 2 px (the line is 2 px wide).
+fn success_curve_where_its_values_put_it(png: &Path) {
+    let f = llnf_track::Frame::load(png).unwrap();
+    let (w, h) = (f.width, f.height);
+    let is = |x: u32, y: u32, c: [u8; 3]| f.pixel(x, y) == c;
+    // the y axis: the column of the left half with the longest run of black
+    let mut best = (0u32, 0u32, 0u32); // (length, column, last row)
+    for x in 0..w / 2 {
+        let mut run = 0;
+        for y in 0..h {
+            run = if is(x, y, [0, 0, 0]) { run + 1 } else { 0 };
+            if run > best.0 {
+                best = (run, x, y);
+            }
+        }
+    }
+    let (len, left, bottom) = best;
+    let top = bottom + 1 - len;
+    assert!(len > h / 2, "no y axis in {}: {best:?}", png.display());
+    // the x axis's ticks, under it: the last is at threshold 1
+    let right = (left..w)
+        .rev()
+        .find(|&x| is(x, bottom + 3, [0, 0, 0]))
+        .unwrap();
+    eprintln!(
+        "{}: plotting area x {left}…{right}, y {top}…{bottom}",
+        png.display()
+    );
+    let curves = CURVES
+        .iter()
+        .filter(|&&c| (0..h).any(|y| (0..w).any(|x| is(x, y, c))))
+        .count();
+    assert_eq!(curves, 2, "ours and the peer's curves");
+    let y_top = 1.0 + 0.075 * (curves + 1) as f64;
+    let row = |s: f64| bottom as f64 - s / y_top * (bottom - top) as f64;
+    let col = |th: f64| left as f64 + th * (right - left) as f64;
+    let (r1, r0) = (row(1.0), row(0.0));
+    let peer = CURVES[1];
+    let rows_at = |th: f64| -> Vec<u32> {
+        let x = col(th).round() as u32;
+        (r1 as u32 - 3..=bottom + 3)
+            .filter(|&y| is(x, y, peer))
+            .collect()
+    };
+    // thresholds 0.05…0.95 (0 lies on the y axis): the flat parts all on their row; at
+    // 0.30 and 0.35, where the curve drops, its top and its bottom end there
+    for k in 1..20 {
+        let th = k as f64 * 0.05;
+        let r = rows_at(th);
+        let near = |y: u32, want: f64| (y as f64 - want).abs() <= 2.0;
+        let ok = match k {
+            6 => r.first().is_some_and(|&y| near(y, r1)),
+            7 => r.last().is_some_and(|&y| near(y, r0)),
+            _ => !r.is_empty() && r.iter().all(|&y| near(y, if k < 6 { r1 } else { r0 })),
+        };
+        assert!(
+            ok,
+            "{}: the peer's curve at threshold {th:.2} on rows {r:?}; success 1 is row {r1:.1}, 0 row {r0:.1}",
+            png.display()
+        );
+    }
 }
 
 /// `--shard K/N` splits a corpus into disjoint parts that cover it; `--merge` scores the
