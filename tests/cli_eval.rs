@@ -217,6 +217,7 @@ fn synth_then_eval_with_report_render_and_results() {
     for f in ["success.png", "precision.png", "overlap_scale.png"] {
         assert!(std::fs::metadata(rep.join(f)).unwrap().len() > 5000, "{f}");
     }
+    success_curve_where_its_values_put_it(&rep.join("success.png"));
     assert_eq!(
         std::fs::read_to_string(res.join("scale.txt"))
             .unwrap()
@@ -236,6 +237,86 @@ fn synth_then_eval_with_report_render_and_results() {
     let iou = v["sequences"][0]["mean_iou"].as_f64().unwrap();
     // a few points under the measured 92.0 %
     assert!(iou > 0.89, "scale sequence from disk: mean IoU {iou}");
+}
+
+/// The chart's curve colours, in the order of the trackers (the report's palette).
+const CURVES: [[u8; 3]; 8] = [
+    [31, 119, 180],
+    [214, 39, 40],
+    [44, 160, 44],
+    [255, 127, 14],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [23, 190, 207],
+];
+
+/// The success plot of `synth_then_eval_with_report_render_and_results`: the peer's boxes
+/// overlap the truth by 1/3 on every frame, so its success is 1 at the thresholds 0…0.30
+/// and 0 from 0.35 on. Read from the pixels: the plotting area from the y axis (the longest
+/// black column: its top is the chart's top value, 1 + 0.075·(curves + 1), its bottom 0)
+/// and the x axis's ticks (the last at 1), then the peer's colour must sit on the row of 1
+/// up to 0.30 and on the row of 0 from 0.35 on, within 2 px (the line is 2 px wide).
+fn success_curve_where_its_values_put_it(png: &Path) {
+    let f = llnf_track::Frame::load(png).unwrap();
+    let (w, h) = (f.width, f.height);
+    let is = |x: u32, y: u32, c: [u8; 3]| f.pixel(x, y) == c;
+    // the y axis: the column of the left half with the longest run of black
+    let mut best = (0u32, 0u32, 0u32); // (length, column, last row)
+    for x in 0..w / 2 {
+        let mut run = 0;
+        for y in 0..h {
+            run = if is(x, y, [0, 0, 0]) { run + 1 } else { 0 };
+            if run > best.0 {
+                best = (run, x, y);
+            }
+        }
+    }
+    let (len, left, bottom) = best;
+    let top = bottom + 1 - len;
+    assert!(len > h / 2, "no y axis in {}: {best:?}", png.display());
+    // the x axis's ticks, under it: the last is at threshold 1
+    let right = (left..w)
+        .rev()
+        .find(|&x| is(x, bottom + 3, [0, 0, 0]))
+        .unwrap();
+    eprintln!(
+        "{}: plotting area x {left}…{right}, y {top}…{bottom}",
+        png.display()
+    );
+    let curves = CURVES
+        .iter()
+        .filter(|&&c| (0..h).any(|y| (0..w).any(|x| is(x, y, c))))
+        .count();
+    assert_eq!(curves, 2, "ours and the peer's curves");
+    let y_top = 1.0 + 0.075 * (curves + 1) as f64;
+    let row = |s: f64| bottom as f64 - s / y_top * (bottom - top) as f64;
+    let col = |th: f64| left as f64 + th * (right - left) as f64;
+    let (r1, r0) = (row(1.0), row(0.0));
+    let peer = CURVES[1];
+    let rows_at = |th: f64| -> Vec<u32> {
+        let x = col(th).round() as u32;
+        (r1 as u32 - 3..=bottom + 3)
+            .filter(|&y| is(x, y, peer))
+            .collect()
+    };
+    // thresholds 0.05…0.95 (0 lies on the y axis): the flat parts all on their row; at
+    // 0.30 and 0.35, where the curve drops, its top and its bottom end there
+    for k in 1..20 {
+        let th = k as f64 * 0.05;
+        let r = rows_at(th);
+        let near = |y: u32, want: f64| (y as f64 - want).abs() <= 2.0;
+        let ok = match k {
+            6 => r.first().is_some_and(|&y| near(y, r1)),
+            7 => r.last().is_some_and(|&y| near(y, r0)),
+            _ => !r.is_empty() && r.iter().all(|&y| near(y, if k < 6 { r1 } else { r0 })),
+        };
+        assert!(
+            ok,
+            "{}: the peer's curve at threshold {th:.2} on rows {r:?}; success 1 is row {r1:.1}, 0 row {r0:.1}",
+            png.display()
+        );
+    }
 }
 
 /// `--shard K/N` splits a corpus into disjoint parts that cover it; `--merge` scores the
@@ -308,6 +389,15 @@ fn shards_cover_the_corpus_and_merge_back() {
     // boxes at full precision), and its speed is its shard's (not 0)
     let rows = |v: &serde_json::Value| v["sequences"].as_array().unwrap().clone();
     assert_eq!(rows(&merged).len(), 8);
+    // the 8 scenes score apart, so a record merged under another sequence's name changes
+    // an exactly compared number
+    let mut ious: Vec<f64> = rows(&whole)
+        .iter()
+        .map(|r| r["mean_iou"].as_f64().unwrap())
+        .collect();
+    ious.sort_by(f64::total_cmp);
+    ious.dedup();
+    assert_eq!(ious.len(), 8, "{ious:?}");
     for m in rows(&merged) {
         let name = m["name"].as_str().unwrap();
         let w = rows(&whole)
@@ -667,8 +757,10 @@ fn variant_lists_name_their_files() {
 }
 
 /// On a GPU, `eval` runs the sequences in lockstep batches (`--batch-size`); `--no-batch`
-/// runs them one by one: the same scores within the parity tolerance, and a sequence whose
-/// frames cannot be read fails alone inside its batch. Gated as every GPU test.
+/// runs them one by one: the same frames and scores within the parity tolerance, and a
+/// sequence whose frames cannot be read fails alone inside its batch. The sequences differ
+/// (scene and length), so that results given to the wrong sequence of a batch change its
+/// row's frames. Gated as every GPU test.
 #[test]
 fn gpu_batches_score_as_one_by_one() {
     if common::gpu_context("gpu_batches_score_as_one_by_one").is_none() {
@@ -676,10 +768,8 @@ fn gpu_batches_score_as_one_by_one() {
     }
     let d = tempfile::tempdir().unwrap();
     let root = d.path().join("set");
-    for k in 0..3 {
-        let s = write_seq(&d.path().join(format!("t{k}")), 8);
-        std::fs::create_dir_all(&root).unwrap();
-        std::fs::rename(s, root.join(format!("s{k}"))).unwrap();
+    for (k, (scene, n)) in [("smooth", 8), ("pan", 9), ("fast", 10)].iter().enumerate() {
+        common::write_scene(&root, &format!("s{k}"), scene, 1, *n);
     }
     // s1's first frame is unreadable: its runs fail, the others of the batch go on
     std::fs::write(root.join("s1/img/0001.png"), b"zz").unwrap();
@@ -720,6 +810,12 @@ fn gpu_batches_score_as_one_by_one() {
     assert_eq!(rows(&batched).len(), 4, "{batched}");
     for (a, b) in rows(&batched).iter().zip(rows(&alone).iter()) {
         assert_eq!((&a["name"], &a["seed"]), (&b["name"], &b["seed"]));
+        let n = if a["name"] == "s0" { 8 } else { 10 };
+        assert_eq!(
+            (&a["frames"], &b["frames"]),
+            (&n.into(), &n.into()),
+            "{a} vs {b}"
+        );
         let (x, y) = (
             a["mean_iou"].as_f64().unwrap(),
             b["mean_iou"].as_f64().unwrap(),
