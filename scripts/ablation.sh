@@ -7,6 +7,10 @@
 #   scripts/ablation.sh llnf [CROSSING] > llnf.md  the LLNF path alone (--set cf=0 in every row):
 #                                                from the paper's method to its default, on
 #                                                Crossing + the synthetic set
+#   scripts/ablation.sh default [DATA] > d.md    one row per mechanism of the default the paper
+#                                                has not, each switched off: OPE (seeds 0-2,
+#                                                OPE_SEEDS=...) and SRE (seed 0) means over the
+#                                                13 clips and each fold, the found flag's rates
 #
 # LLNF_BIN picks the binary (default target/release/llnf-track). Each row is
 # `llnf-track eval ... --set ...`; the printed row is the table's: mean IoU % per clip
@@ -50,7 +54,73 @@ print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
 PY
 }
 
+# the two folds of the 13 clips: thresholds are chosen on A and confirmed on B
+fold_a="Crossing Girl Dog Skating2-1 Vase UAV-person11 Woman"
+
+mechanism() { # name, eval args...
+  local name=$1
+  shift
+  local ope sre
+  ope=$(mktemp --suffix .json)
+  sre=$(mktemp --suffix .json)
+  "$bin" eval "${clips[@]}" --backend cpu -q --seed "${OPE_SEEDS:-0-2}" --json "$ope" "$@" > /dev/null
+  "$bin" eval "${clips[@]}" --backend cpu -q --seed 0 --protocol sre --json "$sre" "$@" > /dev/null
+  python3 - "$name" "$ope" "$sre" "$fold_a" <<'PY'
+import json, sys
+from statistics import mean
+name, ope, sre, fold_a = sys.argv[1:]
+fold_a = set(fold_a.split())
+def per(path):
+    d = json.load(open(path))
+    out = {}
+    for s in d['sequences']:
+        out.setdefault(s['name'], []).append(100 * s['mean_iou'])
+    return {k: mean(v) for k, v in out.items()}, d['failure_detection'][0]
+o, fo = per(ope)
+s, fs = per(sre)
+def folds(m):
+    a = [v for k, v in m.items() if k in fold_a]
+    b = [v for k, v in m.items() if k not in fold_a]
+    return f"{mean(m.values()):.1f} | {mean(a):.1f} | {mean(b):.1f}"
+z = fo['iou0_flagged_lost'] + fs['iou0_flagged_lost'], fo['iou0_frames'] + fs['iou0_frames']
+g = fo['iou50_flagged_lost'] + fs['iou50_flagged_lost'], fo['iou50_frames'] + fs['iou50_frames']
+print(f"| {name} | {folds(o)} | {folds(s)} | {100 * z[0] / max(z[1], 1):.1f} | {100 * g[0] / max(g[1], 1):.1f} |", flush=True)
+PY
+  rm -f "$ope" "$sre"
+}
+
 case $mode in
+default)
+  data=${2:-../shared/data/otb}
+  clips=("$data"/*/)
+  echo "| variant | OPE | fold A | fold B | SRE | fold A | fold B | IoU-0 flagged lost % | IoU≥0.5 flagged lost % |"
+  echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+  rows=(
+    "**default**|"
+    "no correlation filter: the LLNF search alone (\`cf=0\`)|--set cf=0"
+    "no LLNF colour cue in the fusion (\`cf_merge=0\`)|--set cf_merge=0"
+    "no scale filter (\`cf_scale_steps=1\`)|--set cf_scale_steps=1"
+    "a scale patch per scale, not 11 interpolated (\`cf_scale_samples=0\`)|--set cf_scale_samples=0"
+    "no extent check (\`cf_extent_tol=-1\`)|--set cf_extent_tol=-1"
+    "no frame-edge gate (\`cf_reacquire_inside=0\`)|--set cf_reacquire_inside=0"
+    "no LLNF doubt on the first window (\`cf_weak_colour=-1\`)|--set cf_weak_colour=-1"
+    "no size search when a loss ends (\`cf_reacquire_scales=0\`)|--set cf_reacquire_scales=0"
+    "no size search while lost (\`cf_lost_scales=0\`)|--set cf_lost_scales=0"
+    "no coast window (\`cf_coast_frames=0\`)|--set cf_coast_frames=0"
+    "the box held while lost (\`cf_follow_lost=10\`)|--set cf_follow_lost=10"
+    "no clamp on the prediction (\`predictor_max_step=0\`)|--set predictor_max_step=0"
+    "a reference that never follows (\`cf_ref_rate=0\`)|--set cf_ref_rate=0"
+    "learning on every found frame (\`cf_update_ratio=0\`)|--set cf_update_ratio=0"
+    "no colour correction (\`colour_norm=off\`)|--set colour_norm=off"
+    "no re-check on probation (\`recheck_interval=0\`)|--set recheck_interval=0"
+    "no swarm restart at a box found again (\`restart_on_reacquire=0\`)|--set restart_on_reacquire=0"
+    "no mutation in the swarm (\`predictor_mutation=0\`)|--set predictor_mutation=0"
+  )
+  for r in "${rows[@]}"; do
+    # shellcheck disable=SC2086
+    mechanism "${r%%|*}" ${r#*|}
+  done
+  ;;
 cf)
   data=${2:-../shared/data/otb}
   echo "| variant | $(ls "$data" | paste -sd'|' | sed 's/|/ | /g') | synthetic | lowest synthetic |"
@@ -105,7 +175,7 @@ llnf)
   done
   ;;
 *)
-  echo "usage: scripts/ablation.sh cf|llnf [DATA]" >&2
+  echo "usage: scripts/ablation.sh cf|llnf|default [DATA]" >&2
   exit 2
   ;;
 esac
