@@ -107,7 +107,7 @@ default)
     "no size search when a loss ends (\`cf_reacquire_scales=0\`)|--set cf_reacquire_scales=0"
     "no size search while lost (\`cf_lost_scales=0\`)|--set cf_lost_scales=0"
     "no coast window (\`cf_coast_frames=0\`)|--set cf_coast_frames=0"
-    "the box held while lost (\`cf_follow_lost=10\`)|--set cf_follow_lost=10"
+    "+ the box followed while lost (\`cf_follow_lost=0.2\`, not in the default)|--set cf_follow_lost=0.2"
     "no clamp on the prediction (\`predictor_max_step=0\`)|--set predictor_max_step=0"
     "a reference that never follows (\`cf_ref_rate=0\`)|--set cf_ref_rate=0"
     "learning on every found frame (\`cf_update_ratio=0\`)|--set cf_update_ratio=0"

@@ -1,8 +1,9 @@
 //! Failure modes of real footage the default was not built on, each against the ingredient
-//! that mends it: a target that turns or deforms is followed while flagged lost instead of
-//! held where it was (Skating2-1), and a prediction that runs away over a panning, uniform
-//! background no longer tips a run to another sprinter with the seed (Bolt2). Floors a few
-//! points under what was measured; CPU backend; SKIP without `../shared/data`.
+//! that mends it: a prediction that runs away over a panning, uniform background no longer
+//! tips a run to another sprinter with the seed (Bolt2, the default), and a target that turns
+//! or deforms is followed while flagged lost instead of held where it was (Skating2-1, with
+//! `cf_follow_lost`, off by default: it follows an occluder too, see tests/occlusion.rs).
+//! Floors a few points under what was measured; CPU backend; SKIP without `../shared/data`.
 
 mod common;
 
@@ -58,15 +59,15 @@ fn with(seed: u64, sets: &[(&str, &str)]) -> TrackerConfig {
 
 /// Skating2-1: the skater turns and her partner passes in front; the filter's response falls
 /// under `cf_lost` of its reference for long stretches while she is in the window. Held
-/// there, the box stays while she skates on (seed 0: 29.7 %); followed, still flagged lost and
-/// learning nothing, it stays on her (47.3 %).
+/// there (the default), the box stays while she skates on; followed (`cf_follow_lost=0.2`),
+/// still flagged lost and learning nothing, it stays on her.
 #[test]
 fn a_turning_target_is_followed_not_held() {
     let Some(c) = clip("Skating2-1", "a_turning_target_is_followed_not_held") else {
         return;
     };
-    let followed = mean_iou(&c, &with(0, &[]));
-    let held = mean_iou(&c, &with(0, &[("cf_follow_lost", "10")]));
+    let followed = mean_iou(&c, &with(0, &[("cf_follow_lost", "0.2")]));
+    let held = mean_iou(&c, &with(0, &[]));
     eprintln!("Skating2-1 seed 0: followed {followed:.1} %, held {held:.1} %");
     assert!(followed >= SKATING_FLOOR, "followed: {followed:.1} %");
     assert!(
@@ -77,9 +78,9 @@ fn a_turning_target_is_followed_not_held() {
 
 /// Bolt2: the camera pans with the sprinter over a track whose lines look alike everywhere.
 /// The swarm learnt a velocity from a window that drifted on that flat response and ran
-/// ahead, the window with it, onto another sprinter on some seeds (0-2: 13.4 / 68.9 / 2.3 %,
-/// and 4.0 / 68.9 / 20.7 % with the box followed while lost). With the prediction's move
-/// clamped to half a side a frame, no seed tips (59.0-68.9 %).
+/// ahead, the window with it, onto another sprinter on some seeds (0-2: 13.4 / 68.9 / 2.3 %).
+/// With the prediction's move clamped to half a side a frame (the default), no seed tips
+/// (46.3 / 68.9 / 68.9 %).
 #[test]
 fn a_runaway_prediction_does_not_tip_the_run_with_the_seed() {
     let Some(c) = clip(
@@ -102,4 +103,4 @@ fn a_runaway_prediction_does_not_tip_the_run_with_the_seed() {
 }
 
 const SKATING_FLOOR: f64 = 45.0;
-const BOLT_FLOOR: f64 = 56.0;
+const BOLT_FLOOR: f64 = 44.0;

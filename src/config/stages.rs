@@ -338,7 +338,7 @@ impl Default for ConfidenceConfig {
             reacquire_scale_frames: 10,
             lost_scales: 3,
             coast_frames: 30,
-            follow_lost: 0.2,
+            follow_lost: 10.0,
             flag_confidence: true,
             refound_frames: 20.0,
         }
