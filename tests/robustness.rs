@@ -170,9 +170,11 @@ fn a_candidate_half_outside_the_frame_is_not_taken() {
 
 /// VOT-bag from SRE's 0.8× first box (`sre08`), seed 3: the near peak's weak LLNF cue opens
 /// the far window (`cf_weak_colour`), and a far peak the LLNF barely sees (its cue above 0,
-/// below `cf_weak_colour`) took the box off the bag for good (19.4 %, 96 frames at IoU 0).
+/// below `cf_weak_colour`) took the box off the bag for good (15.9 %; 19.4 % before the
+/// clamp on the prediction).
 /// A far peak looked at only for the LLNF's doubt must have the LLNF see the target there:
-/// 46.9 %. Measured with the size searches around a loss off (`cf_reacquire_scales=0
+/// 44.6 % (46.9 % without the clamp on the prediction's move, `predictor_max_step=0`).
+/// Measured with the size searches around a loss off (`cf_reacquire_scales=0
 /// cf_lost_scales=0`) and a scale patch per scale (`cf_scale_samples=0`), the default when
 /// this rule came in: with them on, this run loses the bag elsewhere (36.0 %, 36.7 % without
 /// the rule, with the first alone; 30.4 % with both; 38.1 % with the interpolated scale
@@ -197,8 +199,8 @@ fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
     let m = 100.0 * score(&gt, &r.reported(), &r.boxes()).mean_iou;
     eprintln!("VOT-bag sre08 seed 3: {m:.1} %");
     assert!(
-        m >= 45.0,
-        "{m:.1} % (19.4 % when any far peak with a positive contrast was taken)"
+        m >= 43.0,
+        "{m:.1} % (15.9 % when any far peak with a positive contrast is taken)"
     );
 }
 

@@ -96,7 +96,7 @@ impl Floor {
 }
 
 /// One cue of the fused estimate.
-pub(super) trait Cue: Send {
+pub(super) trait Cue: Send + Sync {
     /// Its weight in the fused score.
     fn weight(&self) -> f32;
 
