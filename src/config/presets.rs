@@ -1,8 +1,8 @@
 //! The two presets' values (see the module docs of [`crate::config`] for what each is).
 
 use super::{
-    CfConfig, ClusteringConfig, ColourConfig, Estimator, LlnfConfig, LossConfig, Preset,
-    RecheckConfig, RefreshConfig, SearchConfig, TrackerConfig,
+    CfConfig, ClusteringConfig, ColourConfig, ConfidenceConfig, Estimator, LlnfConfig, LossConfig,
+    Preset, RecheckConfig, RefreshConfig, SearchConfig, TrackerConfig,
 };
 use crate::colour::ColourNorm;
 use crate::features::{FeatureParams, HueMode};
@@ -170,5 +170,56 @@ pub fn default() -> TrackerConfig {
         },
         cf: CfConfig::default(),
         ..paper
+    }
+}
+
+/// The confidence stage's values of the default preset (the paper preset has the filters off).
+impl Default for ConfidenceConfig {
+    fn default() -> Self {
+        ConfidenceConfig {
+            ref_frames: 5,
+            lost: 0.35,
+            reacquire: 0.45,
+            ref_rate: 0.02,
+            ref_floor: 0.6,
+            scale_max_step: 1.0,
+            scale_min: 0.33,
+            scale_max: 3.0,
+            extent_tol: 0.06,
+            reacquire_inside: 0.75,
+            weak_colour: 0.5,
+            reacquire_scales: 3,
+            reacquire_scale_range: 2.0,
+            reacquire_scale_gain: 0.05,
+            reacquire_scale_colour_gain: 0.1,
+            reacquire_scale_frames: 10,
+            lost_scales: 3,
+            coast_frames: 30,
+            follow_lost: 10.0,
+            flag_confidence: true,
+            refound_frames: 20.0,
+        }
+    }
+}
+
+/// The fused estimator's values of the default preset.
+impl Default for CfConfig {
+    fn default() -> Self {
+        CfConfig {
+            enabled: true,
+            padding: 1.0,
+            cells: 24.0,
+            lambda: 1e-3,
+            learning_rate: 0.015,
+            sigma: 1.0 / 16.0,
+            merge: 0.15,
+            scale_steps: 15,
+            scale_samples: 11,
+            scale_step: 1.04,
+            scale_learning_rate: 0.025,
+            scale_cells: 32.0,
+            update_ratio: 0.5,
+            confidence: ConfidenceConfig::default(),
+        }
     }
 }
