@@ -1,5 +1,5 @@
-//! What the fused estimate is given for a frame ([`Fusion`]) and what it returns
-//! ([`Fused`]).
+//! What the fused estimate is given for a frame ([`Fusion`]); it returns the estimator's
+//! [`Estimate`](crate::tracker::estimator::Estimate), without a level (the search sets it).
 
 use crate::frame::Frame;
 use crate::geometry::BBox;
@@ -20,20 +20,4 @@ pub(in crate::tracker) struct Fusion<'a> {
     pub jumped: bool,
     pub width: u32,
     pub height: u32,
-}
-
-/// The fused estimate of one frame.
-pub(in crate::tracker) struct Fused {
-    pub bbox: BBox,
-    /// What the decisions read: the flag cue's confidence (the filter's peak over its
-    /// reference).
-    pub score: f32,
-    /// What the frame reports as its confidence: the weakest cue's part at the peak, with
-    /// the found flag folded in (`cf_flag_confidence`).
-    pub confidence: f32,
-    pub found: bool,
-    /// Lost, but the box follows the peak (`cf_follow_lost`).
-    pub follows: bool,
-    /// The box is still the re-check's after the fusion.
-    pub jumped: bool,
 }

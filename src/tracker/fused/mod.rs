@@ -14,6 +14,7 @@
 //! When a loss ends, and while lost, the size is searched again ([`rescale`]). The reported
 //! confidence is the weakest cue's part, with the found flag folded in.
 
+use super::estimator::Estimate;
 use crate::cf::Layout;
 use crate::cf::filter::ScaleFilter;
 use crate::cf::hog::{GreyPlane, PatchGeom};
@@ -21,7 +22,7 @@ use crate::config::CfConfig;
 use crate::geometry::BBox;
 use colour::colour_at;
 use cues::{Cues, Gate, Peak, View, colour, filter::FilterCue};
-pub(super) use input::{Fused, Fusion};
+pub(super) use input::Fusion;
 use reference::bounded_factor;
 
 mod candidate;
@@ -187,7 +188,7 @@ impl FusedEstimator {
 impl FusedEstimator {
     /// The fused estimate: the first window's peak, the other windows' when they replace
     /// it, found/lost from the flag cue, the size search when a loss ends and while lost.
-    pub(super) fn estimate(&mut self, f: &Fusion) -> Fused {
+    pub(super) fn estimate(&mut self, f: &Fusion) -> Estimate {
         self.train_pending();
         self.grey.reset();
         let c = self.cfg.confidence;
@@ -255,7 +256,7 @@ impl FusedEstimator {
         found: bool,
         establishing: bool,
         jumped: bool,
-    ) -> Fused {
+    ) -> Estimate {
         let conf = self.cues.flag(best);
         let (cx, cy) = (
             best.cx.clamp(0.0, f.width as f32),
@@ -279,13 +280,14 @@ impl FusedEstimator {
         } else {
             Some(0)
         };
-        Fused {
+        Estimate {
             bbox: BBox::from_center(cx, cy, nw, nh),
             score: conf,
             confidence: self.reported(best, found),
             found,
             follows,
             jumped,
+            level: None,
         }
     }
 

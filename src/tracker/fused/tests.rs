@@ -75,7 +75,7 @@ fn the_fused_peak_recentres_on_the_learnt_target_and_sets_the_level() {
     assert_eq!(a.level(), 0.0);
     // predicted 5 px right and 3 px down of the target; no LLNF contrast anywhere
     let flat = |_: &BBox| 0.0;
-    let Fused {
+    let Estimate {
         bbox: b,
         score,
         found,
@@ -106,7 +106,7 @@ fn a_jump_the_filter_does_not_confirm_is_dropped() {
     let mut fu = fusion(&f, target, &flat);
     fu.llnf_box = BBox::new(5.0, 5.0, 20.0, 20.0);
     fu.jumped = true;
-    let Fused {
+    let Estimate {
         bbox: b,
         found,
         jumped,
@@ -140,7 +140,7 @@ fn target_of_side(side: usize) -> (Frame, BBox) {
 /// with the target): the boxes of the frames from the one that ends the loss. With
 /// `stays_lost`, each of those frames is lost while the one before was (else only the
 /// first is).
-fn back_after_a_loss(cfg: CfConfig, side: usize, stays_lost: bool) -> Vec<Fused> {
+fn back_after_a_loss(cfg: CfConfig, side: usize, stays_lost: bool) -> Vec<Estimate> {
     let (first, b0) = target_of_side(40);
     let (later, b) = target_of_side(side);
     let mut a = start(cfg, &first, &b0);
@@ -161,7 +161,7 @@ fn back_after_a_loss(cfg: CfConfig, side: usize, stays_lost: bool) -> Vec<Fused>
         .collect()
 }
 
-fn after_a_loss(cfg: CfConfig, side: usize) -> Vec<Fused> {
+fn after_a_loss(cfg: CfConfig, side: usize) -> Vec<Estimate> {
     back_after_a_loss(cfg, side, false)
 }
 
@@ -196,7 +196,7 @@ fn a_loss_ends_at_the_size_the_target_has_now() {
     // at the old size the filter's peak on the shrunk target is low: found at any level
     (cfg.confidence.reacquire, cfg.confidence.lost) = (0.0, 0.0);
     let (on, off) = (after_a_loss(cfg, 24), after_a_loss(search_off(cfg), 24));
-    let w = |v: &[Fused]| v.iter().map(|f| f.bbox.w).collect::<Vec<_>>();
+    let w = |v: &[Estimate]| v.iter().map(|f| f.bbox.w).collect::<Vec<_>>();
     assert!(on.iter().all(|f| f.found) && off.iter().all(|f| f.found));
     assert!(
         on.iter().all(|f| (f.bbox.w - 24.0).abs() < 3.0),
@@ -223,7 +223,7 @@ fn a_lost_target_is_found_again_at_the_size_it_has_now() {
         back_after_a_loss(cfg, 24, true),
         back_after_a_loss(off, 24, true),
     );
-    let w = |v: &[Fused]| v.iter().map(|f| (f.found, f.bbox.w)).collect::<Vec<_>>();
+    let w = |v: &[Estimate]| v.iter().map(|f| (f.found, f.bbox.w)).collect::<Vec<_>>();
     assert!(
         on.iter().all(|f| f.found && (f.bbox.w - 24.0).abs() < 3.0),
         "with the lost frames' sizes: {:?}",
@@ -305,12 +305,12 @@ fn a_track_found_again_reports_a_confidence_that_rises_back() {
         let mut cfg = CfConfig::default();
         cfg.confidence.refound_frames = refound;
         let mut a = start(cfg, &first, &b0);
-        let tracked: Vec<Fused> = (0..cfg.confidence.ref_frames + 4)
+        let tracked: Vec<Estimate> = (0..cfg.confidence.ref_frames + 4)
             .map(|_| a.estimate(&fusion(&first, b0, &seen)))
             .collect();
         let lost = a.estimate(&fusion(&blank, b0, &|_: &BBox| 0.0));
         let mut was_lost = !lost.found;
-        let again: Vec<Fused> = (0..30)
+        let again: Vec<Estimate> = (0..30)
             .map(|_| {
                 let mut fu = fusion(&first, b0, &seen);
                 fu.lost = was_lost;

@@ -14,7 +14,7 @@
 //! the confidence.
 
 use super::estimator::{Estimate, Observation, Start};
-use super::fused::{Fused, FusedEstimator, Fusion};
+use super::fused::{FusedEstimator, Fusion};
 use super::grid::{Grid, contrast_of};
 use super::recheck::Recheck;
 use crate::config::{CfConfig, LossConfig, SearchConfig, TrackerConfig};
@@ -100,13 +100,14 @@ impl Search {
     pub(super) fn estimate(&mut self, o: &Observation) -> Estimate {
         let (b, contrast, found, jumped) = self.search(o);
         let f = match self.fused.as_mut() {
-            None => Fused {
+            None => Estimate {
                 bbox: b,
                 score: contrast,
                 confidence: contrast,
                 found,
                 follows: false,
                 jumped,
+                level: None,
             },
             Some(app) => {
                 let (grid, ring) = (&self.grid, self.cfg.ring_scale);
@@ -132,13 +133,8 @@ impl Search {
         };
         self.recheck.settle(f.found, o.lost, f.score, level);
         Estimate {
-            bbox: f.bbox,
-            score: f.score,
-            confidence: f.confidence,
-            found: f.found,
-            follows: f.follows,
-            jumped: f.jumped,
             level: Some(level),
+            ..f
         }
     }
 
