@@ -420,18 +420,24 @@ fn garbage_ends_in_quit_and_a_non_zero_exit() {
         let t = Instant::now();
         let r = trax(&["--backend", "cpu"], &input);
         let secs = t.elapsed().as_secs_f64();
-        assert_eq!(r.code, Some(1), "{what}: {}", r.stderr);
-        let reason = r.quit_reason();
-        assert!(reason.contains(why), "{what}: {reason}");
-        let line = r.stderr.lines().last().unwrap_or_default();
-        assert!(
-            line.starts_with("llnf-track: error: TraX: ") && line.contains(why),
-            "{what}: {}",
-            r.stderr
-        );
-        assert!(!r.stderr.contains("panicked"), "{what}: {}", r.stderr);
+        assert_quit(what, &r, why);
         eprintln!("{what}: exit 1 after {secs:.2} s");
     }
+}
+
+/// A session that ended on bad input: exit 1, `quit` naming `why`, the same reason as the
+/// last line of stderr, no panic.
+fn assert_quit(what: &str, r: &Run, why: &str) {
+    assert_eq!(r.code, Some(1), "{what}: {}", r.stderr);
+    let reason = r.quit_reason();
+    assert!(reason.contains(why), "{what}: {reason}");
+    let line = r.stderr.lines().last().unwrap_or_default();
+    assert!(
+        line.starts_with("llnf-track: error: TraX: ") && line.contains(why),
+        "{what}: {}",
+        r.stderr
+    );
+    assert!(!r.stderr.contains("panicked"), "{what}: {}", r.stderr);
 }
 
 /// The two ends of a session that garbage cannot reach: a message line longer than the
@@ -462,18 +468,9 @@ fn an_oversized_line_or_a_frame_of_another_size_ends_the_session() {
         ),
     ] {
         let r = trax(&["--backend", "cpu"], &input);
-        assert_eq!(r.code, Some(1), "{what}: {}", r.stderr);
         assert_eq!(r.states().len(), 1, "{what}: {}", r.stdout);
-        let reason = r.quit_reason();
-        eprintln!("{what}: quit with {reason:?}");
-        assert!(reason.contains(why), "{what}: {reason}");
-        let line = r.stderr.lines().last().unwrap_or_default();
-        assert!(
-            line.starts_with("llnf-track: error: TraX: ") && line.contains(why),
-            "{what}: {}",
-            r.stderr
-        );
-        assert!(!r.stderr.contains("panicked"), "{what}: {}", r.stderr);
+        eprintln!("{what}: quit with {:?}", r.quit_reason());
+        assert_quit(what, &r, why);
     }
 }
 
