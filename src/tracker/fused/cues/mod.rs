@@ -200,12 +200,18 @@ impl Cues {
                 cue.score(v, s);
             }
         }
+        // the weights of the cues read, looked up once a window rather than once a cell
+        let mut weights = [0.0f32; MAX_CUES];
+        let mut read = [false; MAX_CUES];
+        for (k, cue) in self.list.iter().enumerate() {
+            (weights[k], read[k]) = (cue.weight(), cue.active());
+        }
         let (mut best, mut bi) = (f32::NEG_INFINITY, 0usize);
         for k in 0..n {
             let mut f = 0.0;
-            for (cue, s) in self.list.iter().zip(&self.scores) {
-                if cue.active() {
-                    f += cue.weight() * s[k];
+            for (c, s) in self.scores.iter().enumerate() {
+                if read[c] {
+                    f += weights[c] * s[k];
                 }
             }
             self.fused[k] = f;
@@ -267,14 +273,13 @@ impl Cues {
     /// Whether `p`, read at another size, beats `cur` (the current size's peak) on every
     /// cue ([`Cue::beats`]) and clears `gate`'s floors (None: no floor).
     pub(super) fn beats(&self, p: &Peak, cur: &Peak, gate: Option<Gate>) -> bool {
-        self.minima(cur, gate)
-            .iter()
-            .zip(&p.values)
-            .all(|(m, &x)| x >= *m)
+        let mut margins = self.list.iter().zip(&p.values).zip(&cur.values);
+        margins.all(|((cue, &x), &c)| !cue.active() || x >= cue.beats(c))
+            && gate.is_none_or(|g| self.clear(p, g))
     }
 
-    /// The value each cue must reach for a peak at another size to beat `cur`
-    /// ([`Cues::beats`]).
+    /// The value each cue must reach for a peak at another size to beat `cur` and clear
+    /// `gate`'s floor: the bar [`Cues::cannot_beat`] holds a window's bound to.
     fn minima(&self, cur: &Peak, gate: Option<Gate>) -> [f32; MAX_CUES] {
         let mut m = [f32::NEG_INFINITY; MAX_CUES];
         for (k, cue) in self.list.iter().enumerate() {
