@@ -5,11 +5,12 @@
 //! Y4M file through the Y4M reader alone), compared pixel for pixel. Needs ffmpeg: SKIP
 //! without it, a failure under LLNF_REQUIRE_FFMPEG=1 (CI).
 
+mod common;
+
 use llnf_track::Frame;
 use llnf_track::eval::runner::FrameSource;
 use llnf_track::frame::Y4mReader;
 use std::path::Path;
-use std::process::Command;
 
 const W: u32 = 96;
 const H: u32 = 64;
@@ -43,34 +44,9 @@ fn scene(i: usize) -> Frame {
     Frame::from_rgb(W, H, rgb).unwrap()
 }
 
-fn have_ffmpeg(test: &str) -> bool {
-    if Command::new("ffmpeg").arg("-version").output().is_ok() {
-        return true;
-    }
-    if std::env::var("LLNF_REQUIRE_FFMPEG").is_ok_and(|v| v == "1") {
-        panic!("LLNF_REQUIRE_FFMPEG=1 but ffmpeg is not on PATH");
-    }
-    eprintln!("SKIP {test}: no ffmpeg on PATH");
-    false
-}
-
-fn ffmpeg(args: &[&str]) -> Vec<u8> {
-    let o = Command::new("ffmpeg")
-        .args(["-nostdin", "-loglevel", "error"])
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "ffmpeg {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o.stdout
-}
-
 /// ffmpeg's own decoding of `clip` to 8-bit RGB, one `Vec` per frame.
 fn reference(clip: &Path) -> Vec<Vec<u8>> {
-    let raw = ffmpeg(&[
+    let raw = common::ffmpeg_output(&[
         "-i",
         clip.to_str().unwrap(),
         "-f",
@@ -150,7 +126,7 @@ fn check_scene(what: &str, frames: &[Frame]) {
 
 #[test]
 fn decoders_match_ffmpegs_rgb24() {
-    if !have_ffmpeg("decoders_match_ffmpegs_rgb24") {
+    if !common::ffmpeg("decoders_match_ffmpegs_rgb24") {
         return;
     }
     let d = tempfile::tempdir().unwrap();
@@ -162,7 +138,7 @@ fn decoders_match_ffmpegs_rgb24() {
     let pngs = d.path().join("%04d.png");
     let (mkv, y4m) = (d.path().join("clip.mkv"), d.path().join("clip444.y4m"));
     // FFV1 is lossless: both sides decode the same 4:2:0 planes
-    ffmpeg(&[
+    common::ffmpeg_output(&[
         "-framerate",
         "25",
         "-i",
@@ -173,7 +149,7 @@ fn decoders_match_ffmpegs_rgb24() {
         "yuv420p",
         mkv.to_str().unwrap(),
     ]);
-    ffmpeg(&[
+    common::ffmpeg_output(&[
         "-framerate",
         "25",
         "-i",

@@ -182,18 +182,37 @@ pub fn ffmpeg(test: &str) -> bool {
     false
 }
 
-/// `seq`'s frames encoded by ffmpeg as `clip` (MPEG-4, near lossless).
-pub fn encode(seq: &Path, clip: &Path) {
-    let enc = std::process::Command::new("ffmpeg")
-        .args(["-loglevel", "error", "-y", "-framerate", "25", "-i"])
-        .arg(seq.join("img/%04d.png"))
-        .args(["-c:v", "mpeg4", "-q:v", "2", "-pix_fmt", "yuv420p"])
-        .arg(clip)
+/// ffmpeg's standard output for `args` (no stdin, errors only on stderr); a failed run
+/// fails the test with ffmpeg's message.
+pub fn ffmpeg_output(args: &[&str]) -> Vec<u8> {
+    let o = std::process::Command::new("ffmpeg")
+        .args(["-nostdin", "-loglevel", "error"])
+        .args(args)
         .output()
         .unwrap();
     assert!(
-        enc.status.success(),
-        "{}",
-        String::from_utf8_lossy(&enc.stderr)
+        o.status.success(),
+        "ffmpeg {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
     );
+    o.stdout
+}
+
+/// `seq`'s frames encoded by ffmpeg as `clip` (MPEG-4, near lossless).
+pub fn encode(seq: &Path, clip: &Path) {
+    let pngs = seq.join("img/%04d.png");
+    ffmpeg_output(&[
+        "-y",
+        "-framerate",
+        "25",
+        "-i",
+        pngs.to_str().unwrap(),
+        "-c:v",
+        "mpeg4",
+        "-q:v",
+        "2",
+        "-pix_fmt",
+        "yuv420p",
+        clip.to_str().unwrap(),
+    ]);
 }
