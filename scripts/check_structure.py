@@ -13,7 +13,10 @@ Reports
       (README.md, docs/*.md) that do not exist (a path with a wildcard or placeholder,
       `tests/*.rs`, `docs/<name>.md`, `shaders/NAME.wgsl`, is not a citation of one file);
   (e) comments and documents that name an issue or pull request by number ("issue 6",
-      "issue #21", "#20's"): a document says what the product does and what was measured.
+      "issue #21", "#20's"): a document says what the product does and what was measured;
+  (f) fields of the configuration's stage slices (src/config/stages.rs) whose doc comment
+      says more than the `--set` names of the field: a knob is described once, in the
+      table of src/config/table.rs.
 
 The library (lib.rs) and the binary (main.rs) are separate crates whose top-level modules
 have distinct names, so one graph holds both; the crate roots themselves are not modules.
@@ -359,6 +362,34 @@ def prose_findings(root):
     return out
 
 
+STAGE_DOC = re.compile(r"^    /// `[\w*]+`(, `[\w*]+`)*\.$")
+STAGE_FIELD = re.compile(r"^    pub (\w+): (\S+)")
+
+
+def knob_findings(src):
+    """(file, line, what) of every stage field described beside the table.
+
+    A field whose type is another slice (`ConfidenceConfig`, `Pso`, …) may say what the
+    slice is; a knob's doc is its `--set` name(s) alone."""
+    path = os.path.join(src, "config", "stages.rs")
+    if not os.path.exists(path):
+        return []
+    lines = open(path, encoding="utf-8").read().split("\n")
+    out = []
+    for i, line in enumerate(lines):
+        m = STAGE_FIELD.match(line)
+        if not m or m.group(2)[0].isupper() and m.group(2) not in ("Estimator", "ClustererKind", "SamplingMode", "SigmaMode", "ColourNorm"):
+            continue
+        j = i
+        while j > 0 and lines[j - 1].startswith("    ///"):
+            j -= 1
+        doc = lines[j:i]
+        if len(doc) != 1 or not STAGE_DOC.match(doc[0]):
+            rel = os.path.relpath(path, os.path.dirname(src)).replace(os.sep, "/")
+            out.append((rel, i + 1, f"field {m.group(1)}: its doc should be its --set name(s) alone"))
+    return out
+
+
 def main(argv):
     if len(argv) > 2 or (len(argv) == 2 and argv[1] in ("-h", "--help")):
         print(__doc__.strip(), file=sys.stderr)
@@ -402,7 +433,7 @@ def main(argv):
         print(f"long file: {rel}: {n} lines (limit {MAX_FILE_LINES})")
     for rel, line, name, n in long_fns:
         print(f"long function: {rel}:{line}: fn {name}: {n} lines (limit {MAX_FN_LINES})")
-    prose = prose_findings(os.path.dirname(src))
+    prose = prose_findings(os.path.dirname(src)) + knob_findings(src)
     for rel, line, what in prose:
         print(f"prose: {rel}:{line}: {what}")
     findings = len(comps) + len(long_files) + len(long_fns) + len(prose)
