@@ -460,7 +460,7 @@ fn a_weak_llnf_cue_looks_for_the_target_elsewhere() {
     let (frames, gt) = (&s.frames[6..], &s.groundtruth[6..]);
     let outcome = |weak_colour: f32| {
         let mut cfg = TrackerConfig::default();
-        cfg.cf.confidence.weak_colour = weak_colour;
+        cfg.cf.cues.colour.weak = weak_colour;
         let r = track(&cfg, frames, gt[0].unwrap());
         let wrong = r
             .tracks
@@ -472,7 +472,7 @@ fn a_weak_llnf_cue_looks_for_the_target_elsewhere() {
         eprintln!("cf_weak_colour={weak_colour}: {wrong} found frames at IoU 0, mean IoU {m:.1} %");
         (wrong, m)
     };
-    let (wrong, m) = outcome(TrackerConfig::default().cf.confidence.weak_colour);
+    let (wrong, m) = outcome(TrackerConfig::default().cf.cues.colour.weak);
     assert!(
         wrong == 0 && m >= 94.0,
         "{wrong} found frames at IoU 0, {m:.1} %"
@@ -498,7 +498,7 @@ fn fast_motion_does_not_depend_on_the_seed() {
                     seed,
                     ..TrackerConfig::default()
                 };
-                cfg.cf.confidence.weak_colour = weak_colour;
+                cfg.cf.cues.colour.weak = weak_colour;
                 let r = track(&cfg, &s.frames, s.groundtruth[0].unwrap());
                 100.0 * score(&s.groundtruth, &r.reported(), &r.boxes()).mean_iou
             })
@@ -509,7 +509,7 @@ fn fast_motion_does_not_depend_on_the_seed() {
         eprintln!("cf_weak_colour={weak_colour}: {lo:.1}-{hi:.1} % over seeds 0-9");
         hi - lo
     };
-    let now = spread(TrackerConfig::default().cf.confidence.weak_colour);
+    let now = spread(TrackerConfig::default().cf.cues.colour.weak);
     assert!(now <= 1.0, "seeds spread {now:.1} points");
     let before = spread(-1.0);
     assert!(

@@ -31,8 +31,8 @@ pub mod stages;
 mod table;
 
 pub use stages::{
-    CfConfig, ClusteringConfig, ColourConfig, ConfidenceConfig, Estimator, LlnfConfig, LossConfig,
-    RecheckConfig, RefreshConfig, SearchConfig,
+    CfConfig, ClusteringConfig, ColourConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig,
+    LossConfig, RecheckConfig, RefreshConfig, SearchConfig,
 };
 
 /// A named set of defaults.

@@ -1,8 +1,8 @@
 //! The two presets' values (see the module docs of [`crate::config`] for what each is).
 
 use super::{
-    CfConfig, ClusteringConfig, ColourConfig, ConfidenceConfig, Estimator, LlnfConfig, LossConfig,
-    Preset, RecheckConfig, RefreshConfig, SearchConfig, TrackerConfig,
+    CfConfig, ClusteringConfig, ColourConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig,
+    LossConfig, Preset, RecheckConfig, RefreshConfig, SearchConfig, TrackerConfig,
 };
 use crate::colour::ColourNorm;
 use crate::features::{FeatureParams, HueMode};
@@ -187,11 +187,9 @@ impl Default for ConfidenceConfig {
             scale_max: 3.0,
             extent_tol: 0.06,
             reacquire_inside: 0.75,
-            weak_colour: 0.5,
             reacquire_scales: 3,
             reacquire_scale_range: 2.0,
             reacquire_scale_gain: 0.05,
-            reacquire_scale_colour_gain: 0.1,
             reacquire_scale_frames: 10,
             lost_scales: 3,
             coast_frames: 30,
@@ -212,7 +210,6 @@ impl Default for CfConfig {
             lambda: 1e-3,
             learning_rate: 0.015,
             sigma: 1.0 / 16.0,
-            merge: 0.15,
             scale_steps: 15,
             scale_samples: 11,
             scale_step: 1.04,
@@ -220,6 +217,7 @@ impl Default for CfConfig {
             scale_cells: 32.0,
             update_ratio: 0.5,
             confidence: ConfidenceConfig::default(),
+            cues: CueConfigs::default(),
         }
     }
 }

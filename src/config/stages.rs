@@ -189,8 +189,6 @@ pub struct CfConfig {
     pub learning_rate: f32,
     /// `cf_sigma`.
     pub sigma: f32,
-    /// `cf_merge`.
-    pub merge: f32,
     /// `cf_scale_steps`.
     pub scale_steps: usize,
     /// `cf_scale_samples`.
@@ -206,6 +204,38 @@ pub struct CfConfig {
     /// The confidence against the target's reference response, the bounds on the extent
     /// and the gate on far candidates (stage `confidence`).
     pub confidence: ConfidenceConfig,
+    /// The slices of the cues fused with the translation filter.
+    pub cues: CueConfigs,
+}
+
+/// One slice per cue of the fused estimate beside the translation filter (its file under
+/// `src/tracker/fused/cues/`). A slice carries its default beside it, so that a new cue is
+/// its file, its slice here, its knobs in the table and one line in the cue list.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct CueConfigs {
+    /// The LLNF's colour contrast.
+    pub colour: ColourCueConfig,
+}
+
+/// The LLNF colour cue (`src/tracker/fused/cues/colour.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ColourCueConfig {
+    /// `cf_merge`.
+    pub weight: f32,
+    /// `cf_weak_colour`.
+    pub weak: f32,
+    /// `cf_reacquire_scale_colour_gain`.
+    pub size_gain: f32,
+}
+
+impl Default for ColourCueConfig {
+    fn default() -> Self {
+        ColourCueConfig {
+            weight: 0.15,
+            weak: 0.5,
+            size_gain: 0.1,
+        }
+    }
 }
 
 /// How sure the fused estimator is, and what follows from it (stage `confidence`): the
@@ -233,16 +263,12 @@ pub struct ConfidenceConfig {
     pub extent_tol: f32,
     /// `cf_reacquire_inside`.
     pub reacquire_inside: f32,
-    /// `cf_weak_colour`.
-    pub weak_colour: f32,
     /// `cf_reacquire_scales`.
     pub reacquire_scales: usize,
     /// `cf_reacquire_scale_range`.
     pub reacquire_scale_range: f32,
     /// `cf_reacquire_scale_gain`.
     pub reacquire_scale_gain: f32,
-    /// `cf_reacquire_scale_colour_gain`.
-    pub reacquire_scale_colour_gain: f32,
     /// `cf_reacquire_scale_frames`.
     pub reacquire_scale_frames: u32,
     /// `cf_lost_scales`.

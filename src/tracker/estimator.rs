@@ -4,8 +4,9 @@
 //! positions × scales with its re-check and, with the correlation filters, the fused
 //! estimate on top.
 //!
-//! A new cue of the estimate belongs to one of these (its state and its configuration slice
-//! beside it); what the rest of the tracker learns of a frame is the [`Estimate`].
+//! A new cue of the fused estimate is a file in `src/tracker/fused/cues/` (its module doc
+//! says what else it touches); what the rest of the tracker learns of a frame is the
+//! [`Estimate`].
 
 use super::centroid::Centroid;
 use super::search::Search;

@@ -68,7 +68,7 @@ impl FusedEstimator {
         let cells = filter.cells();
         let mut e = FusedEstimator {
             cfg,
-            cues: Cues::new(filter, colour::ColourCue::new(&cfg)),
+            cues: Cues::new(filter, &cfg.cues),
             scale: l.scale(&cfg),
             cells,
             win: l.window(),

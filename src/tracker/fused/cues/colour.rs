@@ -9,21 +9,15 @@
 //! themselves come from the GPU kernels when there is one).
 
 use super::{Cue, Floor, Gate, View};
-use crate::config::{CfConfig, ConfidenceConfig};
+use crate::config::stages::ColourCueConfig;
 use crate::geometry::BBox;
 use crate::tracker::fused::input::Fusion;
 
-pub(in crate::tracker::fused) struct ColourCue {
-    conf: ConfidenceConfig,
-    weight: f32,
-}
+pub(super) struct ColourCue(ColourCueConfig);
 
 impl ColourCue {
-    pub(in crate::tracker::fused) fn new(cfg: &CfConfig) -> ColourCue {
-        ColourCue {
-            conf: cfg.confidence,
-            weight: cfg.merge,
-        }
+    pub(super) fn new(cfg: &ColourCueConfig) -> ColourCue {
+        ColourCue(*cfg)
     }
 }
 
@@ -39,7 +33,7 @@ pub(in crate::tracker::fused) fn colour_at(f: &Fusion, w: f32, h: f32, x: f32, y
 
 impl Cue for ColourCue {
     fn weight(&self) -> f32 {
-        self.weight
+        self.0.weight
     }
 
     fn score(&mut self, v: &mut View, out: &mut [f32]) {
@@ -63,7 +57,7 @@ impl Cue for ColourCue {
 
     fn floor(&self, gate: Gate) -> Floor {
         match gate {
-            Gate::Doubt | Gate::Reacquire => Floor::at_least(self.conf.weak_colour),
+            Gate::Doubt | Gate::Reacquire => Floor::at_least(self.0.weak),
             Gate::Far | Gate::Follow => Floor {
                 value: 0.0,
                 strict: true,
@@ -72,7 +66,7 @@ impl Cue for ColourCue {
     }
 
     fn beats(&self, cur: f32) -> f32 {
-        cur + self.conf.reacquire_scale_colour_gain
+        cur + self.0.size_gain
     }
 
     fn confidence(&self, x: f32) -> Option<f32> {

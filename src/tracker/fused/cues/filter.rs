@@ -33,7 +33,7 @@ impl FilterCue {
         FilterCue {
             trans,
             conf: cfg.confidence,
-            weight: 1.0 - cfg.merge,
+            weight: 1.0 - cfg.cues.colour.weight,
             learning_rate: cfg.learning_rate,
             reference: Reference::default(),
             refv: 1.0,

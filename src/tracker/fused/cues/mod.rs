@@ -14,12 +14,14 @@
 //! - [`colour::ColourCue`]: the LLNF's inside-vs-ring contrast of a box of the current size,
 //!   over the first frame's.
 //!
-//! A new cue is a file here implementing [`Cue`], one line in [`Cues::new`], and its slice
-//! of the configuration.
+//! A new cue is a file here implementing [`Cue`], its `mod` and one line in [`Cues::new`],
+//! its slice in `src/config/stages.rs` (a field of `CueConfigs`, with its default) and its
+//! knobs in `src/config/table.rs`: three files beside its own.
 
 use super::input::Fusion;
 use crate::cf::filter::{parabola_offset, signed};
 use crate::cf::hog::{GreyPlane, PatchGeom};
+use crate::config::CueConfigs;
 
 pub(super) mod colour;
 pub(super) mod filter;
@@ -176,9 +178,13 @@ pub(super) struct Cues {
 pub(super) const FLAG: usize = 0;
 
 impl Cues {
-    /// The default list: the filter (which carries the found flag), then the LLNF colour.
-    pub(super) fn new(flag: filter::FilterCue, colour: colour::ColourCue) -> Cues {
-        let list: Vec<Box<dyn Cue>> = vec![Box::new(flag), Box::new(colour)];
+    /// The list: the filter (which carries the found flag), then one cue per slice of
+    /// `cfg`.
+    pub(super) fn new(flag: filter::FilterCue, cfg: &CueConfigs) -> Cues {
+        let list: Vec<Box<dyn Cue>> = vec![
+            Box::new(flag),
+            Box::new(colour::ColourCue::new(&cfg.colour)),
+        ];
         assert!(list.len() <= MAX_CUES);
         Cues {
             scores: vec![Vec::new(); list.len()],
