@@ -1,4 +1,4 @@
-//! The default on the four shared clips (`../shared/data/otb`; SKIP without them unless
+//! The default on the shared clips (`../shared/data/otb`; SKIP without them unless
 //! `LLNF_REQUIRE_DATA=1`): one-pass floors on the clips it was not tuned on (Girl, VOT-bag),
 //! OTB's spatial robustness (the first box shifted and scaled, `eval --protocol sre`), and
 //! the spread over seeds. Floors a few points under what docs/results.md reports.
@@ -44,9 +44,9 @@ fn clip(name: &str, test: &str) -> Option<(Vec<Frame>, Vec<Option<llnf_track::BB
 /// a reference, the box slid onto the background and shrank (Girl 15 %) or stayed on the
 /// ground where the bag had been (VOT-bag 29 %), reported found throughout. Seeds 0-4: the
 /// mean over them above its floor, and within a few points of each other (measured Girl
-/// 60.2-63.2, mean 61.1; VOT-bag 65.2-67.5, mean 66.6, since the scale filter's response is
-/// interpolated from 11 patches: 44.2-64.6, mean 57.1, with a patch per scale, which fails
-/// both of VOT-bag's bounds).
+/// 61.8-64.6, mean 63.4; VOT-bag 67.2-69.6, mean 68.3; with a patch per scale instead of
+/// the scale filter's response interpolated from 11, VOT-bag was 44.2-64.6, mean 57.1, which
+/// fails both of its bounds).
 #[test]
 fn unseen_clips_hold_their_floors_over_seeds() {
     for (name, floor, spread) in [("Girl", 60.0, 3.5), ("VOT-bag", 65.0, 3.5)] {
@@ -168,39 +168,32 @@ fn a_candidate_half_outside_the_frame_is_not_taken() {
     assert!(outside > 0 && wrong > 0, "the gate made no difference");
 }
 
-/// VOT-bag from SRE's 0.8× first box (`sre08`), seed 3: the near peak's weak LLNF cue opens
-/// the far window (`cf_weak_colour`), and a far peak the LLNF barely sees (its cue above 0,
-/// below `cf_weak_colour`) took the box off the bag for good (15.9 %; 19.4 % before the
-/// clamp on the prediction).
-/// A far peak looked at only for the LLNF's doubt must have the LLNF see the target there:
-/// 44.6 % (46.9 % without the clamp on the prediction's move, `predictor_max_step=0`).
-/// Measured with the size searches around a loss off (`cf_reacquire_scales=0
-/// cf_lost_scales=0`) and a scale patch per scale (`cf_scale_samples=0`), the default when
-/// this rule came in: with them on, this run loses the bag elsewhere (36.0 %, 36.7 % without
-/// the rule, with the first alone; 30.4 % with both; 38.1 % with the interpolated scale
-/// filter too), and the rule is what this test holds.
+/// Bolt2 from SRE's first box with its top-left corner moved out (`sre04`), seed 0: the
+/// near peak's weak LLNF cue opens the far window (`cf_weak_colour`), and a far peak the
+/// LLNF barely sees (its cue above 0, below `cf_weak_colour`) takes the box off the
+/// sprinter (51.4 % when any far peak with a positive contrast is taken). A far peak looked
+/// at only for the LLNF's doubt must have the LLNF see the target there: 68.5 %. (The case
+/// this test ran before, VOT-bag's `sre08` with seed 3 and the size searches off, no longer
+/// reaches the rule without the colour correction: 41.5 % with it and without.)
 #[test]
 fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
-    let Some((frames, gt)) = clip("VOT-bag", "far_peak_llnf") else {
+    let Some((frames, gt)) = clip("Bolt2", "far_peak_llnf") else {
         return;
     };
-    let mut cfg = TrackerConfig {
-        seed: 3,
+    let cfg = TrackerConfig {
+        seed: 0,
         ..TrackerConfig::default()
     };
-    cfg.cf.confidence.reacquire_scales = 0;
-    cfg.cf.confidence.lost_scales = 0;
-    cfg.cf.scale_samples = 0;
     let r = track_from(
         &cfg,
-        llnf_track::BBox::new(307.0, 142.0, 117.0, 106.0),
+        llnf_track::BBox::new(265.0, 68.0, 37.0, 70.0),
         &frames,
     );
     let m = 100.0 * score(&gt, &r.reported(), &r.boxes()).mean_iou;
-    eprintln!("VOT-bag sre08 seed 3: {m:.1} %");
+    eprintln!("Bolt2 sre04 seed 0: {m:.1} %");
     assert!(
-        m >= 43.0,
-        "{m:.1} % (15.9 % when any far peak with a positive contrast is taken)"
+        m >= 65.0,
+        "{m:.1} % (51.4 % when any far peak with a positive contrast is taken)"
     );
 }
 
@@ -210,7 +203,8 @@ fn a_far_peak_called_in_by_the_llnf_needs_the_llnf() {
 /// size to the end (mean 35.5 %, the box's area a median 2.36× the bag's over the second
 /// half). Searching sizes up to 2× either way on the frames that end a loss, where both cues
 /// agree, takes the bag's size again: mean 52.3 %, area 1.52× (65.5 %, 1.25× since the
-/// scale filter's interpolated pyramid, `cf_scale_samples`). Which seeds gain is a tipping
+/// scale filter's interpolated pyramid, `cf_scale_samples`; 61.7 %, 0.97× against 32.3 %,
+/// 3.13× without the search since the colour correction is gone). Which seeds gain is a tipping
 /// point (61.8, 30.6, 66.1, 36.2, 67.0 against 33.6, 30.6, 35.2, 37.7, 40.3), so the test
 /// holds the mean over seeds and the pooled size. Both runs without the size search of the
 /// lost frames (`cf_lost_scales=0`), which also ends some of these losses at the bag's size
@@ -247,8 +241,8 @@ fn a_loss_ends_with_a_search_over_sizes() {
     };
     let (on, off) = (run(3), run(0));
     assert!(
-        on.0 >= 63.0,
-        "mean {:.1} % (35.5 % without the search)",
+        on.0 >= 60.0,
+        "mean {:.1} % (32.3 % without the search)",
         on.0
     );
     assert!(on.1 <= 1.35, "the box is {:.2}× the bag's area", on.1);
@@ -264,7 +258,8 @@ fn a_loss_ends_with_a_search_over_sizes() {
 /// the loss went on for about 200 frames (mean IoU 43.3 / 47.8 / 40.1 %). A lost frame
 /// that also reads other sizes (`cf_lost_scales`) ends the loss at frame ~200 at the face's
 /// size: 69.0 / 70.4 / 71.3 %; 75.3 / 71.1 / 75.1 % since the scale filter interpolates
-/// its response from 11 patches (43.2 / 45.9 / 50.7 % without the lost frames' sizes).
+/// its response from 11 patches (43.2 / 45.9 / 50.7 % without the lost frames' sizes);
+/// 70.0 / 71.3 / 65.8 % (13.4 / 53.6 / 46.0 % without) since the colour correction is gone.
 #[test]
 fn a_lost_target_is_found_again_at_another_size() {
     let Some((frames, gt)) = clip("Girl", "lost_scales") else {
@@ -287,6 +282,6 @@ fn a_lost_target_is_found_again_at_another_size() {
         v
     };
     let (on, off) = (run(3), run(0));
-    assert!(on.iter().all(|&m| m >= 70.0), "{on:.1?}");
-    assert!(off.iter().all(|&m| m <= 53.0), "without: {off:.1?}");
+    assert!(on.iter().all(|&m| m >= 64.0), "{on:.1?}");
+    assert!(off.iter().all(|&m| m <= 56.0), "without: {off:.1?}");
 }

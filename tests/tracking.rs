@@ -135,6 +135,7 @@ fn recheck_leaves_a_look_alike_after_occlusion() {
         ..TrackerConfig::default()
     };
     on.cf.enabled = false;
+    on.recheck.interval = 5;
     let mut off = on.clone();
     off.recheck.interval = 0;
     let (a, b) = (mean(&on), mean(&off));
@@ -153,8 +154,10 @@ fn colour_statistics_hint_changes_nothing() {
     use llnf_track::colour::ColourStats;
     let s = synth::generate("illumination", 2).unwrap();
     let init = s.groundtruth[0].unwrap();
+    let mut cfg = default_cfg();
+    cfg.set("colour_norm", "affine").unwrap();
     let boxes = |hint: bool| {
-        let mut t = Tracker::new(default_cfg()).unwrap();
+        let mut t = Tracker::new(cfg.clone()).unwrap();
         t.init(&s.frames[0], init).unwrap();
         s.frames[1..]
             .iter()
@@ -168,8 +171,8 @@ fn colour_statistics_hint_changes_nothing() {
     };
     assert_eq!(boxes(true), boxes(false));
     // a wrong hint is used once: it changes that frame's correction, not the next ones
-    let mut a = Tracker::new(default_cfg()).unwrap();
-    let mut b = Tracker::new(default_cfg()).unwrap();
+    let mut a = Tracker::new(cfg.clone()).unwrap();
+    let mut b = Tracker::new(cfg).unwrap();
     a.init(&s.frames[0], init).unwrap();
     b.init(&s.frames[0], init).unwrap();
     let last = s.frames.last().unwrap();

@@ -149,7 +149,7 @@ pub fn default() -> TrackerConfig {
         },
         recheck: RecheckConfig {
             ratio: 0.8,
-            interval: 5,
+            interval: 0,
             restart_on_reacquire: true,
             ..paper.recheck
         },
@@ -158,7 +158,7 @@ pub fn default() -> TrackerConfig {
             ..paper.refresh
         },
         colour: ColourConfig {
-            norm: ColourNorm::Affine,
+            norm: ColourNorm::Off,
             band_mean: 6.0,
             band_gain: 0.05,
         },

@@ -81,7 +81,9 @@ mod tests {
 
     #[test]
     fn a_darker_frame_is_mapped_back_and_the_paper_never_corrects() {
-        let mut c = ColourCorrection::new(&TrackerConfig::default());
+        let mut cfg = TrackerConfig::default();
+        cfg.colour.norm = ColourNorm::Affine;
+        let mut c = ColourCorrection::new(&cfg);
         c.start(&grey(120));
         assert!(c.params().colour.is_identity());
         c.correct(&grey(60), None);
