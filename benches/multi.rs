@@ -133,12 +133,12 @@ fn targets(c: &mut Criterion) {
             for (name, backend) in rows {
                 let mut mt =
                     MultiTracker::new(TrackerConfig::default(), specs(&boxes, n), backend).unwrap();
-                mt.step(&first, None).unwrap();
+                mt.step(&first).unwrap();
                 let mut k = 0;
                 g.bench_function(BenchmarkId::new(name, n), |b| {
                     b.iter(|| {
                         let f = Frame::load(&paths[ping_pong(k, FRAMES)]).unwrap();
-                        assert_eq!(mt.step(&f, None).unwrap().len(), n);
+                        assert_eq!(mt.step(&f).unwrap().len(), n);
                         k += 1;
                     })
                 });

@@ -13,11 +13,8 @@ struct Globals {
     _pad2: u32,
 }
 
-// No colour table for a target (its colour map is the identity).
-const NO_LUT: u32 = 0xffffffffu;
-
 // One target of a batch: its crop of the frame in `pixels` (targets on the same frame share
-// one crop: the frame goes up once), its colour table, its rules in `rules`.
+// one crop: the frame goes up once), its rules in `rules`.
 struct Target {
     pixel_base: u32,  // index of the crop's first pixel in `pixels`
     crop_x0: u32,     // crop origin in frame pixels
@@ -31,10 +28,6 @@ struct Target {
     radius: u32,      // d of eq. 3
     hue_mode: u32,    // 0 = plain mean, 1 = circular
     circular_hue: u32, // 1: the rules' hue distances on the circle (the model's circular_hue)
-    lut_base: u32,    // index in `pixels` of the colour table (3 × 256 bytes, 4 a u32), or NO_LUT
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 // One LLNF rule: centre c, diagonal of Σ⁻¹, slope a (6 each, padded to 8), offset a0 in a_hi.z.
@@ -48,7 +41,7 @@ struct Rule {
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
-// The crops, one pixel per u32: r | g << 8 | b << 16; then the targets' colour tables.
+// The crops, one pixel per u32: r | g << 8 | b << 16.
 @group(0) @binding(1) var<storage, read> pixels: array<u32>;
 // Sample points: (x, y, target index, 0) in frame pixels.
 @group(0) @binding(2) var<storage, read> points: array<vec4<u32>>;

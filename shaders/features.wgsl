@@ -46,12 +46,6 @@ fn circular_hue(c: f32, s: f32) -> f32 {
     return h;
 }
 
-// One byte of a target's colour table: channel c, value v (the host's crate::colour LUT).
-fn lut_byte(base: u32, c: u32, v: u32) -> u32 {
-    let w = pixels[base + c * 64u + (v >> 2u)];
-    return (w >> ((v & 3u) * 8u)) & 0xffu;
-}
-
 fn features_at(px: u32, py: u32, t: Target) -> array<f32, 6> {
     let d = i32(t.radius);
     let x0 = max(i32(px) - d, 0);
@@ -69,17 +63,9 @@ fn features_at(px: u32, py: u32, t: Target) -> array<f32, 6> {
         let row = t.pixel_base + u32(y - i32(t.crop_y0)) * t.crop_w;
         for (var x = x0; x <= x1; x = x + 1) {
             let p = pixels[row + u32(x - i32(t.crop_x0))];
-            var pr = p & 0xffu;
-            var pg = (p >> 8u) & 0xffu;
-            var pb = (p >> 16u) & 0xffu;
-            if (t.lut_base != NO_LUT) {
-                pr = lut_byte(t.lut_base, 0u, pr);
-                pg = lut_byte(t.lut_base, 1u, pg);
-                pb = lut_byte(t.lut_base, 2u, pb);
-            }
-            let r = i32(pr);
-            let g = i32(pg);
-            let b = i32(pb);
+            let r = i32(p & 0xffu);
+            let g = i32((p >> 8u) & 0xffu);
+            let b = i32((p >> 16u) & 0xffu);
             let hsv = rgb_to_hsv(r, g, b);
             acc_r = acc_r + f32(r);
             acc_g = acc_g + f32(g);

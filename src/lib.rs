@@ -23,7 +23,6 @@
 //! ```
 
 pub mod cf;
-pub mod colour;
 pub mod config;
 pub mod error;
 pub mod eval;

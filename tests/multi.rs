@@ -63,7 +63,7 @@ fn run_multi(
     let mut mt = MultiTracker::new(cfg, specs, backend).unwrap();
     let mut out: BTreeMap<u32, Vec<(usize, Track)>> = BTreeMap::new();
     for f in frames {
-        for t in mt.step(f, None).unwrap() {
+        for t in mt.step(f).unwrap() {
             out.entry(t.id).or_default().push((t.frame, t.track));
         }
     }

@@ -7,7 +7,6 @@
 
 mod common;
 
-use llnf_track::colour::ColourMap;
 use llnf_track::eval::runner::{FrameSource, RunOptions, run};
 use llnf_track::eval::synth;
 use llnf_track::evaluator::Evaluator;
@@ -70,8 +69,7 @@ fn check_outputs(cpu: &[f32], gpu: &[f32], tol: f32) {
 }
 
 /// Tiny hand-made frames, odd sizes, every pixel as a sample (borders included), counts
-/// that are not multiples of the workgroup size, both hue modes, several radii, with and
-/// without a colour correction.
+/// that are not multiples of the workgroup size, both hue modes, several radii.
 #[test]
 fn features_and_llnf_match_on_small_and_odd_frames() {
     let Some(mut gpu) = common::gpu("features_and_llnf_match_on_small_and_odd_frames") else {
@@ -82,23 +80,9 @@ fn features_and_llnf_match_on_small_and_odd_frames() {
     for &(w, h) in &[(1u32, 1u32), (3, 2), (7, 5), (33, 17), (65, 3), (101, 63)] {
         let frame = random_frame(w, h, &mut rng);
         let points: Vec<[u32; 2]> = (0..h).flat_map(|y| (0..w).map(move |x| [x, y])).collect();
-        // the identity, and a colour correction that clips at both ends
-        let shifted = ColourMap {
-            gain: [0.7, 1.3, 1.0],
-            offset: [20.0, -15.0, 3.5],
-        };
-        for (hue, colour) in [
-            (HueMode::Plain, ColourMap::IDENTITY),
-            (HueMode::Circular, ColourMap::IDENTITY),
-            (HueMode::Plain, shifted),
-            (HueMode::Circular, shifted),
-        ] {
+        for hue in [HueMode::Plain, HueMode::Circular] {
             for radius in [0u32, 1, 2, 4] {
-                let p = FeatureParams {
-                    radius,
-                    hue,
-                    colour,
-                };
+                let p = FeatureParams { radius, hue };
                 let (mut fc, mut fg) = (Vec::new(), Vec::new());
                 cpu.features(&frame, &points, &p, &mut fc).unwrap();
                 gpu.features(&frame, &points, &p, &mut fg).unwrap();
@@ -141,11 +125,7 @@ fn grid_layouts_match() {
         model.circular_hue = hue == HueMode::Circular;
         cpu.set_model(&model).unwrap();
         gpu.set_model(&model).unwrap();
-        let p = FeatureParams {
-            radius: 2,
-            hue,
-            colour: ColourMap::IDENTITY,
-        };
+        let p = FeatureParams { radius: 2, hue };
         let (mut fc, mut fg) = (Vec::new(), Vec::new());
         cpu.features(&frame, &points, &p, &mut fc).unwrap();
         gpu.features(&frame, &points, &p, &mut fg).unwrap();

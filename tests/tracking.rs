@@ -65,18 +65,18 @@ fn similar_coloured_distractor() {
     assert_floor("distractor", 94.0);
 }
 
-/// The light dims to 55 % and warms (an affine change per channel): the colour
-/// correction keeps the features on the first frame's model (without it: 28 % before the correlation filter).
+/// The light dims to 55 % and warms (an affine change per channel): the LLNF's colours
+/// drift from the first frame's, and the fused estimate stays on the target. Measured
+/// 95.8 % (seed 1).
 #[test]
 fn illumination_change() {
-    assert_floor("illumination", 93.0);
+    assert_floor("illumination", 94.0);
 }
 
-/// The camera pans: the scene's colour statistics move, which the colour correction's
-/// dead band must not take for a change of light.
+/// The camera pans: the whole scene moves under the target. Measured 97.5 % (seed 1).
 #[test]
 fn camera_pan() {
-    assert_floor("pan", 94.0);
+    assert_floor("pan", 96.0);
 }
 
 /// Sensor noise on every frame: the features are window means, the filter's are gradient
@@ -145,45 +145,6 @@ fn recheck_leaves_a_look_alike_after_occlusion() {
         b < a - 15.0,
         "without the re-check {b:.1} %: the case does not test it"
     );
-}
-
-/// Colour statistics handed in by the caller (the decoding thread computes them) give the
-/// same boxes as the tracker computing them itself, and a hint is used for one frame only.
-#[test]
-fn colour_statistics_hint_changes_nothing() {
-    use llnf_track::colour::ColourStats;
-    let s = synth::generate("illumination", 2).unwrap();
-    let init = s.groundtruth[0].unwrap();
-    let mut cfg = default_cfg();
-    cfg.set("colour_norm", "affine").unwrap();
-    let boxes = |hint: bool| {
-        let mut t = Tracker::new(cfg.clone()).unwrap();
-        t.init(&s.frames[0], init).unwrap();
-        s.frames[1..]
-            .iter()
-            .map(|f| {
-                if hint {
-                    t.hint_colour_stats(ColourStats::of(f));
-                }
-                t.update(f).unwrap().bbox
-            })
-            .collect::<Vec<_>>()
-    };
-    assert_eq!(boxes(true), boxes(false));
-    // a wrong hint is used once: it changes that frame's correction, not the next ones
-    let mut a = Tracker::new(cfg.clone()).unwrap();
-    let mut b = Tracker::new(cfg).unwrap();
-    a.init(&s.frames[0], init).unwrap();
-    b.init(&s.frames[0], init).unwrap();
-    let last = s.frames.last().unwrap();
-    let dark = ColourStats::of(last);
-    a.hint_colour_stats(dark);
-    a.update(&s.frames[1]).unwrap();
-    b.update(&s.frames[1]).unwrap();
-    assert_ne!(a.feature_params().colour, b.feature_params().colour);
-    a.update(&s.frames[2]).unwrap();
-    b.update(&s.frames[2]).unwrap();
-    assert_eq!(a.feature_params().colour, b.feature_params().colour);
 }
 
 /// The paper preset, as written: it runs every frame, but the whole-frame sample share

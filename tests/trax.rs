@@ -524,13 +524,9 @@ impl llnf_track::trax::Tracking for Hold {
             return Err(llnf_track::Error::Input("bad box".into()));
         }
         self.0 = Some(b);
-        self.next(&llnf_track::Frame::from_rgb(1, 1, vec![0; 3])?, None)
+        self.next(&llnf_track::Frame::from_rgb(1, 1, vec![0; 3])?)
     }
-    fn next(
-        &mut self,
-        _: &llnf_track::Frame,
-        _: Option<llnf_track::colour::ColourStats>,
-    ) -> llnf_track::Result<llnf_track::Track> {
+    fn next(&mut self, _: &llnf_track::Frame) -> llnf_track::Result<llnf_track::Track> {
         Ok(llnf_track::Track {
             bbox: self.0.ok_or(llnf_track::Error::NotInitialised)?,
             found: true,

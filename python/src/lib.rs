@@ -444,8 +444,7 @@ impl MultiTracker {
         let (buf, mt) = (&mut self.frame, &mut self.inner);
         let r = py.detach(|| {
             v.write_into(ord, buf);
-            // the colour statistics are computed by step, once, when the preset uses them
-            mt.step(buf, None).map(|t| {
+            mt.step(buf).map(|t| {
                 t.iter()
                     .map(|t| (t.id, t.track.found, from_bbox(&t.track.bbox), t.track.score))
                     .collect()

@@ -126,13 +126,13 @@ fn run_frames(
         pass.decode_secs += d.decode_secs;
         let index = d.index;
         let frame = match size {
-            None => d.frame.map(|f| (f, None)),
-            Some(sz) => d.into_parts(sz),
+            None => d.frame,
+            Some(sz) => d.into_frame(sz),
         };
         let tracks: Vec<TargetTrack> = match frame {
-            Ok((f, stats)) => {
+            Ok(f) => {
                 size.get_or_insert((f.width, f.height));
-                mt.step(&f, stats)?.to_vec()
+                mt.step(&f)?.to_vec()
             }
             Err(e) if mt.frame_index() == 0 => return Err(e.into()),
             Err(e) if a.strict => {

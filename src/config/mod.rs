@@ -13,9 +13,8 @@
 //!   region, and the fused estimator: the LLNF's inside-vs-ring contrast map and a
 //!   correlation filter on shape and texture scored together, the box's extent from a scale
 //!   filter, the confidence from the fused peak against its running level; loss detection
-//!   with re-detection, a whole-frame re-check while a re-acquired track is on probation, a
-//!   per-frame colour correction back to the first frame's light, and a predictor swarm
-//!   that explores (mutation) and restarts at a re-detected box.
+//!   with re-detection, a whole-frame re-check while a re-acquired track is on probation,
+//!   and a predictor swarm that explores (mutation) and restarts at a re-detected box.
 //!
 //! This module depends on no tracker stage: the slices are plain values, and the method
 //! modules' own parameter types (`Pso`, `Ga`, `KMeans`, `PredictorConfig`, `FeatureParams`…)
@@ -31,8 +30,8 @@ pub mod stages;
 mod table;
 
 pub use stages::{
-    CfConfig, ClusteringConfig, ColourConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig,
-    LossConfig, RecheckConfig, RefreshConfig, SearchConfig,
+    CfConfig, ClusteringConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig, LossConfig,
+    RecheckConfig, RefreshConfig, SearchConfig,
 };
 
 /// A named set of defaults.
@@ -111,8 +110,6 @@ pub struct TrackerConfig {
     pub recheck: RecheckConfig,
     /// The cautious model refresh.
     pub refresh: RefreshConfig,
-    /// The per-frame colour correction.
-    pub colour: ColourConfig,
     /// eq. 10–11: the predictor swarm.
     pub predictor: PredictorConfig,
     /// The correlation filters fused with the LLNF contrast, and the scale filter.

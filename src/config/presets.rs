@@ -1,10 +1,9 @@
 //! The two presets' values (see the module docs of [`crate::config`] for what each is).
 
 use super::{
-    CfConfig, ClusteringConfig, ColourConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig,
-    LossConfig, Preset, RecheckConfig, RefreshConfig, SearchConfig, TrackerConfig,
+    CfConfig, ClusteringConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig, LossConfig,
+    Preset, RecheckConfig, RefreshConfig, SearchConfig, TrackerConfig,
 };
-use crate::colour::ColourNorm;
 use crate::features::{FeatureParams, HueMode};
 use crate::model::ClustererKind;
 use crate::model::fitness::FitnessWeights;
@@ -23,7 +22,6 @@ pub fn paper() -> TrackerConfig {
         features: FeatureParams {
             radius: 2,
             hue: HueMode::Plain,
-            ..FeatureParams::default()
         },
         clustering: ClusteringConfig {
             init_samples: 5000,
@@ -79,11 +77,6 @@ pub fn paper() -> TrackerConfig {
             share: 0.2,
             min_ratio: 0.8,
         },
-        colour: ColourConfig {
-            norm: ColourNorm::Off,
-            band_mean: 0.0,
-            band_gain: 0.0,
-        },
         predictor: PredictorConfig {
             max_scale_step: 0.0,
             ..PredictorConfig::default()
@@ -103,7 +96,6 @@ pub fn default() -> TrackerConfig {
         features: FeatureParams {
             radius: 2,
             hue: HueMode::Plain,
-            ..FeatureParams::default()
         },
         clustering: ClusteringConfig {
             sampling: SamplingMode::Balanced {
@@ -156,11 +148,6 @@ pub fn default() -> TrackerConfig {
         refresh: RefreshConfig {
             interval: 0,
             ..paper.refresh
-        },
-        colour: ColourConfig {
-            norm: ColourNorm::Off,
-            band_mean: 6.0,
-            band_gain: 0.05,
         },
         predictor: PredictorConfig {
             mutation: 0.05,

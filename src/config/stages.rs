@@ -3,7 +3,6 @@
 //! more: what it does, its range, unit and origin are written once, in [`super::table`]
 //! (`llnf-track config` prints them), and its values in [`super::presets`].
 
-use crate::colour::ColourNorm;
 use crate::model::ClustererKind;
 use crate::model::fitness::FitnessWeights;
 use crate::model::ga::Ga;
@@ -160,17 +159,6 @@ pub struct RefreshConfig {
     pub share: f32,
     /// `refresh_min_ratio`.
     pub min_ratio: f32,
-}
-
-/// The per-frame colour correction back to the first frame's light (stage `colour`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct ColourConfig {
-    /// `colour_norm`.
-    pub norm: ColourNorm,
-    /// `colour_band_mean`.
-    pub band_mean: f32,
-    /// `colour_band_gain`.
-    pub band_gain: f32,
 }
 
 /// The correlation filters on shape and texture fused with the LLNF contrast, and the

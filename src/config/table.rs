@@ -4,7 +4,6 @@
 
 use super::fields::{Field, Kind, Origin, entry};
 use super::{Estimator, TrackerConfig};
-use crate::colour::ColourNorm;
 use crate::features::HueMode;
 use crate::model::ClustererKind;
 use crate::model::llnf::{MAX_RULES, SigmaMode};
@@ -13,7 +12,6 @@ use crate::model::sampling::SamplingMode;
 const HUES: &[&str] = &["plain", "circular"];
 const CLUSTERERS: &[&str] = &["pso", "ga", "kmeans"];
 const ESTIMATORS: &[&str] = &["centroid", "search"];
-const COLOUR_NORMS: &[&str] = &["off", "gain", "affine"];
 
 fn sampling(c: &TrackerConfig) -> (f32, f32) {
     match c.clustering.sampling {
@@ -223,16 +221,6 @@ pub static FIELDS: &[Field] = &[
     entry!("refresh_min_ratio", "refresh", Kind::Float(0.0, 2.0), "× level", Origin::Added,
         "refresh only at confidence ≥ this share of the level",
         |c| c.refresh.min_ratio, |c, v| c.refresh.min_ratio = v as f32),
-    // colour correction
-    entry!("colour_norm", "colour", Kind::Choice(COLOUR_NORMS), "", Origin::Added,
-        "per-frame colour correction back to the first frame's light",
-        |c| c.colour.norm as u8, |c, v| c.colour.norm = [ColourNorm::Off, ColourNorm::Gain, ColourNorm::Affine][v as usize]),
-    entry!("colour_band_mean", "colour", Kind::Float(0.0, 255.0), "levels", Origin::Added,
-        "dead band of the correction: mean changes up to this are scene content",
-        |c| c.colour.band_mean, |c, v| c.colour.band_mean = v as f32),
-    entry!("colour_band_gain", "colour", Kind::Float(0.0, 1.0), "relative", Origin::Added,
-        "dead band of the correction: spread changes up to this are scene content",
-        |c| c.colour.band_gain, |c, v| c.colour.band_gain = v as f32),
     // predictor swarm (eq. 10-11)
     entry!("predictor_count", "predictor", Kind::Int(1, 256), "", Origin::Paper,
         "K linear predictors (eq. 10)",

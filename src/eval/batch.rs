@@ -146,19 +146,14 @@ impl Lane<()> for SeqLane<'_> {
             return false;
         };
         self.res.decode_secs += d.decode_secs;
-        match d.into_parts(self.size) {
-            Ok((f, stats)) => {
-                if let Some(s) = stats {
-                    self.tracker.hint_colour_stats(s);
+        match d.into_frame(self.size) {
+            Ok(f) => match self.tracker.prepare(&f) {
+                Ok(_) => {
+                    self.frame = Some(f);
+                    self.in_batch = true;
                 }
-                match self.tracker.prepare(&f) {
-                    Ok(_) => {
-                        self.frame = Some(f);
-                        self.in_batch = true;
-                    }
-                    Err(e) => self.fail(e),
-                }
-            }
+                Err(e) => self.fail(e),
+            },
             Err(e) => self.res.hold_bad_frame(&e),
         }
         self.in_batch

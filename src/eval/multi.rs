@@ -1,8 +1,7 @@
 //! Many targets in one video: a [`MultiTracker`] owns one [`Tracker`] per target (its own
 //! model, swarm and seed, so one target's boxes do not depend on the others) and one
 //! evaluator for all of them. Every frame is decoded once by the caller and handed to
-//! [`MultiTracker::step`]; the frame's colour statistics are computed once for every
-//! target; on the GPU the points of every target go up in **one dispatch** per frame with
+//! [`MultiTracker::step`]; on the GPU the points of every target go up in **one dispatch** per frame with
 //! the frame uploaded once ([`GpuContext::evaluate_batch`] shares the crop of items on the
 //! same frame, and [`Lockstep`] is the same driver `eval`'s GPU batches use); on the CPU
 //! the targets are spread over threads.
@@ -21,14 +20,13 @@
 //! let mut mt = MultiTracker::new(TrackerConfig::default(), targets, MultiBackend::Cpu { threads: 4 })?;
 //! for k in 1..=100 {
 //!     let frame = Frame::load(format!("seq/img/{k:04}.jpg").as_ref())?;
-//!     for t in mt.step(&frame, None)? {
+//!     for t in mt.step(&frame)? {
 //!         println!("{},{},{}", t.frame + 1, t.id, t.track.bbox);
 //!     }
 //! }
 //! # Ok(()) }
 //! ```
 
-use crate::colour::{ColourNorm, ColourStats};
 use crate::config::TrackerConfig;
 use crate::error::{Error, Result};
 use crate::eval::batch::{Lane, Lockstep};
@@ -142,7 +140,6 @@ struct StepCx<'f> {
     cfg: &'f TrackerConfig,
     k: usize,
     frame: &'f Frame,
-    stats: Option<ColourStats>,
 }
 
 enum State {
@@ -282,11 +279,10 @@ impl MultiTracker {
 
     /// Track every target into the next frame: targets starting on it are initialised
     /// (their track is the clipped start box, found, with the first frame's confidence), the
-    /// others updated. Returns the tracks of this frame in id order. `stats`: the frame's
-    /// colour statistics when the caller has them (e.g. from the decoding thread). A
-    /// target's own failure goes to [`failures`](Self::failures); the `Err` is a failure of
-    /// the GPU or a frame of another size than the first.
-    pub fn step(&mut self, frame: &Frame, stats: Option<ColourStats>) -> Result<&[TargetTrack]> {
+    /// others updated. Returns the tracks of this frame in id order. A target's own failure
+    /// goes to [`failures`](Self::failures); the `Err` is a failure of the GPU or a frame of
+    /// another size than the first.
+    pub fn step(&mut self, frame: &Frame) -> Result<&[TargetTrack]> {
         let t0 = Instant::now();
         let size = (frame.width, frame.height);
         if *self.size.get_or_insert(size) != size {
@@ -299,33 +295,18 @@ impl MultiTracker {
             )));
         }
         let k = self.frame;
-        let stats = if self.cfg.colour.norm == ColourNorm::Off {
-            None
-        } else {
-            stats.or_else(|| {
-                self.slots
-                    .iter()
-                    .any(|s| matches!(s.state, State::Live(_)))
-                    .then(|| ColourStats::of(frame))
-            })
-        };
         let cfg = &self.cfg;
         let mut eval_wall = 0.0;
         match &mut self.backend {
             MultiBackend::Cpu { threads } => {
                 par_each(&mut self.slots, *threads, |s| {
                     let t = Instant::now();
-                    s.out = begin(s, cfg, k, frame, stats, true);
+                    s.out = begin(s, cfg, k, frame, true);
                     s.cpu_secs = t.elapsed().as_secs_f64();
                 });
             }
             MultiBackend::Gpu { ctx, .. } => {
-                let cx = StepCx {
-                    cfg,
-                    k,
-                    frame,
-                    stats,
-                };
+                let cx = StepCx { cfg, k, frame };
                 let r = self.driver.step(ctx, &mut self.slots, &cx)?;
                 if r.dispatched {
                     self.timing.gpu_dispatches += 1;
@@ -390,7 +371,7 @@ impl MultiTracker {
 impl<'f> Lane<StepCx<'f>> for Slot {
     fn prepare(&mut self, cx: &StepCx<'f>) -> bool {
         let t = Instant::now();
-        self.out = begin(self, cx.cfg, cx.k, cx.frame, cx.stats, false);
+        self.out = begin(self, cx.cfg, cx.k, cx.frame, false);
         self.cpu_secs = t.elapsed().as_secs_f64();
         self.out.is_none() && matches!(self.state, State::Live(_))
     }
@@ -424,7 +405,6 @@ fn begin(
     cfg: &TrackerConfig,
     k: usize,
     frame: &Frame,
-    stats: Option<ColourStats>,
     whole: bool,
 ) -> Option<Result<Track>> {
     match &mut s.state {
@@ -449,9 +429,6 @@ fn begin(
             }))
         }
         State::Live(tr) => {
-            if let Some(st) = stats {
-                tr.hint_colour_stats(st);
-            }
             if whole {
                 let before = tr.evaluate_secs();
                 let r = tr.update(frame);

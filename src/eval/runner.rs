@@ -209,12 +209,9 @@ pub fn run_partial(
         }
         res.decode_secs += d.decode_secs;
         let index = d.index;
-        match d.into_parts(size) {
-            Ok((f, stats)) => {
+        match d.into_frame(size) {
+            Ok(f) => {
                 let t = Instant::now();
-                if let Some(s) = stats {
-                    tracker.hint_colour_stats(s);
-                }
                 let tr = match tracker.update(&f) {
                     Ok(t) => t,
                     Err(e) => return (res, Some(e)),

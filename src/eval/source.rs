@@ -2,7 +2,6 @@
 //! preserved) from image files, a Y4M stream or a video file (through ffmpeg), or taken
 //! from memory.
 
-use crate::colour::ColourStats;
 use crate::error::{Error, Result};
 use crate::frame::Frame;
 use std::path::PathBuf;
@@ -15,9 +14,6 @@ pub struct Decoded {
     pub path: PathBuf,
     pub frame: Result<Frame>,
     pub decode_secs: f64,
-    /// The frame's colour statistics, computed by the decoding thread while the frame is in
-    /// its cache (off the tracker's critical path); `None` for frames from memory.
-    pub stats: Option<ColourStats>,
 }
 
 /// How many bytes of decoded frames [`ahead`] lets wait in the queue: enough that decoding
@@ -85,13 +81,11 @@ impl<'a> FrameSource<'a> {
                 let t = Instant::now();
                 let frame = Frame::load(&path);
                 let decode_secs = t.elapsed().as_secs_f64();
-                let stats = frame.as_ref().ok().map(ColourStats::of);
                 let d = Decoded {
                     index,
                     path,
                     frame,
                     decode_secs,
-                    stats,
                 };
                 if tx.send(d).is_err() {
                     return;
@@ -126,13 +120,11 @@ impl<'a> FrameSource<'a> {
                 };
                 let stop = frame.is_err();
                 let decode_secs = t.elapsed().as_secs_f64();
-                let stats = frame.as_ref().ok().map(ColourStats::of);
                 let d = Decoded {
                     index,
                     path: PathBuf::from(format!("{name} frame {}", index + 1)),
                     frame,
                     decode_secs,
-                    stats,
                 };
                 if tx.send(d).is_err() || stop {
                     return;
@@ -189,7 +181,6 @@ impl<'a> FrameSource<'a> {
                     path: PathBuf::from(format!("frame {}", i + 1)),
                     frame: Ok(f.clone()),
                     decode_secs: 0.0,
-                    stats: None,
                 })
             }
         }
@@ -198,11 +189,9 @@ impl<'a> FrameSource<'a> {
 
 impl Decoded {
     /// The frame, checked against the sequence's size (a frame of another size is an error
-    /// naming its file, as a corrupt one is), with the statistics the decoder computed.
-    pub fn into_parts(self, size: (u32, u32)) -> Result<(Frame, Option<ColourStats>)> {
-        let Decoded {
-            path, frame, stats, ..
-        } = self;
+    /// naming its file, as a corrupt one is).
+    pub fn into_frame(self, size: (u32, u32)) -> Result<Frame> {
+        let Decoded { path, frame, .. } = self;
         let f = frame?;
         if (f.width, f.height) != size {
             return Err(Error::FrameSize {
@@ -213,7 +202,7 @@ impl Decoded {
                 want_h: size.1,
             });
         }
-        Ok((f, stats))
+        Ok(f)
     }
 }
 

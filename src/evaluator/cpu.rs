@@ -8,7 +8,7 @@
 use super::Evaluator;
 use crate::error::Result;
 use crate::features::lattice::{Lattice, LatticeSums, lattice_prefix};
-use crate::features::{CropTables, Feature, FeatureParams, feature_at_mapped};
+use crate::features::{CropTables, Feature, FeatureParams, feature_at};
 use crate::frame::Frame;
 use crate::geometry::Point;
 use crate::model::llnf::{Llnf, LlnfSoa};
@@ -36,7 +36,6 @@ impl CpuEvaluator {
         params: &FeatureParams,
         mut emit: impl FnMut(Feature),
     ) {
-        let lut = params.colour.lut();
         while !points.is_empty() {
             match lattice_prefix(points) {
                 Some((cols, rows)) if cols > 1 && rows > 1 && cols * rows >= MIN_LATTICE => {
@@ -46,7 +45,6 @@ impl CpuEvaluator {
                         points: &points[..n],
                         shape: (cols, rows),
                         params,
-                        lut: lut.as_ref(),
                     };
                     self.lattice.features(&job, &mut emit);
                     points = &points[n..];
@@ -59,7 +57,7 @@ impl CpuEvaluator {
                         }
                     } else {
                         for &p in points {
-                            emit(feature_at_mapped(frame, p, params, lut.as_ref()));
+                            emit(feature_at(frame, p, params));
                         }
                     }
                     return;

@@ -12,7 +12,6 @@
 //! within a few f32 roundings.
 
 use super::{Feature, FeatureParams, HueMode, circular_hue, hue_sat_max};
-use crate::colour::ColourLut;
 use crate::frame::Frame;
 use crate::geometry::Point;
 
@@ -49,15 +48,13 @@ pub fn lattice_prefix(points: &[Point]) -> Option<(usize, usize)> {
 }
 
 /// One call of the lattice path: the `shape = (cols, rows)` lattice that starts `points` (as
-/// [`lattice_prefix`] found it; its points inside the frame), with `params`' colour map
-/// tabled as `lut`.
+/// [`lattice_prefix`] found it; its points inside the frame).
 #[derive(Clone, Copy)]
 pub struct Lattice<'a> {
     pub frame: &'a Frame,
     pub points: &'a [Point],
     pub shape: (usize, usize),
     pub params: &'a FeatureParams,
-    pub lut: Option<&'a ColourLut>,
 }
 
 /// Reusable buffers of the lattice path (grown once, then reused: no allocation per frame).
@@ -69,7 +66,7 @@ pub struct LatticeSums {
     runs: Vec<(usize, usize, usize)>,
     /// Packed width: the pixels of a row the windows cover.
     packed: usize,
-    /// One packed row's mapped r, g, b.
+    /// One packed row's r, g, b.
     rgb: [Vec<u8>; 3],
     /// The ring of `2d + 1` converted packed rows: slot-major, then channel (see [`CH`]).
     ring: Vec<f32>,
@@ -106,7 +103,6 @@ impl LatticeSums {
             points,
             shape: (cols, rows),
             params,
-            lut,
         } = *job;
         debug_assert!(cols * rows <= points.len());
         debug_assert!(
@@ -151,7 +147,7 @@ impl LatticeSums {
                     self.prefetch_row(frame, n as usize);
                 }
                 let slot = r as usize % slots;
-                self.convert_row(frame, r as usize, slot, lut, circular);
+                self.convert_row(frame, r as usize, slot, circular);
                 self.ring_row[slot] = r;
             }
             last_row = last_row.max(y1);
@@ -261,16 +257,9 @@ impl LatticeSums {
         let _ = (frame, y);
     }
 
-    /// Frame row `y`'s pixels of every run, mapped and converted, into ring slot `slot`.
+    /// Frame row `y`'s pixels of every run, converted, into ring slot `slot`.
     #[inline(always)]
-    fn convert_row(
-        &mut self,
-        frame: &Frame,
-        y: usize,
-        slot: usize,
-        lut: Option<&ColourLut>,
-        circular: bool,
-    ) {
+    fn convert_row(&mut self, frame: &Frame, y: usize, slot: usize, circular: bool) {
         let fw = frame.width as usize;
         let np = self.packed;
         let row = &frame.rgb[y * fw * 3..(y + 1) * fw * 3];
@@ -284,19 +273,8 @@ impl LatticeSums {
                 .iter_mut()
                 .zip(&mut g[off..off + len])
                 .zip(&mut b[off..off + len]);
-            match lut {
-                Some(l) => {
-                    for (((r, g), b), p) in outs.zip(px) {
-                        *r = l.0[0][p[0] as usize];
-                        *g = l.0[1][p[1] as usize];
-                        *b = l.0[2][p[2] as usize];
-                    }
-                }
-                None => {
-                    for (((r, g), b), p) in outs.zip(px) {
-                        (*r, *g, *b) = (p[0], p[1], p[2]);
-                    }
-                }
+            for (((r, g), b), p) in outs.zip(px) {
+                (*r, *g, *b) = (p[0], p[1], p[2]);
             }
         }
         let out = &mut self.ring[slot * CH * np..(slot + 1) * CH * np];
@@ -340,7 +318,6 @@ fn hsv_row(rgb: &[Vec<u8>; 3], out: &mut [f32], n: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::colour::ColourMap;
     use crate::features::feature_at;
 
     fn frame(w: u32, h: u32, seed: u32) -> Frame {
@@ -378,28 +355,19 @@ mod tests {
     }
 
     /// Every stride (overlapping, touching and separate windows), the frame's borders,
-    /// repeated clamped coordinates, both hue modes and a colour map: the scalar feature.
+    /// repeated clamped coordinates, both hue modes: the scalar feature.
     #[test]
     fn equals_the_scalar_feature() {
         let f = frame(61, 47, 7);
-        let map = ColourMap {
-            gain: [1.3, 0.8, 1.1],
-            offset: [-20.0, 15.0, 3.0],
-        };
         let mut sums = LatticeSums::default();
-        for (radius, hue, colour) in [
-            (2, HueMode::Plain, ColourMap::IDENTITY),
-            (2, HueMode::Circular, map),
-            (1, HueMode::Plain, map),
-            (0, HueMode::Plain, ColourMap::IDENTITY),
-            (4, HueMode::Circular, ColourMap::IDENTITY),
+        for (radius, hue) in [
+            (2, HueMode::Plain),
+            (2, HueMode::Circular),
+            (1, HueMode::Plain),
+            (0, HueMode::Plain),
+            (4, HueMode::Circular),
         ] {
-            let params = FeatureParams {
-                radius,
-                hue,
-                colour,
-            };
-            let lut = params.colour.lut();
+            let params = FeatureParams { radius, hue };
             for stride in [1u32, 2, 3, 5, 7, 13] {
                 let xs: Vec<u32> = (0..61).step_by(stride as usize).chain([60, 60]).collect();
                 let ys: Vec<u32> = (0..47).step_by(stride as usize).chain([46]).collect();
@@ -412,7 +380,6 @@ mod tests {
                     points: &pts,
                     shape: lat,
                     params: &params,
-                    lut: lut.as_ref(),
                 };
                 sums.features(&job, |v| got.push(v));
                 assert_eq!(got.len(), pts.len());

@@ -18,7 +18,6 @@
 
 pub mod lattice;
 
-use crate::colour::{ColourLut, ColourMap, map_pixel};
 use crate::frame::Frame;
 use crate::geometry::Point;
 
@@ -81,10 +80,6 @@ pub struct FeatureParams {
     pub radius: u32,
     /// How hue is averaged.
     pub hue: HueMode,
-    /// Colour correction of every pixel before the means (the tracker sets it per frame;
-    /// identity in a configuration).
-    #[serde(skip)]
-    pub colour: ColourMap,
 }
 
 impl Default for FeatureParams {
@@ -92,7 +87,6 @@ impl Default for FeatureParams {
         FeatureParams {
             radius: 2,
             hue: HueMode::Circular,
-            colour: ColourMap::IDENTITY,
         }
     }
 }
@@ -144,17 +138,6 @@ pub fn circular_hue(c: f32, s: f32) -> f32 {
 
 /// The feature vector at one point (eq. 3). Twin of `features_at` in `shaders/features.wgsl`.
 pub fn feature_at(frame: &Frame, p: Point, params: &FeatureParams) -> Feature {
-    feature_at_mapped(frame, p, params, params.colour.lut().as_ref())
-}
-
-/// [`feature_at`] with `params.colour` already tabled (`lut`, `None` for the identity), so
-/// that a loop over points builds the table once.
-pub fn feature_at_mapped(
-    frame: &Frame,
-    p: Point,
-    params: &FeatureParams,
-    lut: Option<&ColourLut>,
-) -> Feature {
     let d = params.radius as i64;
     let (w, h) = (frame.width as i64, frame.height as i64);
     let x0 = (p[0] as i64 - d).max(0);
@@ -165,14 +148,11 @@ pub fn feature_at_mapped(
     for y in y0..=y1 {
         let row = &frame.rgb[(y * w) as usize * 3..((y + 1) * w) as usize * 3];
         for x in x0..=x1 {
-            let px = map_pixel(
-                lut,
-                [
-                    row[x as usize * 3],
-                    row[x as usize * 3 + 1],
-                    row[x as usize * 3 + 2],
-                ],
-            );
+            let px = [
+                row[x as usize * 3],
+                row[x as usize * 3 + 1],
+                row[x as usize * 3 + 2],
+            ];
             let hsv = rgb_to_hsv(px);
             acc[0] += px[0] as f32;
             acc[1] += px[1] as f32;
@@ -272,7 +252,6 @@ impl CropTables {
         self.isat[..w1].fill([0; 4]);
         self.fsat[..w1].fill([0.0; 3]);
         let fw = frame.width as usize;
-        let lut = params.colour.lut();
         for j in 0..self.h {
             let (mut irow, mut frow) = ([0u32; 4], [0.0f64; 3]);
             self.isat[(j + 1) * w1] = [0; 4];
@@ -280,10 +259,7 @@ impl CropTables {
             let base = ((y0 as usize + j) * fw + x0 as usize) * 3;
             for i in 0..self.w {
                 let k = base + 3 * i;
-                let px = map_pixel(
-                    lut.as_ref(),
-                    [frame.rgb[k], frame.rgb[k + 1], frame.rgb[k + 2]],
-                );
+                let px = [frame.rgb[k], frame.rgb[k + 1], frame.rgb[k + 2]];
                 let hsv = rgb_to_hsv(px);
                 let (hc, hs) = match params.hue {
                     HueMode::Plain => (hsv[0], 0.0),
@@ -386,7 +362,6 @@ mod tests {
         let params = FeatureParams {
             radius: 1,
             hue: HueMode::Plain,
-            ..Default::default()
         };
         let c = feature_at(&f, [1, 1], &params);
         assert!(close(c[0], 40.0 / 255.0), "{c:?}");
@@ -398,8 +373,7 @@ mod tests {
         assert!(close(tl[5], 20.0 / 255.0));
     }
 
-    /// The summed-area path gives the direct window means (to f32 rounding), borders too,
-    /// with and without a colour correction (both map pixels through the same table).
+    /// The summed-area path gives the direct window means (to f32 rounding), borders too.
     #[test]
     fn crop_tables_equal_direct_means() {
         use rand::{Rng as _, SeedableRng};
@@ -414,20 +388,8 @@ mod tests {
             .step_by(2)
             .flat_map(|y| (0..40).step_by(2).map(move |x| [x, y]))
             .collect();
-        let shifted = ColourMap {
-            gain: [0.8, 1.2, 1.0],
-            offset: [10.0, -20.0, 0.0],
-        };
-        for (hue, colour) in [
-            (HueMode::Plain, ColourMap::IDENTITY),
-            (HueMode::Circular, ColourMap::IDENTITY),
-            (HueMode::Plain, shifted),
-        ] {
-            let p = FeatureParams {
-                radius: 2,
-                hue,
-                colour,
-            };
+        for hue in [HueMode::Plain, HueMode::Circular] {
+            let p = FeatureParams { radius: 2, hue };
             let crop = CropTables::pays(&f, &pts, &p).expect("a dense grid pays");
             let mut t = CropTables::default();
             t.build(&f, crop, &p);
@@ -443,21 +405,6 @@ mod tests {
                 }
             }
         }
-        // the correction really reaches the features (both paths could ignore it alike)
-        let plain = FeatureParams {
-            radius: 2,
-            hue: HueMode::Plain,
-            colour: ColourMap::IDENTITY,
-        };
-        let mapped = FeatureParams {
-            colour: shifted,
-            ..plain
-        };
-        let (a, b) = (
-            feature_at(&f, [20, 15], &plain),
-            feature_at(&f, [20, 15], &mapped),
-        );
-        assert!((a[0] - b[0]).abs() > 0.02, "{a:?} vs {b:?}");
     }
 
     /// Around red the plain mean of hue is wrong: half h≈0.02, half h≈0.98 average to 0.5
@@ -474,7 +421,6 @@ mod tests {
             &FeatureParams {
                 radius: 1,
                 hue: HueMode::Plain,
-                ..Default::default()
             },
         );
         let circ = feature_at(
@@ -483,7 +429,6 @@ mod tests {
             &FeatureParams {
                 radius: 1,
                 hue: HueMode::Circular,
-                ..Default::default()
             },
         );
         assert!(close(plain[3], 0.5), "{plain:?}");

@@ -1,5 +1,5 @@
-//! The tracker's read-only views (configuration, points, model, timings, backend) and the
-//! colour-statistics hint: no stage logic here, only what callers may see of the stages.
+//! The tracker's read-only views (configuration, points, model, timings, backend): no stage
+//! logic here, only what callers may see of the stages.
 
 use super::{InitInfo, Tracker};
 use crate::config::TrackerConfig;
@@ -8,17 +8,10 @@ use crate::geometry::Point;
 use crate::model::llnf::Llnf;
 
 impl Tracker {
-    /// The colour statistics of the frame the next `update`/`prepare` gets, computed by the
-    /// caller ([`ColourStats::of`](crate::colour::ColourStats::of) on that frame, e.g. on the
-    /// thread that decoded it): saves the tracker reading the frame for them. Used once.
-    pub fn hint_colour_stats(&mut self, stats: crate::colour::ColourStats) {
-        self.colour.hint(stats);
-    }
-
-    /// The feature parameters for the current frame (the configuration's, with the
-    /// frame's colour correction): what an external evaluator must use after `prepare`.
+    /// The feature parameters (the configuration's): what an external evaluator must use
+    /// after `prepare`.
     pub fn feature_params(&self) -> &FeatureParams {
-        self.colour.params()
+        &self.cfg.features
     }
 
     /// The configuration.

@@ -7,7 +7,6 @@
 //!   eq. 5–6 clustering → one LLNF rule per non-empty cluster, eq. 7–9; and its cautious
 //!   [`refresh`] with the sample pool);
 //! - the motion ([`motion`]: the predictor swarm of eq. 10–11);
-//! - the colour correction of each frame's features ([`correction`]);
 //! - the box estimator ([`estimator`]): the paper's [`centroid`] of the object samples, or
 //!   the [`search`] over positions × scales of the LLNF's inside-vs-ring contrast, with the
 //!   whole-frame [`recheck`] of a re-acquired track and (default) the fused estimate of the
@@ -28,7 +27,6 @@ use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, cpu::CpuEvaluator};
 use crate::frame::Frame;
 use crate::geometry::{BBox, Point};
-use correction::ColourCorrection;
 use estimator::{BoxEstimator, Observation, Start};
 use learner::Learner;
 use motion::Motion;
@@ -38,7 +36,6 @@ use state::State;
 
 mod access;
 mod centroid;
-mod correction;
 mod estimator;
 mod fused;
 mod grid;
@@ -68,7 +65,6 @@ pub struct Tracker {
     learner: Learner,
     motion: Motion,
     estimator: BoxEstimator,
-    colour: ColourCorrection,
     state: State,
     samples: Samples,
     /// What `init` learnt, and the seconds `update` has spent in the evaluator.
@@ -92,7 +88,6 @@ impl Tracker {
             learner: Learner::new(&cfg),
             motion: Motion::new(&cfg),
             estimator: BoxEstimator::new(&cfg),
-            colour: ColourCorrection::new(&cfg),
             state: State::default(),
             samples: Samples::default(),
             stats: (InitInfo::default(), 0.0),
@@ -109,7 +104,6 @@ impl Tracker {
         let b = state::init_box(frame, &bbox)?;
         self.ahead = None;
         self.rng = Rng::seed_from_u64(self.cfg.seed);
-        self.colour.start(frame);
         let learnt = self.learner.learn(
             frame,
             &b,
@@ -128,7 +122,7 @@ impl Tracker {
                 .state
                 .search_region(&b, &self.cfg.search, &self.cfg.loss),
             eval: &mut *self.eval,
-            params: self.colour.params(),
+            params: &self.cfg.features,
             points: &mut self.samples.points,
             ys: &mut self.samples.ys,
         })?;
@@ -168,7 +162,7 @@ impl Tracker {
         let t0 = std::time::Instant::now();
         let r = self
             .eval
-            .evaluate(frame, &self.samples.points, self.colour.params(), &mut ys);
+            .evaluate(frame, &self.samples.points, &self.cfg.features, &mut ys);
         self.stats.1 += t0.elapsed().as_secs_f64();
         self.samples.ys = ys;
         r
@@ -231,13 +225,11 @@ impl Tracker {
         if let Some(r) = self.ahead.take() {
             self.rng = r;
         }
-        let hint = self.colour.take_hint();
         if !self.motion.started() {
             return Err(Error::NotInitialised);
         }
         let st = &self.state;
         st.check_size(frame)?;
-        self.colour.correct(frame, hint);
         let pred = self.motion.predict(&st.bbox).ok_or(Error::NotInitialised)?;
         let region = st.search_region(&pred, &self.cfg.search, &self.cfg.loss);
         self.estimator.lay_out(
@@ -288,7 +280,7 @@ impl Tracker {
                 .state
                 .search_region(&b, &self.cfg.search, &self.cfg.loss),
             eval: &mut *self.eval,
-            params: self.colour.params(),
+            params: &self.cfg.features,
             rng: &mut self.rng,
             frame_samples: self.cfg.search.frame_samples,
             ring_scale: self.cfg.search.ring_scale,

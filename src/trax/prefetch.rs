@@ -5,19 +5,17 @@
 //! client that skips frames) drops the queue, is decoded at once, and the read-ahead
 //! restarts after it.
 
-use crate::colour::ColourStats;
 use crate::frame::Frame;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 
-/// A frame decoded ahead on the worker thread.
-type Ahead = (PathBuf, Result<(Frame, ColourStats), String>);
+/// A frame as the session gets it: decoded, or why it could not be read.
+pub(super) type Read = Result<Frame, String>;
 
-/// A frame as the session gets it: decoded (with its colour statistics when they were
-/// computed ahead), or why it could not be read.
-pub(super) type Read = Result<(Frame, Option<ColourStats>), String>;
+/// A frame decoded ahead on the worker thread.
+type Ahead = (PathBuf, Read);
 
 /// Frames read ahead at most (bounded memory: 4 decoded frames).
 const DEPTH: usize = 4;
@@ -39,12 +37,7 @@ impl Stream {
         let mut p = first.clone();
         let worker = std::thread::spawn(move || {
             while !halt.load(Ordering::Relaxed) && p.is_file() {
-                let r = Frame::load(&p)
-                    .map(|f| {
-                        let s = ColourStats::of(&f);
-                        (f, s)
-                    })
-                    .map_err(|e| e.to_string());
+                let r = Frame::load(&p).map_err(|e| e.to_string());
                 let next = next_path(&p);
                 if tx.send((p, r)).is_err() {
                     return;
@@ -65,7 +58,7 @@ impl Stream {
 
     /// The queue's next frame if it is `path`'s (`None`: another path, or the worker
     /// stopped: the file after the last one did not exist when it looked).
-    fn take(&mut self, path: &Path) -> Option<Result<(Frame, ColourStats), String>> {
+    fn take(&mut self, path: &Path) -> Option<Read> {
         if self.expect != path {
             return None;
         }
@@ -105,19 +98,17 @@ impl Prefetcher {
         let s = self.stream.as_mut()?;
         let p = s.expect.clone();
         let r = s.take(&p)?;
-        Some((p, r.map(|(f, st)| (f, Some(st)))))
+        Some((p, r))
     }
 
     /// The frame at `path`: the one read ahead when it is that path, else decoded now (and
     /// the read-ahead restarted after it).
     pub(super) fn get(&mut self, path: &Path) -> Read {
         if let Some(r) = self.stream.as_mut().and_then(|s| s.take(path)) {
-            return r.map(|(f, s)| (f, Some(s)));
+            return r;
         }
         self.stream = None;
-        let r = Frame::load(path)
-            .map(|f| (f, None))
-            .map_err(|e| e.to_string());
+        let r = Frame::load(path).map_err(|e| e.to_string());
         if let Some(next) = next_path(path) {
             self.stream = Some(Stream::start(next));
         }
@@ -166,22 +157,26 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let fs = frames(d.path(), 6);
         let mut pf = Prefetcher::new();
-        let grey = |r: &(Frame, Option<ColourStats>)| r.0.rgb[0];
-        // the first is decoded at once (no statistics); the next two come from the queue
-        let r = pf.get(&fs[0]).unwrap();
-        assert_eq!((grey(&r), r.1.is_some()), (1, false));
+        let grey = |r: &Frame| r.rgb[0];
+        // which worker reads ahead (a new one after a frame decoded at once); the handle
+        // kept keeps its address from being reused by the next one
+        let worker = |pf: &Prefetcher| pf.stream.as_ref().unwrap().stop.clone();
+        // the first is decoded at once and starts the read-ahead; the next two come from
+        // its queue (the same worker)
+        assert_eq!(grey(&pf.get(&fs[0]).unwrap()), 1);
+        let first = worker(&pf);
         for k in [1, 2] {
-            let r = pf.get(&fs[k]).unwrap();
-            assert_eq!((grey(&r), r.1.is_some()), (k as u8 + 1, true));
+            assert_eq!(grey(&pf.get(&fs[k]).unwrap()), k as u8 + 1);
+            assert!(Arc::ptr_eq(&worker(&pf), &first));
         }
         // a skipped frame: decoded at once, then the queue continues after it
-        let r = pf.get(&fs[4]).unwrap();
-        assert_eq!((grey(&r), r.1.is_some()), (5, false));
-        let r = pf.get(&fs[5]).unwrap();
-        assert_eq!((grey(&r), r.1.is_some()), (6, true));
+        assert_eq!(grey(&pf.get(&fs[4]).unwrap()), 5);
+        let second = worker(&pf);
+        assert!(!Arc::ptr_eq(&second, &first));
+        assert_eq!(grey(&pf.get(&fs[5]).unwrap()), 6);
+        assert!(Arc::ptr_eq(&worker(&pf), &second));
         // back to an earlier frame (a restart): still that frame
-        let r = pf.get(&fs[1]).unwrap();
-        assert_eq!(grey(&r), 2);
+        assert_eq!(grey(&pf.get(&fs[1]).unwrap()), 2);
         // past the last file: an error naming it, not a hang
         let e = pf.get(&d.path().join("007.png")).unwrap_err();
         assert!(e.contains("007.png"), "{e}");

@@ -24,7 +24,6 @@ use super::message::{self, Message, MessageType, read_line};
 use super::region::format_rectangle;
 use super::session::Session;
 use crate::TrackerConfig;
-use crate::colour::ColourStats;
 use crate::evaluator::{self, Backend, Evaluator};
 use crate::frame::Frame;
 use crate::geometry::BBox;
@@ -35,8 +34,8 @@ use std::io::{BufRead, Write};
 pub trait Tracking {
     /// Start (or restart) on `frame` at `bbox`; the first state.
     fn start(&mut self, frame: &Frame, bbox: BBox) -> crate::Result<Track>;
-    /// The next frame (after a `start`), with its colour statistics when already computed.
-    fn next(&mut self, frame: &Frame, stats: Option<ColourStats>) -> crate::Result<Track>;
+    /// The next frame (after a `start`).
+    fn next(&mut self, frame: &Frame) -> crate::Result<Track>;
     /// Forget the target (an empty `initialize`).
     fn reset(&mut self);
     /// Called after each answer is sent, while the client reads it: work `next` may leave
@@ -45,12 +44,12 @@ pub trait Tracking {
     /// Also while the client reads: start on `frame`, probably the next one asked for
     /// (`false`: nothing started). Its request then goes to [`next_ahead`](Self::next_ahead);
     /// any other call must give what it gives without the look-ahead.
-    fn look_ahead(&mut self, _frame: &Frame, _stats: Option<ColourStats>) -> bool {
+    fn look_ahead(&mut self, _frame: &Frame) -> bool {
         false
     }
     /// The frame `look_ahead` started on, asked for.
     fn next_ahead(&mut self, frame: &Frame) -> crate::Result<Track> {
-        self.next(frame, None)
+        self.next(frame)
     }
 }
 
@@ -106,11 +105,8 @@ impl Tracking for TrackerSession {
         Ok(first)
     }
 
-    fn next(&mut self, frame: &Frame, stats: Option<ColourStats>) -> crate::Result<Track> {
+    fn next(&mut self, frame: &Frame) -> crate::Result<Track> {
         let t = self.tracker.as_mut().ok_or(crate::Error::NotInitialised)?;
-        if let Some(s) = stats {
-            t.hint_colour_stats(s);
-        }
         t.update_answer_first(frame)
     }
 
@@ -120,13 +116,10 @@ impl Tracking for TrackerSession {
         }
     }
 
-    fn look_ahead(&mut self, frame: &Frame, stats: Option<ColourStats>) -> bool {
+    fn look_ahead(&mut self, frame: &Frame) -> bool {
         let Some(t) = self.tracker.as_mut() else {
             return false;
         };
-        if let Some(s) = stats {
-            t.hint_colour_stats(s);
-        }
         t.look_ahead(frame).is_ok()
     }
 
@@ -303,7 +296,7 @@ mod tests {
                 score: 1.0,
             })
         }
-        fn next(&mut self, _: &Frame, _: Option<ColourStats>) -> crate::Result<Track> {
+        fn next(&mut self, _: &Frame) -> crate::Result<Track> {
             let b = self.last.as_mut().ok_or(crate::Error::NotInitialised)?;
             b.x += 1.0;
             Ok(Track {

@@ -87,19 +87,19 @@ impl Session {
             _ => (
                 match (&image, self.prefetch.as_mut()) {
                     (ImageRef::Path(p), Some(pf)) => pf.get(p),
-                    _ => image.load().map(|f| (f, None)),
+                    _ => image.load(),
                 },
                 false,
             ),
         };
-        let (frame, stats) = read.map_err(|e| format!("frame {frames}: {e}"))?;
+        let frame = read.map_err(|e| format!("frame {frames}: {e}"))?;
         if let Some(b) = self.pending.take() {
             self.started = true;
             tracking.start(&frame, b)
         } else if hit && self.started {
             tracking.next_ahead(&frame)
         } else if self.started {
-            tracking.next(&frame, stats)
+            tracking.next(&frame)
         } else {
             return Err(format!(
                 "frame {frames} (message {line_no}): a frame before initialize"
@@ -118,7 +118,7 @@ impl Session {
             return;
         };
         self.started_ahead = match &read {
-            Ok((frame, stats)) => tracking.look_ahead(frame, *stats),
+            Ok(frame) => tracking.look_ahead(frame),
             Err(_) => false,
         };
         self.ahead = Some((path, read));

@@ -2,7 +2,7 @@
 //! targets and rules, dispatch, and read the outputs back (one submit, one readback).
 
 use super::kernels::{self, Access, BINDINGS, GLOBALS, KernelId, PIXELS, POINTS, RULES, TARGETS};
-use super::layout::{Buffers, Caps, Crop, GpuGlobals, GpuRule, GpuTarget, NO_LUT};
+use super::layout::{Buffers, Caps, Crop, GpuGlobals, GpuRule, GpuTarget};
 use super::{BatchItem, GpuContext, WORKGROUP, gpu_err};
 use crate::error::{Error, Result};
 use crate::features::HueMode;
@@ -102,11 +102,9 @@ impl GpuContext {
         Ok(())
     }
 
-    /// Pack the items: crops, colour tables, points with their target index, targets, rules.
-    /// Items on the same frame (the same `Frame` in memory: the targets of one video) share
-    /// one crop, the bounding box of all their windows, so the frame goes up once; each
-    /// target's colour correction is its own table, applied by the shader to the raw bytes
-    /// (the same table the CPU evaluator maps through, crate::colour).
+    /// Pack the items: crops, points with their target index, targets, rules. Items on the
+    /// same frame (the same `Frame` in memory: the targets of one video) share one crop, the
+    /// bounding box of all their windows, so the frame goes up once.
     pub(super) fn pack(&mut self, items: &[BatchItem]) -> Result<()> {
         self.pixel_data.clear();
         self.point_data.clear();
@@ -176,25 +174,10 @@ impl GpuContext {
         }
     }
 
-    /// Each item's colour table (after the crops), rules, target record and points.
+    /// Each item's rules, target record and points.
     fn pack_targets(&mut self, items: &[BatchItem]) {
         for (ti, it) in items.iter().enumerate() {
             let c = &self.crops[self.frame_of[ti]];
-            let lut_base = match it.params.colour.lut() {
-                None => NO_LUT,
-                Some(lut) => {
-                    let base = self.pixel_data.len() as u32;
-                    for ch in &lut.0 {
-                        self.pixel_data.extend(ch.chunks_exact(4).map(|q| {
-                            q[0] as u32
-                                | (q[1] as u32) << 8
-                                | (q[2] as u32) << 16
-                                | (q[3] as u32) << 24
-                        }));
-                    }
-                    base
-                }
-            };
             let rule_base = self.rule_data.len() as u32;
             self.rule_data
                 .extend(it.model.rules.iter().map(GpuRule::from_rule));
@@ -214,8 +197,6 @@ impl GpuContext {
                     HueMode::Circular => 1,
                 },
                 circular_hue: it.model.circular_hue as u32,
-                lut_base,
-                _pad: [0; 3],
             });
             self.point_data
                 .extend(it.points.iter().map(|p| [p[0], p[1], ti as u32, 0]));

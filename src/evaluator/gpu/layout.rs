@@ -29,13 +29,7 @@ pub(super) struct GpuTarget {
     pub(super) radius: u32,
     pub(super) hue_mode: u32,
     pub(super) circular_hue: u32,
-    /// Index in `pixels` of the target's colour table, or `NO_LUT`.
-    pub(super) lut_base: u32,
-    pub(super) _pad: [u32; 3],
 }
-
-/// `NO_LUT` of `shaders/common.wgsl`: the target's colour map is the identity.
-pub(super) const NO_LUT: u32 = u32::MAX;
 
 /// `struct Rule` of `shaders/common.wgsl` (tests/shaders.rs checks the size): c[6], pad[2], Σ⁻¹[6], pad[2],
 /// a[6], a0, pad.
@@ -160,7 +154,6 @@ mod tests {
                 ("radius", offset_of!(GpuTarget, radius)),
                 ("hue_mode", offset_of!(GpuTarget, hue_mode)),
                 ("circular_hue", offset_of!(GpuTarget, circular_hue)),
-                ("lut_base", offset_of!(GpuTarget, lut_base)),
             ],
         );
         // from_rule's layout, read back from a rule whose every number says where it is

@@ -138,7 +138,7 @@ impl GpuContext {
     }
 
     /// The 32-bit words the last call uploaded to the pixel buffer: the crops (one per
-    /// distinct frame of the batch) and the colour tables.
+    /// distinct frame of the batch).
     pub fn last_upload_words(&self) -> usize {
         self.pixel_data.len()
     }
