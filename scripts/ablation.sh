@@ -111,7 +111,6 @@ default)
     "no clamp on the prediction (\`predictor_max_step=0\`)|--set predictor_max_step=0"
     "a reference that never follows (\`cf_ref_rate=0\`)|--set cf_ref_rate=0"
     "learning on every found frame (\`cf_update_ratio=0\`)|--set cf_update_ratio=0"
-    "no re-check on probation (\`recheck_interval=0\`)|--set recheck_interval=0"
     "no swarm restart at a box found again (\`restart_on_reacquire=0\`)|--set restart_on_reacquire=0"
     "no mutation in the swarm (\`predictor_mutation=0\`)|--set predictor_mutation=0"
   )
@@ -146,7 +145,7 @@ llnf)
   echo "| variant | Crossing | synthetic | distractor | fast | illumination | noise | occlusion | pan | scale | smooth |"
   echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
   # the last changes, undone for the rows before them
-  new="--set recheck_interval=0 --set restart_on_reacquire=0"
+  new="--set restart_on_reacquire=0"
   early="$new --set frame_samples=4096 --hue circular --set clusters=10 --set sampling_factor=3 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18"
   rows=(
     "paper|--preset paper"
@@ -157,9 +156,7 @@ llnf)
     "5 + R = 32 rules, context 5x the box|$new --set frame_samples=4096 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18 --set scale_prior=10"
     "6 + ring 1.4x, 5 scales 0.95-1.05, prior 1|$new --set frame_samples=4096"
     "7 + M = 3000 grid points|$new"
-    "8 + re-check on probation, predictor restart|--set recheck_interval=5"
-    "**9 + predictor restart = the LLNF path of the default**|--set recheck_interval=0"
-    "LLNF path, re-check without the predictor restart|--set restart_on_reacquire=0"
+    "**8 + predictor restart at a box found again = the LLNF path of the default**|"
     "LLNF path, predictor: eq. 11 only (no mutation)|--set predictor_mutation=0"
     "LLNF path, no motion model (one predictor holding the last box)|--set predictor_count=1 --set predictor_velocity_gain=0 --set predictor_mutation=0"
     "LLNF path + model refresh every 10 frames|--set refresh_interval=10"

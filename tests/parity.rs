@@ -100,7 +100,7 @@ fn features_and_llnf_match_on_small_and_odd_frames() {
 }
 
 /// The search grid's layouts: a strided local grid clipped by the frame's border, a
-/// whole-frame grid appended (a re-check frame), then loose points — the CPU takes the
+/// whole-frame grid appended, then loose points — the CPU takes the
 /// first two by separable sums, the rest window by window; the GPU every point alike.
 #[test]
 fn grid_layouts_match() {

@@ -116,36 +116,36 @@ fn full_occlusion_and_reappearance() {
 /// Measured 87.3 % (seed 1).
 const OCCLUSION_FLOOR: f64 = 85.0;
 
-/// After the occlusion of synthetic seed 3 the tracker takes a background look-alike
-/// (a weak box) and, without the re-check, stays on it while the target walks away
-/// (measured 40.3 %); the whole-frame re-check on probation finds the target again
-/// (measured 70.2 %). This is a case of the LLNF path alone: with the correlation filter
-/// the look-alike is not taken in the first place (86 % with or without the re-check), so
-/// the test runs with the filter off.
+/// After the occlusion of synthetic seed 3 a background look-alike is near where the
+/// target reappears: the LLNF path alone (`cf=0`) takes it and stays on it while the target
+/// walks away (measured 40.3 %); the default's correlation filter does not take it
+/// (measured 87.8 %).
 #[test]
-fn recheck_leaves_a_look_alike_after_occlusion() {
+fn a_look_alike_after_occlusion_is_not_taken() {
     let s = synth::generate("occlusion", 3).unwrap();
     let init = s.groundtruth[0].unwrap();
     let mean = |cfg: &TrackerConfig| {
         let r = track(cfg, &s.frames, init);
         100.0 * score(&s.groundtruth, &r.reported(), &r.boxes()).mean_iou
     };
-    let mut on = TrackerConfig {
+    let cfg = TrackerConfig {
         seed: 3,
         ..TrackerConfig::default()
     };
-    on.cf.enabled = false;
-    on.recheck.interval = 5;
-    let mut off = on.clone();
-    off.recheck.interval = 0;
-    let (a, b) = (mean(&on), mean(&off));
-    eprintln!("occlusion seed 3: re-check {a:.1} %, without {b:.1} %");
-    assert!(a >= 67.0, "with the re-check: {a:.1} %");
+    let mut llnf = cfg.clone();
+    llnf.cf.enabled = false;
+    let (a, b) = (mean(&cfg), mean(&llnf));
+    eprintln!(
+        "occlusion seed 3: default {a:.1} % (floor {OCCLUSION_SEED3_FLOOR}), LLNF path {b:.1} %"
+    );
+    assert!(a >= OCCLUSION_SEED3_FLOOR, "the default: {a:.1} %");
     assert!(
-        b < a - 15.0,
-        "without the re-check {b:.1} %: the case does not test it"
+        b < a - 30.0,
+        "the LLNF path alone {b:.1} %: the scene has no look-alike to take"
     );
 }
+
+const OCCLUSION_SEED3_FLOOR: f64 = 86.0;
 
 /// The paper preset, as written: it runs every frame, but the whole-frame sample share
 /// inside the box is tiny (docs/method.md §7), no rule says "object", and the target is

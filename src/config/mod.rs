@@ -13,8 +13,8 @@
 //!   region, and the fused estimator: the LLNF's inside-vs-ring contrast map and a
 //!   correlation filter on shape and texture scored together, the box's extent from a scale
 //!   filter, the confidence from the fused peak against its running level; loss detection
-//!   with re-detection, a whole-frame re-check while a re-acquired track is on probation,
-//!   and a predictor swarm that explores (mutation) and restarts at a re-detected box.
+//!   with re-detection, and a predictor swarm that explores (mutation) and restarts at a
+//!   re-detected box.
 //!
 //! This module depends on no tracker stage: the slices are plain values, and the method
 //! modules' own parameter types (`Pso`, `Ga`, `KMeans`, `PredictorConfig`, `FeatureParams`…)
@@ -31,7 +31,7 @@ mod table;
 
 pub use stages::{
     CfConfig, ClusteringConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig, LossConfig,
-    RecheckConfig, RefreshConfig, SearchConfig,
+    RefreshConfig, SearchConfig,
 };
 
 /// A named set of defaults.
@@ -106,8 +106,6 @@ pub struct TrackerConfig {
     pub search: SearchConfig,
     /// Loss detection.
     pub loss: LossConfig,
-    /// The whole-frame re-check of a re-acquired track.
-    pub recheck: RecheckConfig,
     /// The cautious model refresh.
     pub refresh: RefreshConfig,
     /// eq. 10–11: the predictor swarm.

@@ -2,7 +2,7 @@
 
 use super::{
     CfConfig, ClusteringConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig, LossConfig,
-    Preset, RecheckConfig, RefreshConfig, SearchConfig, TrackerConfig,
+    Preset, RefreshConfig, SearchConfig, TrackerConfig,
 };
 use crate::features::{FeatureParams, HueMode};
 use crate::model::ClustererKind;
@@ -64,12 +64,6 @@ pub fn paper() -> TrackerConfig {
             reacquire_ratio: 0.0,
             growth: 1.5,
             min_object_samples: 5,
-        },
-        recheck: RecheckConfig {
-            ratio: 0.0,
-            interval: 0,
-            margin: 1.3,
-            accept: 0.9,
             restart_on_reacquire: false,
         },
         refresh: RefreshConfig {
@@ -137,13 +131,8 @@ pub fn default() -> TrackerConfig {
         loss: LossConfig {
             lost_ratio: 0.4,
             reacquire_ratio: 0.6,
-            ..paper.loss
-        },
-        recheck: RecheckConfig {
-            ratio: 0.8,
-            interval: 0,
             restart_on_reacquire: true,
-            ..paper.recheck
+            ..paper.loss
         },
         refresh: RefreshConfig {
             interval: 0,

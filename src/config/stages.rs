@@ -121,6 +121,8 @@ pub struct LossConfig {
     pub growth: f32,
     /// `min_object_samples`.
     pub min_object_samples: usize,
+    /// `restart_on_reacquire`.
+    pub restart_on_reacquire: bool,
 }
 
 impl LossConfig {
@@ -133,21 +135,6 @@ impl LossConfig {
             self.lost_ratio
         }
     }
-}
-
-/// The whole-frame re-check of a re-acquired track (stage `recheck`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct RecheckConfig {
-    /// `recheck_ratio`.
-    pub ratio: f32,
-    /// `recheck_interval`.
-    pub interval: usize,
-    /// `recheck_margin`.
-    pub margin: f32,
-    /// `recheck_accept`.
-    pub accept: f32,
-    /// `restart_on_reacquire`.
-    pub restart_on_reacquire: bool,
 }
 
 /// The cautious model refresh (stage `refresh`).

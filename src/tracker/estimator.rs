@@ -1,8 +1,7 @@
 //! The box estimator stage: where a frame's sample points go (`lay_out`, in `prepare`), and
 //! how the box, its confidence and found/lost come from their LLNF outputs (`estimate`, in
 //! `finish`). Two kinds (`estimator`): the paper's [`Centroid`], and the [`Search`] over
-//! positions × scales with its re-check and, with the correlation filters, the fused
-//! estimate on top.
+//! positions × scales, with the correlation filters' fused estimate on top.
 //!
 //! A new cue of the fused estimate is a file in `src/tracker/fused/cues/` (its module doc
 //! says what else it touches); what the rest of the tracker learns of a frame is the
@@ -38,7 +37,7 @@ pub(super) struct Observation<'a> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Estimate {
     pub bbox: BBox,
-    /// What the found/lost decisions, the re-check and the refresh read.
+    /// What the found/lost decisions and the refresh read.
     pub score: f32,
     /// What the frame reports (see [`crate::tracker::Track::score`]): `score`, except
     /// where the fused estimate reports the weaker of its two cues.
@@ -47,8 +46,6 @@ pub(super) struct Estimate {
     /// Not found, but the box is the estimate's (it follows the evidence, flagged lost):
     /// the track moves there and the swarm observes it; nothing learns from it.
     pub follows: bool,
-    /// The box is a re-detection away from the track (the swarm restarts there).
-    pub jumped: bool,
     /// The level the confidence is judged against after this frame; `None` where the
     /// estimator has no such level (the centroid's share of object samples), and the model
     /// is not refreshed.
@@ -101,7 +98,7 @@ impl BoxEstimator {
         self.train_pending();
         match self {
             BoxEstimator::Centroid(e) => e.lay_out(region, (width, height), points, rng),
-            BoxEstimator::Search(e) => e.lay_out(region, (width, height), points),
+            BoxEstimator::Search(e) => e.lay_out(region, points),
         }
     }
 

@@ -8,9 +8,8 @@
 //!   [`refresh`] with the sample pool);
 //! - the motion ([`motion`]: the predictor swarm of eq. 10–11);
 //! - the box estimator ([`estimator`]): the paper's [`centroid`] of the object samples, or
-//!   the [`search`] over positions × scales of the LLNF's inside-vs-ring contrast, with the
-//!   whole-frame [`recheck`] of a re-acquired track and (default) the fused estimate of the
-//!   correlation filters ([`fused`]: a list of cues, the filter's response and the LLNF
+//!   the [`search`] over positions × scales of the LLNF's inside-vs-ring contrast, with
+//!   (default) the fused estimate of the correlation filters ([`fused`]: a list of cues, the filter's response and the LLNF
 //!   contrast, scored together over windows; the extent from a scale filter; found/lost
 //!   from the filter's response against its reference);
 //! - the track's own [`state`]: the last box, the frames lost, the search region.
@@ -41,7 +40,6 @@ mod fused;
 mod grid;
 mod learner;
 mod motion;
-mod recheck;
 mod refresh;
 mod search;
 mod state;

@@ -1,7 +1,7 @@
 //! The motion stage: the predictor swarm of eq. 10–11 ([`PredictorSwarm`]) sets where the
 //! next frame's search is; its size is the swarm's too as eq. 10 has it (paper preset), or
 //! the last estimate's (default: a velocity on the size amplifies noise). A box found again
-//! after a loss, or taken by the whole-frame re-check, restarts the swarm's motion there.
+//! after a loss restarts the swarm's motion there (`restart_on_reacquire`).
 
 use super::estimator::Estimate;
 use crate::Rng;
@@ -24,7 +24,7 @@ impl Motion {
         Motion {
             cfg: cfg.predictor,
             predict_size: cfg.search.predict_size,
-            restart_on_reacquire: cfg.recheck.restart_on_reacquire,
+            restart_on_reacquire: cfg.loss.restart_on_reacquire,
             swarm: None,
         }
     }
@@ -65,7 +65,7 @@ impl Motion {
         let Some(swarm) = self.swarm.as_mut() else {
             return;
         };
-        let restart = e.jumped || (e.found && was_lost && self.restart_on_reacquire);
+        let restart = e.found && was_lost && self.restart_on_reacquire;
         if e.follows && !e.found {
             // a box followed while lost: the swarm moves with it
             swarm.observe(Some(&e.bbox), rng);
@@ -93,7 +93,6 @@ mod tests {
             confidence: 1.0,
             found: true,
             follows: false,
-            jumped: false,
             level: None,
         }
     }

@@ -139,7 +139,6 @@ mod tests {
             confidence: 0.0,
             found: false,
             follows: false,
-            jumped: false,
             level: None,
         };
         st.follow(&lost, &pred);
@@ -172,7 +171,6 @@ mod tests {
             confidence: 0.0,
             found: false,
             follows: false,
-            jumped: false,
             level: None,
         };
         st.follow(&e, &BBox::new(120.0, 50.0, 10.0, 10.0));
@@ -189,7 +187,6 @@ mod tests {
             confidence: 0.3,
             found: false,
             follows: true,
-            jumped: false,
             level: None,
         };
         st.follow(&e, &BBox::new(10.0, 10.0, 10.0, 10.0));

@@ -16,8 +16,6 @@ pub(in crate::tracker) struct Fusion<'a> {
     pub init_score: f32,
     /// Lost in the frame before.
     pub lost: bool,
-    /// `llnf_box` is the whole-frame re-check's, away from the track.
-    pub jumped: bool,
     pub width: u32,
     pub height: u32,
 }

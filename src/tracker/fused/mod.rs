@@ -5,7 +5,7 @@
 //! Per frame: the cues' weighted sum over a window around the predicted centre is the fused
 //! response; its best cell (refined to a fraction of a cell) is the candidate. The first
 //! window's peak is put in doubt by any cue below its floor; the LLNF's best box (while
-//! lost, after a whole-frame re-check, or away from the first window with the peak in doubt)
+//! lost, or away from the first window with the peak in doubt)
 //! and, while lost, the place the track's motion would have taken the target
 //! ([`coast`]) give other windows, whose peaks replace the first one's only when every cue
 //! clears its floor. The target is found while the flag cue's confidence (the filter's peak
@@ -193,7 +193,6 @@ impl FusedEstimator {
         self.grey.reset();
         let c = self.cfg.confidence;
         let (pred, llnf_box) = (&f.pred, &f.llnf_box);
-        let mut jumped = f.jumped;
         let mut best = self.peak(f, pred.cx(), pred.cy());
         self.cues.begin(&best);
         let g = self.geom(pred.cx(), pred.cy());
@@ -206,22 +205,20 @@ impl FusedEstimator {
         // a far peak looked at only for a doubt of cues other than the flag's must clear
         // those cues' doubt where it is
         let flag_doubt = doubt & (1 << cues::FLAG) != 0;
-        let only_doubt = !(f.lost || jumped || flag_doubt);
+        let only_doubt = !(f.lost || flag_doubt);
         // while lost, a window where the track's last motion would have taken the target
         if let Some(e) = self.coast_window(f, &best) {
             best = e;
         }
         // the peak at the LLNF's best box at the current size, when read
         let mut at_llnf = None;
-        if f.lost || jumped || (far && doubt != 0) {
+        if f.lost || (far && doubt != 0) {
             let other = self.peak(f, llnf_box.cx(), llnf_box.cy());
             at_llnf = Some(other);
             if self.replaces(f, &other, &best, Gate::Far)
                 && (!only_doubt || self.cues.below(&other, Gate::Doubt) & doubt == 0)
             {
                 best = other;
-            } else {
-                jumped = false;
             }
         }
         let establishing = self.cues.establishing();
@@ -243,20 +240,13 @@ impl FusedEstimator {
         if let Some(p) = self.resize(f, &best, found, found && f.lost && !establishing) {
             best = p;
         }
-        self.conclude(f, &best, found, establishing, jumped)
+        self.conclude(f, &best, found, establishing)
     }
 
     /// The end of a frame, its peak `best` decided: a found frame moves the cues'
     /// references and, when confident, the cues and the scale filter learn it; the motion
     /// for the coast window and the found run are kept; the estimate.
-    fn conclude(
-        &mut self,
-        f: &Fusion,
-        best: &Peak,
-        found: bool,
-        establishing: bool,
-        jumped: bool,
-    ) -> Estimate {
+    fn conclude(&mut self, f: &Fusion, best: &Peak, found: bool, establishing: bool) -> Estimate {
         let conf = self.cues.flag(best);
         let (cx, cy) = (
             best.cx.clamp(0.0, f.width as f32),
@@ -286,7 +276,6 @@ impl FusedEstimator {
             confidence: self.reported(best, found),
             found,
             follows,
-            jumped,
             level: None,
         }
     }

@@ -25,7 +25,6 @@ fn fusion<'a>(frame: &'a Frame, pred: BBox, contrast: &'a dyn Fn(&BBox) -> f32) 
         contrast,
         init_score: 1.0,
         lost: false,
-        jumped: false,
         width,
         height,
     }
@@ -79,10 +78,9 @@ fn the_fused_peak_recentres_on_the_learnt_target_and_sets_the_level() {
         bbox: b,
         score,
         found,
-        jumped,
         ..
     } = a.estimate(&fusion(&f, BBox::new(55.0, 53.0, 20.0, 20.0), &flat));
-    assert!(found && !jumped && score > 0.0);
+    assert!(found && score > 0.0);
     // at least half of the 5.8 px offset undone (the texture repeats every 6 rows, so
     // the vertical shift is the less certain)
     let off = |x: f32, y: f32| (x - 60.0).hypot(y - 60.0);
@@ -94,26 +92,6 @@ fn the_fused_peak_recentres_on_the_learnt_target_and_sets_the_level() {
     );
     // the first confident peak is the level
     assert_eq!(a.level(), score);
-}
-
-#[test]
-fn a_jump_the_filter_does_not_confirm_is_dropped() {
-    let f = frame();
-    let target = BBox::new(50.0, 50.0, 20.0, 20.0);
-    let mut a = start(CfConfig::default(), &f, &target);
-    let flat = |_: &BBox| 0.0;
-    // the re-check's box on the empty background: the window at the prediction wins
-    let mut fu = fusion(&f, target, &flat);
-    fu.llnf_box = BBox::new(5.0, 5.0, 20.0, 20.0);
-    fu.jumped = true;
-    let Estimate {
-        bbox: b,
-        found,
-        jumped,
-        ..
-    } = a.estimate(&fu);
-    assert!(found && !jumped);
-    assert!((b.cx() - 60.0).abs() < 1.5, "{b}");
 }
 
 /// A grey 240×240 frame with a `side × side` target centred at (120, 120): the same pattern

@@ -9,14 +9,12 @@
 //! winner; below `lost_ratio ×` the first frame's contrast the target is lost (the motion
 //! prior is then off until it is found again, above `reacquire_ratio ×`).
 //!
-//! On top of the box search: the [`Recheck`] of a re-acquired track over the whole frame,
-//! and with the correlation filters the fused estimate ([`FusedEstimator`]), whose peak is then
-//! the confidence.
+//! On top of the box search, with the correlation filters: the fused estimate
+//! ([`FusedEstimator`]), whose peak is then the confidence.
 
 use super::estimator::{Estimate, Observation, Start};
 use super::fused::{FusedEstimator, Fusion};
 use super::grid::{Grid, contrast_of};
-use super::recheck::Recheck;
 use crate::config::{CfConfig, LossConfig, SearchConfig, TrackerConfig};
 use crate::geometry::{BBox, Point};
 
@@ -30,7 +28,6 @@ pub(super) struct Search {
     grid: Grid,
     /// The first frame's contrast at its box.
     init_score: f32,
-    recheck: Recheck,
     /// The correlation filters of the fused estimate (`cf`), from `init`.
     fused: Option<FusedEstimator>,
 }
@@ -44,7 +41,6 @@ impl Search {
             scale_pairs: cfg.search.scales().iter().map(|&a| (a, a)).collect(),
             grid: Grid::default(),
             init_score: 0.0,
-            recheck: Recheck::new(cfg.recheck),
             fused: None,
         }
     }
@@ -65,7 +61,6 @@ impl Search {
                 contrast: &|b: &BBox| grid.contrast(b, ring),
                 init_score: self.init_score,
                 lost: false,
-                jumped: false,
                 width: s.frame.width,
                 height: s.frame.height,
             };
@@ -74,11 +69,9 @@ impl Search {
         Ok(self.init_score)
     }
 
-    /// The grid over the region, and on a re-check frame the whole frame's after it.
-    pub(super) fn lay_out(&mut self, region: &BBox, (w, h): (u32, u32), points: &mut Vec<Point>) {
+    /// The grid over the region.
+    pub(super) fn lay_out(&mut self, region: &BBox, points: &mut Vec<Point>) {
         self.grid.build(region, self.cfg.frame_samples, points);
-        let whole = BBox::new(0.0, 0.0, w as f32, h as f32);
-        self.recheck.lay_out(&whole, self.cfg.frame_samples, points);
     }
 
     /// The confidence reported for the box given to `init`: the fused estimate's
@@ -98,7 +91,7 @@ impl Search {
     }
 
     pub(super) fn estimate(&mut self, o: &Observation) -> Estimate {
-        let (b, contrast, found, jumped) = self.search(o);
+        let (b, contrast, found) = self.search(o);
         let f = match self.fused.as_mut() {
             None => Estimate {
                 bbox: b,
@@ -106,7 +99,6 @@ impl Search {
                 confidence: contrast,
                 found,
                 follows: false,
-                jumped,
                 level: None,
             },
             Some(app) => {
@@ -118,7 +110,6 @@ impl Search {
                     contrast: &|b: &BBox| grid.contrast(b, ring),
                     init_score: self.init_score,
                     lost: o.lost,
-                    jumped,
                     width: o.width,
                     height: o.height,
                 })
@@ -131,18 +122,14 @@ impl Search {
             Some(a) if a.level() > 0.0 => a.level(),
             _ => self.init_score,
         };
-        self.recheck.settle(f.found, o.lost, f.score, level);
         Estimate {
             level: Some(level),
             ..f
         }
     }
 
-    /// The LLNF box search: (box, contrast, found, whether the box is the whole-frame
-    /// re-check's).
-    fn search(&mut self, o: &Observation) -> (BBox, f32, bool, bool) {
-        let ys = o.ys;
-        let n_local = self.recheck.local_len(ys.len());
+    /// The LLNF box search: (box, contrast, found).
+    fn search(&mut self, o: &Observation) -> (BBox, f32, bool) {
         let (pred, lost) = (&o.pred, o.lost);
         let sigma = self.cfg.motion_sigma * (pred.w * pred.h).sqrt().max(1.0);
         let inv2s2 = if lost {
@@ -162,33 +149,13 @@ impl Search {
                 Within::All
             },
         };
-        self.grid
-            .integrate(&ys[..n_local], local.pad(self.grid.stride));
-        let (_, mut b, mut contrast) = search_grid(&mut self.grid, &local);
-        let mut jumped = false;
-        // re-check frame: the whole-frame grid, without the motion prior; a clearly better
-        // candidate elsewhere means the track had drifted onto a look-alike
-        let whole = self.recheck.whole_frame_best(ys, |g, ys| {
-            let whole = Query {
-                inv2s2: 0.0,
-                within: Within::Ring,
-                ..local
-            };
-            g.integrate(ys, whole.pad(g.stride));
-            let (_, gb, gc) = search_grid(g, &whole);
-            (gb, gc)
-        });
-        if let Some((gb, gc)) = whole {
-            if self.recheck.replaces(gc, contrast, self.init_score) {
-                (b, contrast) = (gb, gc);
-                jumped = true;
-            }
-        }
+        self.grid.integrate(o.ys, local.pad(self.grid.stride));
+        let (_, b, contrast) = search_grid(&mut self.grid, &local);
         // hysteresis: once lost, a higher contrast is needed to take a box again
         let ratio = self.loss.ratio(lost);
         let found = contrast > 0.0 && contrast >= ratio * self.init_score;
         let b = b.keep_center_inside(o.width, o.height);
-        (b, contrast, found, jumped)
+        (b, contrast, found)
     }
 }
 
@@ -211,8 +178,6 @@ struct Query<'a> {
 #[derive(Clone, Copy)]
 enum Within {
     All,
-    /// Those whose ring lies wholly on the grid (the whole-frame re-check).
-    Ring,
     /// Those with at least this share of their width and of their height on the grid
     /// (`lost_inside`, while lost; a share up to ½ asks nothing).
     Box(f32),
@@ -244,15 +209,14 @@ impl Query<'_> {
     }
 
     /// The cells scored, `[ilo, ihi) × [jlo, jhi)` of a `gw × gh` grid for the scale pair
-    /// `(sw, sh)`, as `within` says: all; those whose ring (extents `rx, ry`) lies wholly on
-    /// the grid; or those whose box has at least a share `a` of its width and of its height
-    /// on it (its centre at least `(a − ½)` of a side from the grid's edge).
+    /// `(sw, sh)`, as `within` says: all, or those whose box has at least a share `a` of its
+    /// width and of its height on it (its centre at least `(a − ½)` of a side from the
+    /// grid's edge).
     #[inline(always)]
     fn span(
         &self,
         stride: f32,
         (sw, sh): (f32, f32),
-        (rx, ry): ((isize, isize), (isize, isize)),
         (gw, gh): (usize, usize),
     ) -> (usize, usize, usize, usize) {
         let within = |(ex, ey): ((isize, isize), (isize, isize))| {
@@ -264,7 +228,6 @@ impl Query<'_> {
             )
         };
         match self.within {
-            Within::Ring => within((rx, ry)),
             Within::Box(a) if a > 0.5 => {
                 let k = 2.0 * a - 1.0;
                 let (ex, ey, _, _) = self.extents(stride, (sw * k, sh * k));
@@ -335,7 +298,7 @@ fn search_grid_body(g: &mut Grid, s: &Query) -> (f32, BBox, f32) {
         let scale_term = (sw * sh).powf(cfg.area_gamma);
         let scale_pen = cfg.scale_prior * 0.5 * (sw.ln().powi(2) + sh.ln().powi(2));
         let (bx, by, rx, ry) = s.extents(stride, (sw, sh));
-        let (ilo, ihi, jlo, jhi) = s.span(stride, (sw, sh), (rx, ry), (gw, gh));
+        let (ilo, ihi, jlo, jhi) = s.span(stride, (sw, sh), (gw, gh));
         let n = ihi.saturating_sub(ilo);
         // each column's box and ring widths in cells, clamped to the grid (the clamps of
         // `sum_cells`), once per scale

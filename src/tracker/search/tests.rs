@@ -19,7 +19,7 @@ fn observe_map(
 ) -> Estimate {
     let frame = Frame::from_rgb(60, 60, vec![0; 60 * 60 * 3]).unwrap();
     let mut points = Vec::new();
-    s.lay_out(&BBox::new(0.0, 0.0, 60.0, 60.0), (60, 60), &mut points);
+    s.lay_out(&BBox::new(0.0, 0.0, 60.0, 60.0), &mut points);
     let ys: Vec<f32> = points.iter().map(|p| y_at(p[0], p[1])).collect();
     s.estimate(&Observation {
         frame: &frame,
@@ -52,7 +52,7 @@ fn the_box_of_the_highest_contrast_wins_and_a_weak_one_is_lost() {
     // 20..30, whose centres are at 20.5..29.5)
     let b = BBox::new(23.0, 22.0, 10.0, 10.0);
     let e = observe(&mut s, b, b, false);
-    assert!(e.found && !e.jumped);
+    assert!(e.found);
     assert_eq!(e.bbox, BBox::new(20.5, 20.5, 10.0, 10.0));
     assert_eq!(e.score, 1.0);
     assert_eq!(e.level, Some(1.0));

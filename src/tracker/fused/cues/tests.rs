@@ -48,7 +48,6 @@ fn peak_of(c: &mut Cues) -> Peak {
         contrast: &contrast,
         init_score: 1.0,
         lost: false,
-        jumped: false,
         width: 8,
         height: 8,
     };
