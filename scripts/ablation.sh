@@ -159,7 +159,6 @@ llnf)
     "**8 + predictor restart at a box found again = the LLNF path of the default**|"
     "LLNF path, predictor: eq. 11 only (no mutation)|--set predictor_mutation=0"
     "LLNF path, no motion model (one predictor holding the last box)|--set predictor_count=1 --set predictor_velocity_gain=0 --set predictor_mutation=0"
-    "LLNF path + model refresh every 10 frames|--set refresh_interval=10"
     "LLNF path with PSO|--clusterer pso"
     "LLNF path with GA|--clusterer ga"
   )

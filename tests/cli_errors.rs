@@ -204,12 +204,12 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
             "eval",
             "--synth",
             "--set",
-            "refresh_share=7",
+            "cf_learning_rate=7",
             "--json",
             "{out}",
         ],
         2,
-        &["--set refresh_share=7: must be a number in 0..=1"],
+        &["--set cf_learning_rate=7: must be a number in 0..=1"],
     ),
     // the seed is --seed: a --set seed would be undone by --seed's default
     (

@@ -31,7 +31,7 @@ mod table;
 
 pub use stages::{
     CfConfig, ClusteringConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig, LossConfig,
-    RefreshConfig, SearchConfig,
+    SearchConfig,
 };
 
 /// A named set of defaults.
@@ -106,8 +106,6 @@ pub struct TrackerConfig {
     pub search: SearchConfig,
     /// Loss detection.
     pub loss: LossConfig,
-    /// The cautious model refresh.
-    pub refresh: RefreshConfig,
     /// eq. 10–11: the predictor swarm.
     pub predictor: PredictorConfig,
     /// The correlation filters fused with the LLNF contrast, and the scale filter.

@@ -2,7 +2,7 @@
 
 use super::{
     CfConfig, ClusteringConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig, LossConfig,
-    Preset, RefreshConfig, SearchConfig, TrackerConfig,
+    Preset, SearchConfig, TrackerConfig,
 };
 use crate::features::{FeatureParams, HueMode};
 use crate::model::ClustererKind;
@@ -66,11 +66,6 @@ pub fn paper() -> TrackerConfig {
             min_object_samples: 5,
             restart_on_reacquire: false,
         },
-        refresh: RefreshConfig {
-            interval: 0,
-            share: 0.2,
-            min_ratio: 0.8,
-        },
         predictor: PredictorConfig {
             max_scale_step: 0.0,
             ..PredictorConfig::default()
@@ -133,10 +128,6 @@ pub fn default() -> TrackerConfig {
             reacquire_ratio: 0.6,
             restart_on_reacquire: true,
             ..paper.loss
-        },
-        refresh: RefreshConfig {
-            interval: 0,
-            ..paper.refresh
         },
         predictor: PredictorConfig {
             mutation: 0.05,

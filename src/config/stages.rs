@@ -137,17 +137,6 @@ impl LossConfig {
     }
 }
 
-/// The cautious model refresh (stage `refresh`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct RefreshConfig {
-    /// `refresh_interval`.
-    pub interval: usize,
-    /// `refresh_share`.
-    pub share: f32,
-    /// `refresh_min_ratio`.
-    pub min_ratio: f32,
-}
-
 /// The correlation filters on shape and texture fused with the LLNF contrast, and the
 /// scale filter (stage `cf`; search estimator only).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]

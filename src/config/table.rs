@@ -198,16 +198,6 @@ pub static FIELDS: &[Field] = &[
     entry!("restart_on_reacquire", "loss", Kind::Bool, "", Origin::Added,
         "restart the swarm's motion at a box found again after a loss",
         |c| c.loss.restart_on_reacquire as u8, |c, v| c.loss.restart_on_reacquire = v != 0.0),
-    // refresh
-    entry!("refresh_interval", "refresh", Kind::Int(0, 1_000_000), "frames", Origin::Added,
-        "cautious model refresh at most every this many frames (0 = never)",
-        |c| c.refresh.interval, |c, v| c.refresh.interval = v as usize),
-    entry!("refresh_share", "refresh", Kind::Float(0.0, 1.0), "share", Origin::Added,
-        "share of the sample pool a refresh replaces",
-        |c| c.refresh.share, |c, v| c.refresh.share = v as f32),
-    entry!("refresh_min_ratio", "refresh", Kind::Float(0.0, 2.0), "× level", Origin::Added,
-        "refresh only at confidence ≥ this share of the level",
-        |c| c.refresh.min_ratio, |c, v| c.refresh.min_ratio = v as f32),
     // predictor swarm (eq. 10-11)
     entry!("predictor_count", "predictor", Kind::Int(1, 256), "", Origin::Paper,
         "K linear predictors (eq. 10)",

@@ -68,7 +68,6 @@ impl Centroid {
             confidence: score,
             found: false,
             follows: false,
-            level: None,
         };
         if n < self.min_object_samples {
             return e;
@@ -141,7 +140,6 @@ mod tests {
         assert!((e.bbox.cy() - 21.0).abs() < 1e-4, "{}", e.bbox);
         assert!((e.bbox.w - 15f32.sqrt()).abs() < 1e-4, "{}", e.bbox);
         assert!((e.bbox.h - 3f32.sqrt()).abs() < 1e-4, "{}", e.bbox);
-        assert_eq!(e.level, None);
     }
 
     #[test]

@@ -37,7 +37,8 @@ pub(super) struct Observation<'a> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Estimate {
     pub bbox: BBox,
-    /// What the found/lost decisions and the refresh read.
+    /// What the found/lost decision read, on the estimator's own scale (the share of object
+    /// samples, the LLNF contrast, the filter's peak over its reference).
     pub score: f32,
     /// What the frame reports (see [`crate::tracker::Track::score`]): `score`, except
     /// where the fused estimate reports the weaker of its two cues.
@@ -46,10 +47,6 @@ pub(super) struct Estimate {
     /// Not found, but the box is the estimate's (it follows the evidence, flagged lost):
     /// the track moves there and the swarm observes it; nothing learns from it.
     pub follows: bool,
-    /// The level the confidence is judged against after this frame; `None` where the
-    /// estimator has no such level (the centroid's share of object samples), and the model
-    /// is not refreshed.
-    pub level: Option<f32>,
 }
 
 /// The first frame, for the estimator's own start.

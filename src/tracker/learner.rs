@@ -1,11 +1,9 @@
 //! The learnt model: the first frame's labelled samples (eq. 4) → features (eq. 3, through
 //! the [`Evaluator`]) → clustering (eq. 5–6, PSO / GA / k-means) → one LLNF rule per
-//! non-empty cluster (eq. 7–9); and the cautious refresh of it ([`refresh`](super::refresh))
-//! with its sample pool.
+//! non-empty cluster (eq. 7–9).
 
-use super::refresh::RefreshState;
 use crate::Rng;
-use crate::config::{ClusteringConfig, LlnfConfig, RefreshConfig, TrackerConfig};
+use crate::config::{ClusteringConfig, LlnfConfig, TrackerConfig};
 use crate::error::Result;
 use crate::evaluator::Evaluator;
 use crate::features::{Feature, FeatureParams, HueMode};
@@ -30,11 +28,9 @@ pub(super) struct Learnt {
 pub(super) struct Learner {
     pub(super) clustering: ClusteringConfig,
     pub(super) llnf_cfg: LlnfConfig,
-    pub(super) refresh_cfg: RefreshConfig,
     /// Hue is averaged (and compared) on the circle.
     pub(super) circular: bool,
     pub(super) model: Llnf,
-    pub(super) refresh: RefreshState,
 }
 
 impl Learner {
@@ -42,10 +38,8 @@ impl Learner {
         Learner {
             clustering: cfg.clustering,
             llnf_cfg: cfg.llnf,
-            refresh_cfg: cfg.refresh,
             circular: cfg.features.hue == HueMode::Circular,
             model: Llnf::default(),
-            refresh: RefreshState::default(),
         }
     }
 
@@ -94,8 +88,6 @@ impl Learner {
         self.model = self.rules(&feats, &labels, &centres);
         eval.set_model(&self.model)?;
         let inside_share = labels.iter().sum::<f32>() / labels.len() as f32;
-        self.refresh
-            .start(centres, feats, labels, self.refresh_cfg.interval > 0);
         Ok(Learnt {
             inside_share,
             features_ms,

@@ -4,8 +4,7 @@
 //! It is a few stages that own their state, each with its slice of the configuration:
 //!
 //! - the learnt model ([`learner`]: paper §4–6; eq. 4 samples → eq. 3 features →
-//!   eq. 5–6 clustering → one LLNF rule per non-empty cluster, eq. 7–9; and its cautious
-//!   [`refresh`] with the sample pool);
+//!   eq. 5–6 clustering → one LLNF rule per non-empty cluster, eq. 7–9);
 //! - the motion ([`motion`]: the predictor swarm of eq. 10–11);
 //! - the box estimator ([`estimator`]): the paper's [`centroid`] of the object samples, or
 //!   the [`search`] over positions × scales of the LLNF's inside-vs-ring contrast, with
@@ -17,8 +16,7 @@
 //! **update** = [`prepare`](Tracker::prepare) (the swarm predicts the box, the estimator lays
 //! out its points in the search region) → the evaluator (LLNF outputs at the points; many
 //! trackers can share one GPU batch) → [`finish`](Tracker::finish) (box, confidence,
-//! found/lost; lost: the box is held, the region grows; the swarm learns the estimate, the
-//! model is refreshed when due).
+//! found/lost; lost: the box is held, the region grows; the swarm learns the estimate).
 
 use crate::Rng;
 use crate::config::TrackerConfig;
@@ -30,7 +28,6 @@ use estimator::{BoxEstimator, Observation, Start};
 use learner::Learner;
 use motion::Motion;
 use rand::SeedableRng;
-use refresh::RefreshFrame;
 use state::State;
 
 mod access;
@@ -40,7 +37,6 @@ mod fused;
 mod grid;
 mod learner;
 mod motion;
-mod refresh;
 mod search;
 mod state;
 mod track;
@@ -241,8 +237,7 @@ impl Tracker {
     }
 
     /// Second half of `update`, on the frame `prepare` had: the LLNF outputs at the points
-    /// `prepare` returned → box, confidence, found/lost; the swarm learns the observation,
-    /// and the model is refreshed when due.
+    /// `prepare` returned → box, confidence, found/lost; the swarm learns the observation.
     pub fn finish(&mut self, frame: &Frame, ys: &[f32]) -> Result<Track> {
         let Some(pred) = self.state.pending.take() else {
             return Err(Error::Api("finish() without a prepare() before it".into()));
@@ -269,20 +264,6 @@ impl Tracker {
         });
         self.state.follow(&e, &pred);
         self.motion.follow(&e, was_lost, &mut self.rng);
-        self.learner.schedule(e.found, e.score, e.level);
-        let b = self.state.bbox;
-        self.learner.refresh_if_due(RefreshFrame {
-            frame,
-            bbox: b,
-            region: self
-                .state
-                .search_region(&b, &self.cfg.search, &self.cfg.loss),
-            eval: &mut *self.eval,
-            params: &self.cfg.features,
-            rng: &mut self.rng,
-            frame_samples: self.cfg.search.frame_samples,
-            ring_scale: self.cfg.search.ring_scale,
-        })?;
         Ok(Track {
             bbox: self.state.bbox,
             found: e.found,

@@ -93,7 +93,6 @@ mod tests {
             confidence: 1.0,
             found: true,
             follows: false,
-            level: None,
         }
     }
 

@@ -139,7 +139,6 @@ mod tests {
             confidence: 0.0,
             found: false,
             follows: false,
-            level: None,
         };
         st.follow(&lost, &pred);
         assert!(st.lost());
@@ -171,7 +170,6 @@ mod tests {
             confidence: 0.0,
             found: false,
             follows: false,
-            level: None,
         };
         st.follow(&e, &BBox::new(120.0, 50.0, 10.0, 10.0));
         assert!(st.bbox.cx() <= 100.0 && st.bbox.w == 10.0, "{}", st.bbox);
@@ -187,7 +185,6 @@ mod tests {
             confidence: 0.3,
             found: false,
             follows: true,
-            level: None,
         };
         st.follow(&e, &BBox::new(10.0, 10.0, 10.0, 10.0));
         assert_eq!((st.bbox, st.lost_frames), (e.bbox, 1));

@@ -1,5 +1,5 @@
 //! What the fused estimate is given for a frame ([`Fusion`]); it returns the estimator's
-//! [`Estimate`](crate::tracker::estimator::Estimate), without a level (the search sets it).
+//! [`Estimate`](crate::tracker::estimator::Estimate).
 
 use crate::frame::Frame;
 use crate::geometry::BBox;

@@ -44,8 +44,6 @@ pub(super) struct FusedEstimator {
     /// The target's size at `init`; the current size is `base · factor`.
     base: (f32, f32),
     factor: f32,
-    /// Found at least once since `init`.
-    found_once: bool,
     /// The last frame was lost and its box followed its peak (`cf_follow_lost`).
     followed: bool,
     /// The scale filter learns its last pyramid with the target this many steps off, before
@@ -74,7 +72,6 @@ impl FusedEstimator {
             win: l.window(),
             base: (b.w, b.h),
             factor: 1.0,
-            found_once: false,
             followed: false,
             pending_scale: None,
             grey: GreyPlane::default(),
@@ -131,11 +128,6 @@ impl FusedEstimator {
     /// the frame's shorter side (at least 1).
     fn frame_limit(&self, f: &Fusion) -> f32 {
         (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0)
-    }
-
-    /// The level the confidence is judged against: 1 (the reference) once found, 0 before.
-    pub(super) fn level(&self) -> f32 {
-        if self.found_once { 1.0 } else { 0.0 }
     }
 
     /// The current target size.
@@ -255,7 +247,6 @@ impl FusedEstimator {
         if found {
             let learn = establishing || conf >= self.cfg.update_ratio;
             self.cues.found(best, learn);
-            self.found_once = true;
             if learn {
                 self.learn_at(f, best, (cx, cy));
             }
@@ -276,7 +267,6 @@ impl FusedEstimator {
             confidence: self.reported(best, found),
             found,
             follows,
-            level: None,
         }
     }
 

@@ -67,11 +67,10 @@ fn the_confidence_is_the_weaker_of_the_two_cues() {
 }
 
 #[test]
-fn the_fused_peak_recentres_on_the_learnt_target_and_sets_the_level() {
+fn the_fused_peak_recentres_on_the_learnt_target() {
     let f = frame();
     let target = BBox::new(50.0, 50.0, 20.0, 20.0);
     let mut a = start(CfConfig::default(), &f, &target);
-    assert_eq!(a.level(), 0.0);
     // predicted 5 px right and 3 px down of the target; no LLNF contrast anywhere
     let flat = |_: &BBox| 0.0;
     let Estimate {
@@ -90,8 +89,6 @@ fn the_fused_peak_recentres_on_the_learnt_target_and_sets_the_level() {
         (b.w - 20.0).abs() < 2.0,
         "the scale filter keeps the size: {b}"
     );
-    // the first confident peak is the level
-    assert_eq!(a.level(), score);
 }
 
 /// A grey 240×240 frame with a `side × side` target centred at (120, 120): the same pattern

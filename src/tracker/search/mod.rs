@@ -92,14 +92,13 @@ impl Search {
 
     pub(super) fn estimate(&mut self, o: &Observation) -> Estimate {
         let (b, contrast, found) = self.search(o);
-        let f = match self.fused.as_mut() {
+        match self.fused.as_mut() {
             None => Estimate {
                 bbox: b,
                 score: contrast,
                 confidence: contrast,
                 found,
                 follows: false,
-                level: None,
             },
             Some(app) => {
                 let (grid, ring) = (&self.grid, self.cfg.ring_scale);
@@ -114,17 +113,6 @@ impl Search {
                     height: o.height,
                 })
             }
-        };
-        // the level the confidence is judged against: the fused peak's running level (until
-        // the first update, the first frame's LLNF contrast is all there is), else the first
-        // frame's LLNF contrast
-        let level = match &self.fused {
-            Some(a) if a.level() > 0.0 => a.level(),
-            _ => self.init_score,
-        };
-        Estimate {
-            level: Some(level),
-            ..f
         }
     }
 

@@ -55,7 +55,6 @@ fn the_box_of_the_highest_contrast_wins_and_a_weak_one_is_lost() {
     assert!(e.found);
     assert_eq!(e.bbox, BBox::new(20.5, 20.5, 10.0, 10.0));
     assert_eq!(e.score, 1.0);
-    assert_eq!(e.level, Some(1.0));
     // a first frame twice as contrasted: 1.0 is below 0.6 × 2 once lost, above 0.4 × 2
     // while tracked
     s.init_score = 2.0;
