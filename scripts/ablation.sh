@@ -6,7 +6,9 @@
 #                                                (default ../shared/data/otb) + the synthetic set
 #   scripts/ablation.sh llnf [CROSSING] > llnf.md  the LLNF path alone (--set cf=0 in every row):
 #                                                from the paper's method to its default, on
-#                                                Crossing + the synthetic set
+#                                                Crossing + the synthetic set (the journal's
+#                                                rows 2-7; its rows of mechanisms no longer
+#                                                in the code are not rerun)
 #   scripts/ablation.sh default [DATA] > d.md    one row per mechanism of the default the paper
 #                                                has not, each switched off: OPE (seeds 0-2,
 #                                                OPE_SEEDS=...) and SRE (seed 0) means over the
@@ -149,14 +151,13 @@ llnf)
   early="$new --set frame_samples=4096 --hue circular --set clusters=10 --set sampling_factor=3 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18"
   rows=(
     "paper|--preset paper"
-    "1 dense map + box search (sqrt-area score), k-means, balanced sampling|$early --set scale_prior=2 --set area_gamma=0.5 --set reacquire_ratio=0.4"
-    "2 + plain contrast score, log-scale prior 10|$early --set scale_prior=10 --set area_gamma=0 --set reacquire_ratio=0.4"
-    "3 + loss hysteresis (lost < 0.4, found > 0.6)|$early --set scale_prior=10 --set area_gamma=0"
+    "2 dense map + box search (contrast score, log-scale prior 10), k-means, balanced sampling|$early --set scale_prior=10 --set reacquire_ratio=0.4"
+    "3 + loss hysteresis (lost < 0.4, found > 0.6)|$early --set scale_prior=10"
     "4 + plain hue mean|$new --set frame_samples=4096 --hue plain --set clusters=10 --set sampling_factor=3 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18 --set scale_prior=10"
     "5 + R = 32 rules, context 5x the box|$new --set frame_samples=4096 --set ring_scale=1.6 --set scale_steps=7 --set scale_min=0.85 --set scale_max=1.18 --set scale_prior=10"
     "6 + ring 1.4x, 5 scales 0.95-1.05, prior 1|$new --set frame_samples=4096"
     "7 + M = 3000 grid points|$new"
-    "**8 + predictor restart at a box found again = the LLNF path of the default**|"
+    "**the LLNF path of the default: 7 + predictor restart at a box found again**|"
     "LLNF path, predictor: eq. 11 only (no mutation)|--set predictor_mutation=0"
     "LLNF path, no motion model (one predictor holding the last box)|--set predictor_count=1 --set predictor_velocity_gain=0 --set predictor_mutation=0"
     "LLNF path with PSO|--clusterer pso"

@@ -351,7 +351,6 @@ fn config_lists_every_field() {
     // the paper preset as written: the guards off, the predicted size used, the paper's N, R
     assert_eq!(get("pso_v_max")["value"], "0");
     assert_eq!(get("predictor_max_scale_step")["value"], "0");
-    assert_eq!(get("centroid_size_clamp")["value"], "0");
     assert_eq!(get("predict_size")["value"], "1");
     assert_eq!(get("cf")["value"], "0");
     assert_eq!(

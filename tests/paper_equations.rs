@@ -117,7 +117,6 @@ fn the_paper_preset_is_as_written() {
     assert!(c.search.predict_size);
     assert_eq!(c.predictor.max_scale_step, 0.0);
     assert_eq!(c.predictor.mutation, 0.0);
-    assert_eq!(c.search.centroid_size_clamp, 0.0);
     assert!(!c.cf.enabled);
     assert_eq!(c.llnf.threshold, 0.5);
 }

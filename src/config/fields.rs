@@ -269,12 +269,6 @@ pub fn validate(cfg: &TrackerConfig) -> Result<(), String> {
             "predictor_max_scale_step = {s}: must be 0 (off) or at least 1"
         ));
     }
-    let c = cfg.search.centroid_size_clamp;
-    if c != 0.0 && c < 1.0 {
-        return Err(format!(
-            "centroid_size_clamp = {c}: must be 0 (off) or at least 1"
-        ));
-    }
     Ok(())
 }
 

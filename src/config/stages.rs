@@ -21,8 +21,8 @@ pub enum Estimator {
     Centroid,
     /// A dense grid of about `M` points over the search region; every grid position × every
     /// scale is scored by the mean output inside the box minus the mean in a ring around it,
-    /// times `scale^area_gamma`, minus a motion prior and a scale prior; with the
-    /// correlation filters ([`CfConfig`]) the fused estimator on top of it.
+    /// minus a motion prior and a scale prior; with the correlation filters ([`CfConfig`])
+    /// the fused estimator on top of it.
     Search,
 }
 
@@ -73,8 +73,6 @@ pub struct SearchConfig {
     pub region_margin: f32,
     /// `predict_size`.
     pub predict_size: bool,
-    /// `centroid_size_clamp`.
-    pub centroid_size_clamp: f32,
     /// `scale_steps`.
     pub scale_steps: usize,
     /// `scale_min`.
@@ -83,8 +81,6 @@ pub struct SearchConfig {
     pub scale_max: f32,
     /// `scale_prior`.
     pub scale_prior: f32,
-    /// `area_gamma`.
-    pub area_gamma: f32,
     /// `ring_scale`.
     pub ring_scale: f32,
     /// `motion_prior`.

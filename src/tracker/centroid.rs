@@ -1,7 +1,7 @@
 //! The centroid estimator of the paper preset: `M` random points in the search region; the
 //! object points are those with `y > threshold`, the centre is their mean position and the
-//! size `√12 · std` per axis (the width of a uniform spread), kept within ½…2× the last
-//! size (`centroid_size_clamp`). Fewer than `min_object_samples` object points: not found.
+//! size `√12 · std` per axis (the width of a uniform spread). Fewer than
+//! `min_object_samples` object points: not found.
 //! The confidence is the share of object points.
 
 use super::estimator::{Estimate, Observation};
@@ -16,8 +16,6 @@ pub(super) struct Centroid {
     /// `M`.
     samples: usize,
     threshold: f32,
-    /// The size within `1/c ..= c` of the last (0: no clamp).
-    size_clamp: f32,
     min_object_samples: usize,
 }
 
@@ -26,7 +24,6 @@ impl Centroid {
         Centroid {
             samples: cfg.search.frame_samples,
             threshold: cfg.llnf.threshold,
-            size_clamp: cfg.search.centroid_size_clamp,
             min_object_samples: cfg.loss.min_object_samples,
         }
     }
@@ -76,17 +73,8 @@ impl Centroid {
         let (mx, my) = (sx / nf, sy / nf);
         let sdx = (sxx / nf - mx * mx).max(0.0).sqrt() as f32;
         let sdy = (syy / nf - my * my).max(0.0).sqrt() as f32;
-        // the size within 1/c..c of the last (a guard the paper does not have: c = 0 is off)
-        let c = self.size_clamp;
-        let lim = |v: f32, last: f32| {
-            if c >= 1.0 {
-                v.clamp(last / c, last * c)
-            } else {
-                v
-            }
-        };
-        let w = lim(12f32.sqrt() * sdx, o.last.w).max(1.0);
-        let h = lim(12f32.sqrt() * sdy, o.last.h).max(1.0);
+        let w = (12f32.sqrt() * sdx).max(1.0);
+        let h = (12f32.sqrt() * sdy).max(1.0);
         e.bbox = BBox::from_center(mx as f32, my as f32, w, h);
         e.found = true;
         e
@@ -143,28 +131,16 @@ mod tests {
     }
 
     #[test]
-    fn size_is_clamped_to_the_last_and_too_few_object_points_are_not_found() {
+    fn size_is_the_spreads_and_too_few_object_points_are_not_found() {
         let frame = Frame::from_rgb(100, 100, vec![0; 100 * 100 * 3]).unwrap();
         let points: Vec<Point> = (0..8).map(|k| [10 + k % 4, 20 + k / 4]).collect();
         let ys = vec![1.0f32; 8];
-        // the paper preset has no clamp: the size is the spread's
+        // the size is the spread's, however far from the last (the height at least a pixel)
         let e = observe(&frame, &points, &ys, BBox::new(0.0, 0.0, 40.0, 40.0));
         assert!((e.bbox.w - 15f32.sqrt()).abs() < 1e-4, "{}", e.bbox);
-        // with c = 2 the size stays within ½…2× of the last
-        let mut c = paper();
-        c.size_clamp = 2.0;
-        let o = Observation {
-            frame: &frame,
-            points: &points,
-            ys: &ys,
-            pred: BBox::new(0.0, 0.0, 40.0, 40.0),
-            last: BBox::new(0.0, 0.0, 40.0, 0.5),
-            lost: false,
-            width: 100,
-            height: 100,
-        };
-        let e = c.estimate(&o);
-        assert_eq!((e.bbox.w, e.bbox.h), (20.0, 1.0));
+        assert!((e.bbox.h - 3f32.sqrt()).abs() < 1e-4, "{}", e.bbox);
+        let e = observe(&frame, &points, &ys, BBox::new(0.0, 0.0, 1.0, 0.5));
+        assert!((e.bbox.w - 15f32.sqrt()).abs() < 1e-4, "{}", e.bbox);
         // 4 object points, fewer than the paper's 5: not found, the last box held
         let e = observe(
             &frame,

@@ -1,11 +1,10 @@
 //! The search estimator (default preset): a dense grid of about `M` points over the search
 //! region (stride `s` pixels), its outputs summed in an integral image ([`Grid`]). Every grid
 //! position × every scale `s_k` of the last size is a candidate box `B`, scored
-//! `(mean_B y − mean_ring y) · (s_k²)^γ − λ_m d²/(2σ²) − λ_s (ln s_k)²` with the ring
+//! `(mean_B y − mean_ring y) − λ_m d²/(2σ²) − λ_s (ln s_k)²` with the ring
 //! `= ring_scale · B` minus `B`, `d` the distance to the predicted centre. Comparing means
-//! (not sums) means the box cannot win by growing over background; the `s^2γ` factor stops
-//! it from shrinking onto the most confident part; the priors break ties towards the
-//! prediction and the last size. The confidence is the contrast `mean_B − mean_ring` of the
+//! (not sums) means the box cannot win by growing over background; the priors break ties
+//! towards the prediction and the last size. The confidence is the contrast `mean_B − mean_ring` of the
 //! winner; below `lost_ratio ×` the first frame's contrast the target is lost (the motion
 //! prior is then off until it is found again, above `reacquire_ratio ×`).
 //!
@@ -243,8 +242,8 @@ impl Query<'_> {
 }
 
 /// The best box on a grid: every cell centre × every scale pair of the last box `last`,
-/// scored by contrast × `scale^area_gamma` − the motion prior `inv2s2 · d²` (distance to the
-/// prediction) − the log-scale prior. Returns (score, box, contrast). Only the boxes
+/// scored by contrast − the motion prior `inv2s2 · d²` (distance to the prediction) − the
+/// log-scale prior. Returns (score, box, contrast). Only the boxes
 /// [`Within`] lets through are scored (at the frame's border a clipped box and ring would
 /// flatter a box).
 fn search_grid(g: &mut Grid, s: &Query) -> (f32, BBox, f32) {
@@ -283,7 +282,6 @@ fn search_grid_body(g: &mut Grid, s: &Query) -> (f32, BBox, f32) {
     let mut rw = std::mem::take(&mut g.ring_widths);
     for &(sw, sh) in scale_pairs {
         let (w, h) = (last.w * sw, last.h * sh);
-        let scale_term = (sw * sh).powf(cfg.area_gamma);
         let scale_pen = cfg.scale_prior * 0.5 * (sw.ln().powi(2) + sh.ln().powi(2));
         let (bx, by, rx, ry) = s.extents(stride, (sw, sh));
         let (ilo, ihi, jlo, jhi) = s.span(stride, (sw, sh), (gw, gh));
@@ -322,7 +320,7 @@ fn search_grid_body(g: &mut Grid, s: &Query) -> (f32, BBox, f32) {
             for (t, &c) in contrast.iter().enumerate() {
                 let cx = g.x0 + (ilo + t) as f32 * stride + g.off;
                 let d2 = (cx - pred.cx()).powi(2) + dy2;
-                let score = c * scale_term - inv2s2 * d2 - scale_pen;
+                let score = c - inv2s2 * d2 - scale_pen;
                 if score > best.0 {
                     best = (score, BBox::from_center(cx, cy, w, h), c);
                 }
