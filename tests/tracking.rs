@@ -65,18 +65,18 @@ fn similar_coloured_distractor() {
     assert_floor("distractor", 94.0);
 }
 
-/// The light dims to 55 % and warms (an affine change per channel): the colour
-/// correction keeps the features on the first frame's model (without it: 28 % before the correlation filter).
+/// The light dims to 55 % and warms (an affine change per channel): the LLNF's colours
+/// drift from the first frame's, and the fused estimate stays on the target. Measured
+/// 95.8 % (seed 1).
 #[test]
 fn illumination_change() {
-    assert_floor("illumination", 93.0);
+    assert_floor("illumination", 94.0);
 }
 
-/// The camera pans: the scene's colour statistics move, which the colour correction's
-/// dead band must not take for a change of light.
+/// The camera pans: the whole scene moves under the target. Measured 97.5 % (seed 1).
 #[test]
 fn camera_pan() {
-    assert_floor("pan", 94.0);
+    assert_floor("pan", 96.0);
 }
 
 /// Sensor noise on every frame: the features are window means, the filter's are gradient
@@ -116,72 +116,36 @@ fn full_occlusion_and_reappearance() {
 /// Measured 87.3 % (seed 1).
 const OCCLUSION_FLOOR: f64 = 85.0;
 
-/// After the occlusion of synthetic seed 3 the tracker takes a background look-alike
-/// (a weak box) and, without the re-check, stays on it while the target walks away
-/// (measured 40.3 %); the whole-frame re-check on probation finds the target again
-/// (measured 70.2 %). This is a case of the LLNF path alone: with the correlation filter
-/// the look-alike is not taken in the first place (86 % with or without the re-check), so
-/// the test runs with the filter off.
+/// After the occlusion of synthetic seed 3 a background look-alike is near where the
+/// target reappears: the LLNF path alone (`cf=0`) takes it and stays on it while the target
+/// walks away (measured 40.3 %); the default's correlation filter does not take it
+/// (measured 87.8 %).
 #[test]
-fn recheck_leaves_a_look_alike_after_occlusion() {
+fn a_look_alike_after_occlusion_is_not_taken() {
     let s = synth::generate("occlusion", 3).unwrap();
     let init = s.groundtruth[0].unwrap();
     let mean = |cfg: &TrackerConfig| {
         let r = track(cfg, &s.frames, init);
         100.0 * score(&s.groundtruth, &r.reported(), &r.boxes()).mean_iou
     };
-    let mut on = TrackerConfig {
+    let cfg = TrackerConfig {
         seed: 3,
         ..TrackerConfig::default()
     };
-    on.cf.enabled = false;
-    let mut off = on.clone();
-    off.recheck.interval = 0;
-    let (a, b) = (mean(&on), mean(&off));
-    eprintln!("occlusion seed 3: re-check {a:.1} %, without {b:.1} %");
-    assert!(a >= 67.0, "with the re-check: {a:.1} %");
+    let mut llnf = cfg.clone();
+    llnf.cf.enabled = false;
+    let (a, b) = (mean(&cfg), mean(&llnf));
+    eprintln!(
+        "occlusion seed 3: default {a:.1} % (floor {OCCLUSION_SEED3_FLOOR}), LLNF path {b:.1} %"
+    );
+    assert!(a >= OCCLUSION_SEED3_FLOOR, "the default: {a:.1} %");
     assert!(
-        b < a - 15.0,
-        "without the re-check {b:.1} %: the case does not test it"
+        b < a - 30.0,
+        "the LLNF path alone {b:.1} %: the scene has no look-alike to take"
     );
 }
 
-/// Colour statistics handed in by the caller (the decoding thread computes them) give the
-/// same boxes as the tracker computing them itself, and a hint is used for one frame only.
-#[test]
-fn colour_statistics_hint_changes_nothing() {
-    use llnf_track::colour::ColourStats;
-    let s = synth::generate("illumination", 2).unwrap();
-    let init = s.groundtruth[0].unwrap();
-    let boxes = |hint: bool| {
-        let mut t = Tracker::new(default_cfg()).unwrap();
-        t.init(&s.frames[0], init).unwrap();
-        s.frames[1..]
-            .iter()
-            .map(|f| {
-                if hint {
-                    t.hint_colour_stats(ColourStats::of(f));
-                }
-                t.update(f).unwrap().bbox
-            })
-            .collect::<Vec<_>>()
-    };
-    assert_eq!(boxes(true), boxes(false));
-    // a wrong hint is used once: it changes that frame's correction, not the next ones
-    let mut a = Tracker::new(default_cfg()).unwrap();
-    let mut b = Tracker::new(default_cfg()).unwrap();
-    a.init(&s.frames[0], init).unwrap();
-    b.init(&s.frames[0], init).unwrap();
-    let last = s.frames.last().unwrap();
-    let dark = ColourStats::of(last);
-    a.hint_colour_stats(dark);
-    a.update(&s.frames[1]).unwrap();
-    b.update(&s.frames[1]).unwrap();
-    assert_ne!(a.feature_params().colour, b.feature_params().colour);
-    a.update(&s.frames[2]).unwrap();
-    b.update(&s.frames[2]).unwrap();
-    assert_eq!(a.feature_params().colour, b.feature_params().colour);
-}
+const OCCLUSION_SEED3_FLOOR: f64 = 86.0;
 
 /// The paper preset, as written: it runs every frame, but the whole-frame sample share
 /// inside the box is tiny (docs/method.md §7), no rule says "object", and the target is

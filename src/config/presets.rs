@@ -1,10 +1,9 @@
 //! The two presets' values (see the module docs of [`crate::config`] for what each is).
 
 use super::{
-    CfConfig, ClusteringConfig, ColourConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig,
-    LossConfig, Preset, RecheckConfig, RefreshConfig, SearchConfig, TrackerConfig,
+    CfConfig, ClusteringConfig, ConfidenceConfig, CueConfigs, Estimator, LlnfConfig, LossConfig,
+    Preset, SearchConfig, TrackerConfig,
 };
-use crate::colour::ColourNorm;
 use crate::features::{FeatureParams, HueMode};
 use crate::model::ClustererKind;
 use crate::model::fitness::FitnessWeights;
@@ -23,7 +22,6 @@ pub fn paper() -> TrackerConfig {
         features: FeatureParams {
             radius: 2,
             hue: HueMode::Plain,
-            ..FeatureParams::default()
         },
         clustering: ClusteringConfig {
             init_samples: 5000,
@@ -50,12 +48,10 @@ pub fn paper() -> TrackerConfig {
             region_scale: 2.0,
             region_margin: 0.0,
             predict_size: true,
-            centroid_size_clamp: 0.0,
             scale_steps: 1,
             scale_min: 1.0,
             scale_max: 1.0,
             scale_prior: 0.0,
-            area_gamma: 0.0,
             ring_scale: 1.5,
             motion_prior: 0.0,
             motion_sigma: 1.0,
@@ -66,23 +62,7 @@ pub fn paper() -> TrackerConfig {
             reacquire_ratio: 0.0,
             growth: 1.5,
             min_object_samples: 5,
-        },
-        recheck: RecheckConfig {
-            ratio: 0.0,
-            interval: 0,
-            margin: 1.3,
-            accept: 0.9,
             restart_on_reacquire: false,
-        },
-        refresh: RefreshConfig {
-            interval: 0,
-            share: 0.2,
-            min_ratio: 0.8,
-        },
-        colour: ColourConfig {
-            norm: ColourNorm::Off,
-            band_mean: 0.0,
-            band_gain: 0.0,
         },
         predictor: PredictorConfig {
             max_scale_step: 0.0,
@@ -103,7 +83,6 @@ pub fn default() -> TrackerConfig {
         features: FeatureParams {
             radius: 2,
             hue: HueMode::Plain,
-            ..FeatureParams::default()
         },
         clustering: ClusteringConfig {
             sampling: SamplingMode::Balanced {
@@ -131,12 +110,10 @@ pub fn default() -> TrackerConfig {
             region_scale: 2.0,
             region_margin: 24.0,
             predict_size: false,
-            centroid_size_clamp: 2.0,
             scale_steps: 5,
             scale_min: 0.95,
             scale_max: 1.05,
             scale_prior: 1.0,
-            area_gamma: 0.0,
             ring_scale: 1.4,
             motion_prior: 0.1,
             motion_sigma: 1.0,
@@ -145,22 +122,8 @@ pub fn default() -> TrackerConfig {
         loss: LossConfig {
             lost_ratio: 0.4,
             reacquire_ratio: 0.6,
-            ..paper.loss
-        },
-        recheck: RecheckConfig {
-            ratio: 0.8,
-            interval: 5,
             restart_on_reacquire: true,
-            ..paper.recheck
-        },
-        refresh: RefreshConfig {
-            interval: 0,
-            ..paper.refresh
-        },
-        colour: ColourConfig {
-            norm: ColourNorm::Affine,
-            band_mean: 6.0,
-            band_gain: 0.05,
+            ..paper.loss
         },
         predictor: PredictorConfig {
             mutation: 0.05,

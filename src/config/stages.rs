@@ -3,7 +3,6 @@
 //! more: what it does, its range, unit and origin are written once, in [`super::table`]
 //! (`llnf-track config` prints them), and its values in [`super::presets`].
 
-use crate::colour::ColourNorm;
 use crate::model::ClustererKind;
 use crate::model::fitness::FitnessWeights;
 use crate::model::ga::Ga;
@@ -22,8 +21,8 @@ pub enum Estimator {
     Centroid,
     /// A dense grid of about `M` points over the search region; every grid position × every
     /// scale is scored by the mean output inside the box minus the mean in a ring around it,
-    /// times `scale^area_gamma`, minus a motion prior and a scale prior; with the
-    /// correlation filters ([`CfConfig`]) the fused estimator on top of it.
+    /// minus a motion prior and a scale prior; with the correlation filters ([`CfConfig`])
+    /// the fused estimator on top of it.
     Search,
 }
 
@@ -74,8 +73,6 @@ pub struct SearchConfig {
     pub region_margin: f32,
     /// `predict_size`.
     pub predict_size: bool,
-    /// `centroid_size_clamp`.
-    pub centroid_size_clamp: f32,
     /// `scale_steps`.
     pub scale_steps: usize,
     /// `scale_min`.
@@ -84,8 +81,6 @@ pub struct SearchConfig {
     pub scale_max: f32,
     /// `scale_prior`.
     pub scale_prior: f32,
-    /// `area_gamma`.
-    pub area_gamma: f32,
     /// `ring_scale`.
     pub ring_scale: f32,
     /// `motion_prior`.
@@ -122,6 +117,8 @@ pub struct LossConfig {
     pub growth: f32,
     /// `min_object_samples`.
     pub min_object_samples: usize,
+    /// `restart_on_reacquire`.
+    pub restart_on_reacquire: bool,
 }
 
 impl LossConfig {
@@ -134,43 +131,6 @@ impl LossConfig {
             self.lost_ratio
         }
     }
-}
-
-/// The whole-frame re-check of a re-acquired track (stage `recheck`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct RecheckConfig {
-    /// `recheck_ratio`.
-    pub ratio: f32,
-    /// `recheck_interval`.
-    pub interval: usize,
-    /// `recheck_margin`.
-    pub margin: f32,
-    /// `recheck_accept`.
-    pub accept: f32,
-    /// `restart_on_reacquire`.
-    pub restart_on_reacquire: bool,
-}
-
-/// The cautious model refresh (stage `refresh`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct RefreshConfig {
-    /// `refresh_interval`.
-    pub interval: usize,
-    /// `refresh_share`.
-    pub share: f32,
-    /// `refresh_min_ratio`.
-    pub min_ratio: f32,
-}
-
-/// The per-frame colour correction back to the first frame's light (stage `colour`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct ColourConfig {
-    /// `colour_norm`.
-    pub norm: ColourNorm,
-    /// `colour_band_mean`.
-    pub band_mean: f32,
-    /// `colour_band_gain`.
-    pub band_gain: f32,
 }
 
 /// The correlation filters on shape and texture fused with the LLNF contrast, and the

@@ -4,7 +4,6 @@
 
 use super::fields::{Field, Kind, Origin, entry};
 use super::{Estimator, TrackerConfig};
-use crate::colour::ColourNorm;
 use crate::features::HueMode;
 use crate::model::ClustererKind;
 use crate::model::llnf::{MAX_RULES, SigmaMode};
@@ -13,7 +12,6 @@ use crate::model::sampling::SamplingMode;
 const HUES: &[&str] = &["plain", "circular"];
 const CLUSTERERS: &[&str] = &["pso", "ga", "kmeans"];
 const ESTIMATORS: &[&str] = &["centroid", "search"];
-const COLOUR_NORMS: &[&str] = &["off", "gain", "affine"];
 
 fn sampling(c: &TrackerConfig) -> (f32, f32) {
     match c.clustering.sampling {
@@ -154,9 +152,6 @@ pub static FIELDS: &[Field] = &[
     entry!("predict_size", "search", Kind::Bool, "", Origin::Paper,
         "the search region takes the swarm's predicted size (eq. 10); 0: the last estimate's",
         |c| c.search.predict_size as u8, |c, v| c.search.predict_size = v != 0.0),
-    entry!("centroid_size_clamp", "search", Kind::Float(0.0, 100.0), "×", Origin::Added,
-        "centroid estimator: size kept within 1/c..c of the last (0 = no clamp: the paper)",
-        |c| c.search.centroid_size_clamp, |c, v| c.search.centroid_size_clamp = v as f32),
     entry!("scale_steps", "search", Kind::Int(1, 31), "", Origin::Added,
         "scales the LLNF search tries per frame (odd)",
         |c| c.search.scale_steps, |c, v| c.search.scale_steps = v as usize),
@@ -169,9 +164,6 @@ pub static FIELDS: &[Field] = &[
     entry!("scale_prior", "search", Kind::Float(0.0, 1e6), "", Origin::Added,
         "weight λ_s of the log-scale prior",
         |c| c.search.scale_prior, |c, v| c.search.scale_prior = v as f32),
-    entry!("area_gamma", "search", Kind::Float(0.0, 2.0), "", Origin::Added,
-        "score multiplier (s²)^area_gamma, s the box's scale, against shrinking",
-        |c| c.search.area_gamma, |c, v| c.search.area_gamma = v as f32),
     entry!("ring_scale", "search", Kind::Float(1.05, 10.0), "× box", Origin::Added,
         "the ring the box's contrast is taken against",
         |c| c.search.ring_scale, |c, v| c.search.ring_scale = v as f32),
@@ -197,42 +189,9 @@ pub static FIELDS: &[Field] = &[
     entry!("min_object_samples", "loss", Kind::Int(1, 1_000_000), "samples", Origin::Resolved("§5"),
         "centroid estimator: lost with fewer object samples",
         |c| c.loss.min_object_samples, |c, v| c.loss.min_object_samples = v as usize),
-    // re-check
-    entry!("recheck_ratio", "recheck", Kind::Float(0.0, 1.0), "× level", Origin::Added,
-        "a re-acquired track is on probation until its confidence reaches this share",
-        |c| c.recheck.ratio, |c, v| c.recheck.ratio = v as f32),
-    entry!("recheck_interval", "recheck", Kind::Int(0, 1_000_000), "frames", Origin::Added,
-        "every this many frames of probation, search the whole frame (0 = never)",
-        |c| c.recheck.interval, |c, v| c.recheck.interval = v as usize),
-    entry!("recheck_margin", "recheck", Kind::Float(1.0, 100.0), "×", Origin::Added,
-        "a box elsewhere wins with this many times the local confidence",
-        |c| c.recheck.margin, |c, v| c.recheck.margin = v as f32),
-    entry!("recheck_accept", "recheck", Kind::Float(0.0, 2.0), "× level", Origin::Added,
-        "... and at least this share of the level",
-        |c| c.recheck.accept, |c, v| c.recheck.accept = v as f32),
-    entry!("restart_on_reacquire", "recheck", Kind::Bool, "", Origin::Added,
+    entry!("restart_on_reacquire", "loss", Kind::Bool, "", Origin::Added,
         "restart the swarm's motion at a box found again after a loss",
-        |c| c.recheck.restart_on_reacquire as u8, |c, v| c.recheck.restart_on_reacquire = v != 0.0),
-    // refresh
-    entry!("refresh_interval", "refresh", Kind::Int(0, 1_000_000), "frames", Origin::Added,
-        "cautious model refresh at most every this many frames (0 = never)",
-        |c| c.refresh.interval, |c, v| c.refresh.interval = v as usize),
-    entry!("refresh_share", "refresh", Kind::Float(0.0, 1.0), "share", Origin::Added,
-        "share of the sample pool a refresh replaces",
-        |c| c.refresh.share, |c, v| c.refresh.share = v as f32),
-    entry!("refresh_min_ratio", "refresh", Kind::Float(0.0, 2.0), "× level", Origin::Added,
-        "refresh only at confidence ≥ this share of the level",
-        |c| c.refresh.min_ratio, |c, v| c.refresh.min_ratio = v as f32),
-    // colour correction
-    entry!("colour_norm", "colour", Kind::Choice(COLOUR_NORMS), "", Origin::Added,
-        "per-frame colour correction back to the first frame's light",
-        |c| c.colour.norm as u8, |c, v| c.colour.norm = [ColourNorm::Off, ColourNorm::Gain, ColourNorm::Affine][v as usize]),
-    entry!("colour_band_mean", "colour", Kind::Float(0.0, 255.0), "levels", Origin::Added,
-        "dead band of the correction: mean changes up to this are scene content",
-        |c| c.colour.band_mean, |c, v| c.colour.band_mean = v as f32),
-    entry!("colour_band_gain", "colour", Kind::Float(0.0, 1.0), "relative", Origin::Added,
-        "dead band of the correction: spread changes up to this are scene content",
-        |c| c.colour.band_gain, |c, v| c.colour.band_gain = v as f32),
+        |c| c.loss.restart_on_reacquire as u8, |c, v| c.loss.restart_on_reacquire = v != 0.0),
     // predictor swarm (eq. 10-11)
     entry!("predictor_count", "predictor", Kind::Int(1, 256), "", Origin::Paper,
         "K linear predictors (eq. 10)",

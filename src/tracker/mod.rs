@@ -4,14 +4,11 @@
 //! It is a few stages that own their state, each with its slice of the configuration:
 //!
 //! - the learnt model ([`learner`]: paper §4–6; eq. 4 samples → eq. 3 features →
-//!   eq. 5–6 clustering → one LLNF rule per non-empty cluster, eq. 7–9; and its cautious
-//!   [`refresh`] with the sample pool);
+//!   eq. 5–6 clustering → one LLNF rule per non-empty cluster, eq. 7–9);
 //! - the motion ([`motion`]: the predictor swarm of eq. 10–11);
-//! - the colour correction of each frame's features ([`correction`]);
 //! - the box estimator ([`estimator`]): the paper's [`centroid`] of the object samples, or
-//!   the [`search`] over positions × scales of the LLNF's inside-vs-ring contrast, with the
-//!   whole-frame [`recheck`] of a re-acquired track and (default) the fused estimate of the
-//!   correlation filters ([`fused`]: a list of cues, the filter's response and the LLNF
+//!   the [`search`] over positions × scales of the LLNF's inside-vs-ring contrast, with
+//!   (default) the fused estimate of the correlation filters ([`fused`]: a list of cues, the filter's response and the LLNF
 //!   contrast, scored together over windows; the extent from a scale filter; found/lost
 //!   from the filter's response against its reference);
 //! - the track's own [`state`]: the last box, the frames lost, the search region.
@@ -19,8 +16,7 @@
 //! **update** = [`prepare`](Tracker::prepare) (the swarm predicts the box, the estimator lays
 //! out its points in the search region) → the evaluator (LLNF outputs at the points; many
 //! trackers can share one GPU batch) → [`finish`](Tracker::finish) (box, confidence,
-//! found/lost; lost: the box is held, the region grows; the swarm learns the estimate, the
-//! model is refreshed when due).
+//! found/lost; lost: the box is held, the region grows; the swarm learns the estimate).
 
 use crate::Rng;
 use crate::config::TrackerConfig;
@@ -28,24 +24,19 @@ use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, cpu::CpuEvaluator};
 use crate::frame::Frame;
 use crate::geometry::{BBox, Point};
-use correction::ColourCorrection;
 use estimator::{BoxEstimator, Observation, Start};
 use learner::Learner;
 use motion::Motion;
 use rand::SeedableRng;
-use refresh::RefreshFrame;
 use state::State;
 
 mod access;
 mod centroid;
-mod correction;
 mod estimator;
 mod fused;
 mod grid;
 mod learner;
 mod motion;
-mod recheck;
-mod refresh;
 mod search;
 mod state;
 mod track;
@@ -68,7 +59,6 @@ pub struct Tracker {
     learner: Learner,
     motion: Motion,
     estimator: BoxEstimator,
-    colour: ColourCorrection,
     state: State,
     samples: Samples,
     /// What `init` learnt, and the seconds `update` has spent in the evaluator.
@@ -92,7 +82,6 @@ impl Tracker {
             learner: Learner::new(&cfg),
             motion: Motion::new(&cfg),
             estimator: BoxEstimator::new(&cfg),
-            colour: ColourCorrection::new(&cfg),
             state: State::default(),
             samples: Samples::default(),
             stats: (InitInfo::default(), 0.0),
@@ -109,7 +98,6 @@ impl Tracker {
         let b = state::init_box(frame, &bbox)?;
         self.ahead = None;
         self.rng = Rng::seed_from_u64(self.cfg.seed);
-        self.colour.start(frame);
         let learnt = self.learner.learn(
             frame,
             &b,
@@ -128,7 +116,7 @@ impl Tracker {
                 .state
                 .search_region(&b, &self.cfg.search, &self.cfg.loss),
             eval: &mut *self.eval,
-            params: self.colour.params(),
+            params: &self.cfg.features,
             points: &mut self.samples.points,
             ys: &mut self.samples.ys,
         })?;
@@ -168,7 +156,7 @@ impl Tracker {
         let t0 = std::time::Instant::now();
         let r = self
             .eval
-            .evaluate(frame, &self.samples.points, self.colour.params(), &mut ys);
+            .evaluate(frame, &self.samples.points, &self.cfg.features, &mut ys);
         self.stats.1 += t0.elapsed().as_secs_f64();
         self.samples.ys = ys;
         r
@@ -231,13 +219,11 @@ impl Tracker {
         if let Some(r) = self.ahead.take() {
             self.rng = r;
         }
-        let hint = self.colour.take_hint();
         if !self.motion.started() {
             return Err(Error::NotInitialised);
         }
         let st = &self.state;
         st.check_size(frame)?;
-        self.colour.correct(frame, hint);
         let pred = self.motion.predict(&st.bbox).ok_or(Error::NotInitialised)?;
         let region = st.search_region(&pred, &self.cfg.search, &self.cfg.loss);
         self.estimator.lay_out(
@@ -251,8 +237,7 @@ impl Tracker {
     }
 
     /// Second half of `update`, on the frame `prepare` had: the LLNF outputs at the points
-    /// `prepare` returned → box, confidence, found/lost; the swarm learns the observation,
-    /// and the model is refreshed when due.
+    /// `prepare` returned → box, confidence, found/lost; the swarm learns the observation.
     pub fn finish(&mut self, frame: &Frame, ys: &[f32]) -> Result<Track> {
         let Some(pred) = self.state.pending.take() else {
             return Err(Error::Api("finish() without a prepare() before it".into()));
@@ -279,20 +264,6 @@ impl Tracker {
         });
         self.state.follow(&e, &pred);
         self.motion.follow(&e, was_lost, &mut self.rng);
-        self.learner.schedule(e.found, e.score, e.level);
-        let b = self.state.bbox;
-        self.learner.refresh_if_due(RefreshFrame {
-            frame,
-            bbox: b,
-            region: self
-                .state
-                .search_region(&b, &self.cfg.search, &self.cfg.loss),
-            eval: &mut *self.eval,
-            params: self.colour.params(),
-            rng: &mut self.rng,
-            frame_samples: self.cfg.search.frame_samples,
-            ring_scale: self.cfg.search.ring_scale,
-        })?;
         Ok(Track {
             bbox: self.state.bbox,
             found: e.found,

@@ -1,5 +1,5 @@
 //! What the fused estimate is given for a frame ([`Fusion`]); it returns the estimator's
-//! [`Estimate`](crate::tracker::estimator::Estimate), without a level (the search sets it).
+//! [`Estimate`](crate::tracker::estimator::Estimate).
 
 use crate::frame::Frame;
 use crate::geometry::BBox;
@@ -16,8 +16,6 @@ pub(in crate::tracker) struct Fusion<'a> {
     pub init_score: f32,
     /// Lost in the frame before.
     pub lost: bool,
-    /// `llnf_box` is the whole-frame re-check's, away from the track.
-    pub jumped: bool,
     pub width: u32,
     pub height: u32,
 }

@@ -5,7 +5,7 @@
 //! Per frame: the cues' weighted sum over a window around the predicted centre is the fused
 //! response; its best cell (refined to a fraction of a cell) is the candidate. The first
 //! window's peak is put in doubt by any cue below its floor; the LLNF's best box (while
-//! lost, after a whole-frame re-check, or away from the first window with the peak in doubt)
+//! lost, or away from the first window with the peak in doubt)
 //! and, while lost, the place the track's motion would have taken the target
 //! ([`coast`]) give other windows, whose peaks replace the first one's only when every cue
 //! clears its floor. The target is found while the flag cue's confidence (the filter's peak
@@ -44,8 +44,6 @@ pub(super) struct FusedEstimator {
     /// The target's size at `init`; the current size is `base · factor`.
     base: (f32, f32),
     factor: f32,
-    /// Found at least once since `init`.
-    found_once: bool,
     /// The last frame was lost and its box followed its peak (`cf_follow_lost`).
     followed: bool,
     /// The scale filter learns its last pyramid with the target this many steps off, before
@@ -74,7 +72,6 @@ impl FusedEstimator {
             win: l.window(),
             base: (b.w, b.h),
             factor: 1.0,
-            found_once: false,
             followed: false,
             pending_scale: None,
             grey: GreyPlane::default(),
@@ -133,11 +130,6 @@ impl FusedEstimator {
         (f.width.min(f.height) as f32 / self.base.0.min(self.base.1)).max(1.0)
     }
 
-    /// The level the confidence is judged against: 1 (the reference) once found, 0 before.
-    pub(super) fn level(&self) -> f32 {
-        if self.found_once { 1.0 } else { 0.0 }
-    }
-
     /// The current target size.
     pub(super) fn size(&self) -> (f32, f32) {
         (self.base.0 * self.factor, self.base.1 * self.factor)
@@ -193,7 +185,6 @@ impl FusedEstimator {
         self.grey.reset();
         let c = self.cfg.confidence;
         let (pred, llnf_box) = (&f.pred, &f.llnf_box);
-        let mut jumped = f.jumped;
         let mut best = self.peak(f, pred.cx(), pred.cy());
         self.cues.begin(&best);
         let g = self.geom(pred.cx(), pred.cy());
@@ -206,22 +197,20 @@ impl FusedEstimator {
         // a far peak looked at only for a doubt of cues other than the flag's must clear
         // those cues' doubt where it is
         let flag_doubt = doubt & (1 << cues::FLAG) != 0;
-        let only_doubt = !(f.lost || jumped || flag_doubt);
+        let only_doubt = !(f.lost || flag_doubt);
         // while lost, a window where the track's last motion would have taken the target
         if let Some(e) = self.coast_window(f, &best) {
             best = e;
         }
         // the peak at the LLNF's best box at the current size, when read
         let mut at_llnf = None;
-        if f.lost || jumped || (far && doubt != 0) {
+        if f.lost || (far && doubt != 0) {
             let other = self.peak(f, llnf_box.cx(), llnf_box.cy());
             at_llnf = Some(other);
             if self.replaces(f, &other, &best, Gate::Far)
                 && (!only_doubt || self.cues.below(&other, Gate::Doubt) & doubt == 0)
             {
                 best = other;
-            } else {
-                jumped = false;
             }
         }
         let establishing = self.cues.establishing();
@@ -243,20 +232,13 @@ impl FusedEstimator {
         if let Some(p) = self.resize(f, &best, found, found && f.lost && !establishing) {
             best = p;
         }
-        self.conclude(f, &best, found, establishing, jumped)
+        self.conclude(f, &best, found, establishing)
     }
 
     /// The end of a frame, its peak `best` decided: a found frame moves the cues'
     /// references and, when confident, the cues and the scale filter learn it; the motion
     /// for the coast window and the found run are kept; the estimate.
-    fn conclude(
-        &mut self,
-        f: &Fusion,
-        best: &Peak,
-        found: bool,
-        establishing: bool,
-        jumped: bool,
-    ) -> Estimate {
+    fn conclude(&mut self, f: &Fusion, best: &Peak, found: bool, establishing: bool) -> Estimate {
         let conf = self.cues.flag(best);
         let (cx, cy) = (
             best.cx.clamp(0.0, f.width as f32),
@@ -265,7 +247,6 @@ impl FusedEstimator {
         if found {
             let learn = establishing || conf >= self.cfg.update_ratio;
             self.cues.found(best, learn);
-            self.found_once = true;
             if learn {
                 self.learn_at(f, best, (cx, cy));
             }
@@ -286,8 +267,6 @@ impl FusedEstimator {
             confidence: self.reported(best, found),
             found,
             follows,
-            jumped,
-            level: None,
         }
     }
 
