@@ -121,7 +121,8 @@ fn run_frames(
     if let Some(f) = outs.scores.as_mut() {
         writeln!(f, "frame,id,found,score")?;
     }
-    let (mut reported, mut last, mut size) = (0usize, Vec::new(), None);
+    // the frame's tracks, one buffer for the whole run: an unusable frame holds them
+    let (mut reported, mut tracks, mut size) = (0usize, Vec::<TargetTrack>::new(), None);
     while let Some(d) = source.next_frame() {
         pass.decode_secs += d.decode_secs;
         let index = d.index;
@@ -129,10 +130,11 @@ fn run_frames(
             None => d.frame,
             Some(sz) => d.into_frame(sz),
         };
-        let tracks: Vec<TargetTrack> = match frame {
+        match frame {
             Ok(f) => {
                 size.get_or_insert((f.width, f.height));
-                mt.step(&f)?.to_vec()
+                tracks.clear();
+                tracks.extend_from_slice(mt.step(&f)?);
             }
             Err(e) if mt.frame_index() == 0 => return Err(e.into()),
             Err(e) if a.strict => {
@@ -143,9 +145,9 @@ fn run_frames(
             }
             Err(e) => {
                 pass.bad_frames += 1;
-                hold_frame(mt, &e, index, &last)
+                hold_frame(mt, &e, index, &mut tracks)
             }
-        };
+        }
         for f in mt.failures().iter().skip(reported) {
             eprintln!(
                 "llnf-track: error: --targets {} line {}: target {}: {} (the other targets go on)",
@@ -157,7 +159,6 @@ fn run_frames(
         }
         reported = mt.failures().len();
         write_rows(&mut rows, outs.scores.as_mut(), &tracks)?;
-        last = tracks;
         progress(index + 1);
     }
     rows.flush().context("writing the rows")?;
@@ -167,24 +168,13 @@ fn run_frames(
 
 /// An unusable frame: every live target holds its last box, not found (the targets starting
 /// on it cannot start: they are told with the failures).
-fn hold_frame(
-    mt: &mut MultiTracker,
-    e: &Error,
-    index: usize,
-    last: &[TargetTrack],
-) -> Vec<TargetTrack> {
+fn hold_frame(mt: &mut MultiTracker, e: &Error, index: usize, last: &mut [TargetTrack]) {
     eprintln!("llnf-track: warning: {e}; holding the last boxes for this frame");
     mt.skip_frame();
-    last.iter()
-        .map(|t| TargetTrack {
-            frame: index,
-            track: llnf_track::Track {
-                found: false,
-                ..t.track
-            },
-            ..*t
-        })
-        .collect()
+    for t in last {
+        t.frame = index;
+        t.track.found = false;
+    }
 }
 
 /// Why a target failed, its box in the file's own 1-based coordinates.
