@@ -378,7 +378,7 @@ def knob_findings(src):
     out = []
     for i, line in enumerate(lines):
         m = STAGE_FIELD.match(line)
-        if not m or m.group(2)[0].isupper() and m.group(2) not in ("Estimator", "ClustererKind", "SamplingMode", "SigmaMode", "ColourNorm"):
+        if not m or m.group(2)[0].isupper() and m.group(2) not in ("Estimator", "ClustererKind", "SamplingMode", "SigmaMode"):
             continue
         j = i
         while j > 0 and lines[j - 1].startswith("    ///"):
