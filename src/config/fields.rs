@@ -158,10 +158,15 @@ pub fn names() -> String {
 /// `--set name=value`: parse, check, write. The error reads like
 /// `--set radius=-1: must be an integer in 0..=15`; an unknown name, like
 /// `--set radiuss=3: unknown field "radiuss"; did you mean "radius"?` (every field is listed
-/// only when no name is close).
+/// only when no name is close; a field an earlier version had says it was removed).
 pub fn set(cfg: &mut TrackerConfig, name: &str, value: &str) -> Result<(), String> {
     let f = field(name.trim()).ok_or_else(|| {
         let name = name.trim();
+        if let Some((_, why)) = REMOVED.iter().find(|(n, _)| *n == name) {
+            return format!(
+                "--set {name}={value}: the field {name:?} was removed ({why}); leave it out"
+            );
+        }
         match suggest(name).as_slice() {
             [] => format!(
                 "--set {name}={value}: unknown field {name:?}; the fields are: {}",
@@ -184,6 +189,32 @@ pub fn set(cfg: &mut TrackerConfig, name: &str, value: &str) -> Result<(), Strin
     (f.put)(cfg, v);
     Ok(())
 }
+
+/// Fields an earlier version had, and what became of them: a saved command that still sets
+/// one is told so, not offered a near name.
+const REMOVED: &[(&str, &str)] = &[
+    ("colour_norm", COLOUR_NORM),
+    ("colour_band_mean", COLOUR_NORM),
+    ("colour_band_gain", COLOUR_NORM),
+    ("recheck_ratio", RECHECK),
+    ("recheck_interval", RECHECK),
+    ("recheck_margin", RECHECK),
+    ("recheck_accept", RECHECK),
+    ("refresh_interval", REFRESH),
+    ("refresh_share", REFRESH),
+    ("refresh_min_ratio", REFRESH),
+    (
+        "area_gamma",
+        "the search's area factor is gone; both presets had it at 0",
+    ),
+    (
+        "centroid_size_clamp",
+        "the centroid estimator's size is always its object samples'; the paper preset had it off",
+    ),
+];
+const COLOUR_NORM: &str = "the per-frame colour correction is no longer part of the tracker";
+const RECHECK: &str = "the re-check of a track found again is no longer part of the tracker";
+const REFRESH: &str = "the model refresh is no longer part of the tracker";
 
 /// The field names nearest to `name` in edit distance (insertions, deletions,
 /// substitutions and swaps of neighbours), if any is within about a third of its length.
@@ -357,6 +388,14 @@ mod tests {
         assert!(e.ends_with(r#"did you mean "radius"?"#), "{e}");
         // equally near names are all offered
         assert_eq!(suggest("weight_x"), ["weight_h", "weight_s", "weight_v"]);
+        // a field an earlier version had is named as removed, whatever is near it
+        let e = set(&mut c, "colour_norm", "off").unwrap_err();
+        assert_eq!(
+            e,
+            "--set colour_norm=off: the field \"colour_norm\" was removed (the per-frame \
+             colour correction is no longer part of the tracker); leave it out"
+        );
+        assert!(REMOVED.iter().all(|(n, _)| field(n).is_none()));
         // nothing near: every field is listed
         let e = set(&mut c, "zzzz", "1").unwrap_err();
         assert!(e.contains("the fields are: seed, radius,"), "{e}");
