@@ -237,6 +237,18 @@ const CASES: &[(&[&str], i32, &[&str])] = &[
         &[r#"--set raduis=2: unknown field "raduis"; did you mean "radius"?"#],
     ),
     (
+        &[
+            "eval",
+            "--synth",
+            "--set",
+            "colour_norm=off",
+            "--results",
+            "{out}",
+        ],
+        2,
+        &[r#"--set colour_norm=off: the field "colour_norm" was removed"#],
+    ),
+    (
         &["eval", "--synth", "--compare", "csrt", "--results", "{out}"],
         2,
         &["--compare \"csrt\": expected NAME=DIR"],

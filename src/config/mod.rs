@@ -135,7 +135,8 @@ impl TrackerConfig {
     /// Set one field by its `--set` name (see [`fields::FIELDS`]), for ablations without a
     /// rebuild. Integers are parsed as integers and every value is checked against the
     /// field's range; the error reads like `--set radius=-1: must be an integer in 0..=15`,
-    /// and an unknown name suggests the nearest ones.
+    /// an unknown name suggests the nearest ones, and a field an earlier version had says it
+    /// was removed.
     pub fn set(&mut self, name: &str, value: &str) -> Result<()> {
         fields::set(self, name, value).map_err(Error::Config)
     }
