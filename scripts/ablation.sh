@@ -109,6 +109,7 @@ default)
     "no size search when a loss ends (\`cf_reacquire_scales=0\`)|--set cf_reacquire_scales=0"
     "no size search while lost (\`cf_lost_scales=0\`)|--set cf_lost_scales=0"
     "no coast window (\`cf_coast_frames=0\`)|--set cf_coast_frames=0"
+    "lost frames reported lost whatever their box (\`cf_found_near=10\`)|--set cf_found_near=10"
     "+ the box followed while lost (\`cf_follow_lost=0.2\`, not in the default)|--set cf_follow_lost=0.2"
     "no clamp on the prediction (\`predictor_max_step=0\`)|--set predictor_max_step=0"
     "a reference that never follows (\`cf_ref_rate=0\`)|--set cf_ref_rate=0"

@@ -2,7 +2,9 @@
 //! that mends it: a prediction that runs away over a panning, uniform background no longer
 //! tips a run to another sprinter with the seed (Bolt2, the default), and a target that turns
 //! or deforms is followed while flagged lost instead of held where it was (Skating2-1, with
-//! `cf_follow_lost`, off by default: it follows an occluder too, see tests/occlusion.rs).
+//! `cf_follow_lost`, off by default: it follows an occluder too, see tests/occlusion.rs), and
+//! a target still under the box held while the track is lost is reported found (Dog,
+//! UAV-person11, `cf_found_near`).
 //! Floors a few points under what was measured; CPU backend; SKIP without `../shared/data`.
 
 mod common;
@@ -44,6 +46,38 @@ fn mean_iou(c: &Clip, cfg: &TrackerConfig) -> f64 {
     )
     .unwrap();
     100.0 * score(&c.gt, &r.reported(), &r.boxes()).mean_iou
+}
+
+/// One run's found flags against the ground truth: (frames with IoU ≥ 0.5 reported lost,
+/// frames with IoU ≥ 0.5, frames with IoU 0 reported lost, frames with IoU 0), frame 0 (the
+/// box given) left out.
+fn flags(c: &Clip, cfg: &TrackerConfig) -> [usize; 4] {
+    let opts = RunOptions {
+        backend: Backend::Cpu,
+        strict: true,
+        quiet: true,
+    };
+    let r = run(
+        cfg,
+        c.gt[0].unwrap(),
+        FrameSource::memory(&c.frames),
+        opts,
+        |_| {},
+    )
+    .unwrap();
+    let mut n = [0; 4];
+    for (t, g) in r.tracks.iter().zip(&c.gt).skip(1) {
+        let Some(g) = g else { continue };
+        let iou = t.bbox.iou(g);
+        if iou >= 0.5 {
+            n[0] += !t.found as usize;
+            n[1] += 1;
+        } else if iou == 0.0 {
+            n[2] += !t.found as usize;
+            n[3] += 1;
+        }
+    }
+    n
 }
 
 fn with(seed: u64, sets: &[(&str, &str)]) -> TrackerConfig {
@@ -101,6 +135,56 @@ fn a_runaway_prediction_does_not_tip_the_run_with_the_seed() {
     assert!(
         min(&free) < 30.0,
         "no seed tips without the clamp: {free:.1?}; the case does not test it"
+    );
+}
+
+/// Dog and UAV-person11: the dog turns and the walker changes his aspect; the filter's
+/// response falls under `cf_lost` while the target is still under the box, and the loss
+/// ends only at `cf_reacquire`, so the held box was reported lost on frames that overlap the
+/// target (seed 0: 26 of the 105 frames with IoU ≥ 0.5). A lost frame whose fused peak lies
+/// at the box held, the filter there at `cf_found_near = 0.2` of its reference, is reported
+/// found: 6 of 105, while all 218 frames with IoU 0 are still reported lost. The boxes are
+/// the same either way.
+#[test]
+fn a_target_under_the_held_box_is_reported_found() {
+    let mut shown = [0; 4];
+    let mut lost = [0; 4];
+    for name in ["Dog", "UAV-person11"] {
+        let Some(c) = clip(name, "a_target_under_the_held_box_is_reported_found") else {
+            return;
+        };
+        let a = flags(&c, &with(0, &[]));
+        let b = flags(&c, &with(0, &[("cf_found_near", "10")]));
+        eprintln!("{name} seed 0: default {a:?}, reported lost while lost {b:?}");
+        for k in 0..4 {
+            shown[k] += a[k];
+            lost[k] += b[k];
+        }
+    }
+    // the same boxes: the same frames on and off the target
+    assert_eq!(
+        (shown[1], shown[3]),
+        (lost[1], lost[3]),
+        "the boxes changed"
+    );
+    let share = |n: [usize; 4], k: usize| n[k] as f64 / n[k + 1].max(1) as f64;
+    assert!(
+        share(shown, 0) <= 0.08,
+        "frames on the target reported lost: {} of {}",
+        shown[0],
+        shown[1]
+    );
+    assert!(
+        share(lost, 0) >= 0.15,
+        "without cf_found_near only {} of {} frames on the target are reported lost: the case does not test it",
+        lost[0],
+        lost[1]
+    );
+    assert!(
+        share(shown, 2) >= 0.95,
+        "frames off the target reported lost: {} of {}",
+        shown[2],
+        shown[3]
     );
 }
 

@@ -157,6 +157,7 @@ impl Default for ConfidenceConfig {
             lost_scales: 3,
             coast_frames: 30,
             follow_lost: 10.0,
+            found_near: 0.2,
             flag_confidence: true,
             refound_frames: 20.0,
         }

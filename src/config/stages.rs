@@ -237,6 +237,8 @@ pub struct ConfidenceConfig {
     pub coast_frames: u32,
     /// `cf_follow_lost`.
     pub follow_lost: f32,
+    /// `cf_found_near`.
+    pub found_near: f32,
     /// `cf_flag_confidence`.
     pub flag_confidence: bool,
     /// `cf_refound_frames`.

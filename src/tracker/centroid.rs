@@ -65,6 +65,7 @@ impl Centroid {
             confidence: score,
             found: false,
             follows: false,
+            shown: false,
         };
         if n < self.min_object_samples {
             return e;
@@ -76,7 +77,7 @@ impl Centroid {
         let w = (12f32.sqrt() * sdx).max(1.0);
         let h = (12f32.sqrt() * sdy).max(1.0);
         e.bbox = BBox::from_center(mx as f32, my as f32, w, h);
-        e.found = true;
+        (e.found, e.shown) = (true, true);
         e
     }
 }

@@ -47,6 +47,10 @@ pub(super) struct Estimate {
     /// Not found, but the box is the estimate's (it follows the evidence, flagged lost):
     /// the track moves there and the swarm observes it; nothing learns from it.
     pub follows: bool,
+    /// What the frame reports ([`crate::tracker::Track::found`]): `found`, or a lost frame
+    /// whose box reported holds the evidence (`cf_found_near`). The track's state reads
+    /// `found` alone.
+    pub shown: bool,
 }
 
 /// The first frame, for the estimator's own start.

@@ -266,7 +266,7 @@ impl Tracker {
         self.motion.follow(&e, was_lost, &mut self.rng);
         Ok(Track {
             bbox: self.state.bbox,
-            found: e.found,
+            found: e.shown,
             score: e.confidence,
         })
     }

@@ -93,6 +93,7 @@ mod tests {
             confidence: 1.0,
             found: true,
             follows: false,
+            shown: true,
         }
     }
 

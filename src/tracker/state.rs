@@ -139,6 +139,7 @@ mod tests {
             confidence: 0.0,
             found: false,
             follows: false,
+            shown: false,
         };
         st.follow(&lost, &pred);
         assert!(st.lost());
@@ -170,6 +171,7 @@ mod tests {
             confidence: 0.0,
             found: false,
             follows: false,
+            shown: false,
         };
         st.follow(&e, &BBox::new(120.0, 50.0, 10.0, 10.0));
         assert!(st.bbox.cx() <= 100.0 && st.bbox.w == 10.0, "{}", st.bbox);
@@ -185,6 +187,7 @@ mod tests {
             confidence: 0.3,
             found: false,
             follows: true,
+            shown: false,
         };
         st.follow(&e, &BBox::new(10.0, 10.0, 10.0, 10.0));
         assert_eq!((st.bbox, st.lost_frames), (e.bbox, 1));

@@ -7,7 +7,9 @@ use crate::geometry::BBox;
 pub struct Track {
     /// The box (held at the last estimate while the target is lost).
     pub bbox: BBox,
-    /// Whether the target was found in this frame.
+    /// Whether the target was found in this frame: with the correlation filters, also a
+    /// lost frame whose box (held) still has the filter's peak on it at `cf_found_near` of
+    /// its reference (the track stays lost inside: its box is held and nothing learns).
     pub found: bool,
     /// Confidence: with the correlation filters the weaker of the filter's peak over its
     /// reference and the LLNF contrast over the first frame's (`cf_ref_frames = 0`: the

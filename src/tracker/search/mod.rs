@@ -98,6 +98,7 @@ impl Search {
                 confidence: contrast,
                 found,
                 follows: false,
+                shown: found,
             },
             Some(app) => {
                 let (grid, ring) = (&self.grid, self.cfg.ring_scale);

@@ -58,7 +58,7 @@ impl Cue for ColourCue {
     fn floor(&self, gate: Gate) -> Floor {
         match gate {
             Gate::Doubt | Gate::Reacquire => Floor::at_least(self.0.weak),
-            Gate::Far | Gate::Follow => Floor {
+            Gate::Far | Gate::Follow | Gate::Shown => Floor {
                 value: 0.0,
                 strict: true,
             },

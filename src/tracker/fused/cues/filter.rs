@@ -84,6 +84,7 @@ impl Cue for FilterCue {
             Gate::Doubt => Floor::at_least(c.lost * self.refv),
             Gate::Far | Gate::Reacquire => Floor::at_least(c.reacquire * self.refv),
             Gate::Follow => Floor::at_least(c.follow_lost * self.refv),
+            Gate::Shown => Floor::at_least(c.found_near * self.refv),
         }
     }
 

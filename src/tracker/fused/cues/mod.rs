@@ -65,6 +65,8 @@ pub(super) enum Gate {
     Reacquire,
     /// A lost frame's box follows its peak (still lost).
     Follow,
+    /// A lost frame whose peak lies at the box reported is reported found.
+    Shown,
 }
 
 /// A floor on a cue's value (in the cue's own units).
