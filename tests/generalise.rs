@@ -5,7 +5,8 @@
 //! `cf_follow_lost`, off by default: it follows an occluder too, see tests/occlusion.rs), and
 //! a target still under the box held while the track is lost is reported found (Dog,
 //! UAV-person11, `cf_found_near`).
-//! Floors a few points under what was measured; CPU backend; SKIP without `../shared/data`.
+//! The nine clips' mean IoU over seeds 0–2 against floors. Floors a few points under what
+//! was measured; CPU backend; SKIP without `../shared/data`.
 
 mod common;
 
@@ -186,6 +187,78 @@ fn a_target_under_the_held_box_is_reported_found() {
         shown[2],
         shown[3]
     );
+}
+
+/// The mean IoU % of seeds 0–2 on a clip at least `floor` (a few points under what was
+/// measured: more where the seeds spread).
+fn assert_clip_floor(name: &str, floor: f64) {
+    let Some(c) = clip(name, name) else {
+        return;
+    };
+    let ious: Vec<f64> = (0..3).map(|s| mean_iou(&c, &with(s, &[]))).collect();
+    let mean = ious.iter().sum::<f64>() / 3.0;
+    eprintln!("{name} seeds 0-2: {ious:.1?} %, mean {mean:.1} % (floor {floor})");
+    assert!(
+        mean >= floor,
+        "{name}: seeds 0-2 {ious:.1?} %, mean {mean:.1} % below {floor} %"
+    );
+}
+
+// The nine clips from OTB-100, UAV123 and LaSOT the default was not built on. Measured
+// means of seeds 0–2 (per seed in brackets); OPE seeds 0–4 in README.md.
+
+/// 31.6 / 36.6 / 33.2 %.
+#[test]
+fn clip_floor_dog() {
+    assert_clip_floor("Dog", 31.0);
+}
+
+/// 16.2 / 28.2 / 34.5 %: the seed decides where the turning skater is lost.
+#[test]
+fn clip_floor_skating2_1() {
+    assert_clip_floor("Skating2-1", 23.0);
+}
+
+/// 48.5 / 52.6 / 54.5 %.
+#[test]
+fn clip_floor_vase() {
+    assert_clip_floor("Vase", 49.0);
+}
+
+/// 22.4 / 22.7 / 22.1 %: lost at frame ~50 and never found again.
+#[test]
+fn clip_floor_uav_person11() {
+    assert_clip_floor("UAV-person11", 21.0);
+}
+
+/// 68.1 / 50.6 / 42.8 %: where the loss under the car ends decides the run.
+#[test]
+fn clip_floor_woman() {
+    assert_clip_floor("Woman", 50.0);
+}
+
+/// 68.4 / 72.3 / 69.4 %.
+#[test]
+fn clip_floor_bolt2() {
+    assert_clip_floor("Bolt2", 67.0);
+}
+
+/// 28.7 / 28.9 / 30.3 %.
+#[test]
+fn clip_floor_kitesurf() {
+    assert_clip_floor("KiteSurf", 27.0);
+}
+
+/// 82.2 / 81.8 / 82.0 %.
+#[test]
+fn clip_floor_lasot_airplane_1() {
+    assert_clip_floor("LaSOT-airplane-1-500", 80.0);
+}
+
+/// 33.8 / 33.8 / 33.5 %: the diver's box changes its aspect, the tracker's keeps the first.
+#[test]
+fn clip_floor_diving() {
+    assert_clip_floor("Diving", 32.0);
 }
 
 const SKATING_FLOOR: f64 = 34.0;
