@@ -1,7 +1,7 @@
 //! Failure modes of real footage the default was not built on, each against the ingredient
 //! that mends it: a prediction that runs away over a panning, uniform background no longer
 //! tips a run to another sprinter with the seed (Bolt2, the default), and a target that turns
-//! or deforms is followed while flagged lost instead of held where it was (Skating2-1, with
+//! or deforms is followed while lost instead of held where it was (Skating2-1, with
 //! `cf_follow_lost`, off by default: it follows an occluder too, see tests/occlusion.rs), and
 //! a target still under the box held while the track is lost is reported found (Dog,
 //! UAV-person11, `cf_found_near`).
@@ -51,8 +51,8 @@ fn mean_iou(c: &Clip, cfg: &TrackerConfig) -> f64 {
 
 /// One run's found flags against the ground truth: (frames with IoU ≥ 0.5 reported lost,
 /// frames with IoU ≥ 0.5, frames with IoU 0 reported lost, frames with IoU 0), frame 0 (the
-/// box given) left out.
-fn flags(c: &Clip, cfg: &TrackerConfig) -> [usize; 4] {
+/// box given) left out; and the run's boxes.
+fn flags(c: &Clip, cfg: &TrackerConfig) -> ([usize; 4], Vec<BBox>) {
     let opts = RunOptions {
         backend: Backend::Cpu,
         strict: true,
@@ -78,7 +78,7 @@ fn flags(c: &Clip, cfg: &TrackerConfig) -> [usize; 4] {
             n[3] += 1;
         }
     }
-    n
+    (n, r.boxes())
 }
 
 fn with(seed: u64, sets: &[(&str, &str)]) -> TrackerConfig {
@@ -95,7 +95,7 @@ fn with(seed: u64, sets: &[(&str, &str)]) -> TrackerConfig {
 /// Skating2-1: the skater turns and her partner passes in front; the filter's response falls
 /// under `cf_lost` of its reference for long stretches while she is in the window. Held
 /// there (the default), the box stays while she skates on; followed (`cf_follow_lost=0.2`),
-/// still flagged lost and learning nothing, it stays on her. Seed 0: 35.7 % followed, 16.2 %
+/// still lost inside and learning nothing, it stays on her. Seed 0: 35.7 % followed, 16.2 %
 /// held (47.3 and 29.7 % with the colour correction the default had before).
 #[test]
 fn a_turning_target_is_followed_not_held() {
@@ -154,20 +154,15 @@ fn a_target_under_the_held_box_is_reported_found() {
         let Some(c) = clip(name, "a_target_under_the_held_box_is_reported_found") else {
             return;
         };
-        let a = flags(&c, &with(0, &[]));
-        let b = flags(&c, &with(0, &[("cf_found_near", "10")]));
+        let (a, boxes_a) = flags(&c, &with(0, &[]));
+        let (b, boxes_b) = flags(&c, &with(0, &[("cf_found_near", "10")]));
+        assert_eq!(boxes_a, boxes_b, "{name}: the rule changed the boxes");
         eprintln!("{name} seed 0: default {a:?}, reported lost while lost {b:?}");
         for k in 0..4 {
             shown[k] += a[k];
             lost[k] += b[k];
         }
     }
-    // the same boxes: the same frames on and off the target
-    assert_eq!(
-        (shown[1], shown[3]),
-        (lost[1], lost[3]),
-        "the boxes changed"
-    );
     let share = |n: [usize; 4], k: usize| n[k] as f64 / n[k + 1].max(1) as f64;
     assert!(
         share(shown, 0) <= 0.08,

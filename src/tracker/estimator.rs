@@ -44,8 +44,9 @@ pub(super) struct Estimate {
     /// where the fused estimate reports the weaker of its two cues.
     pub confidence: f32,
     pub found: bool,
-    /// Not found, but the box is the estimate's (it follows the evidence, flagged lost):
-    /// the track moves there and the swarm observes it; nothing learns from it.
+    /// Not found, but the box is the estimate's (it follows the evidence, still lost): the
+    /// track moves there and the swarm observes it; nothing learns from it. Reported found
+    /// when the peak it follows clears `cf_found_near` ([`Estimate::shown`]).
     pub follows: bool,
     /// What the frame reports ([`crate::tracker::Track::found`]): `found`, or a lost frame
     /// whose box reported holds the evidence (`cf_found_near`). The track's state reads

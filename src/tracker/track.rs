@@ -8,8 +8,9 @@ pub struct Track {
     /// The box (held at the last estimate while the target is lost).
     pub bbox: BBox,
     /// Whether the target was found in this frame: with the correlation filters, also a
-    /// lost frame whose box (held) still has the filter's peak on it at `cf_found_near` of
-    /// its reference (the track stays lost inside: its box is held and nothing learns).
+    /// lost frame whose box (held, or following the peak) still has the fused peak on it
+    /// with the filter at `cf_found_near` of its reference and some LLNF contrast (the track
+    /// stays lost inside: nothing learns, and the loss ends as it would).
     pub found: bool,
     /// Confidence: with the correlation filters the weaker of the filter's peak over its
     /// reference and the LLNF contrast over the first frame's (`cf_ref_frames = 0`: the
