@@ -11,7 +11,7 @@
 mod common;
 
 use llnf_track::eval::metrics::score;
-use llnf_track::eval::runner::{FrameSource, RunOptions, run};
+use llnf_track::eval::runner::{FrameSource, RunOptions, RunResult, run};
 use llnf_track::frame::Frame;
 use llnf_track::{BBox, Backend, TrackerConfig};
 
@@ -31,21 +31,26 @@ fn clip(name: &str, test: &str) -> Option<Clip> {
     })
 }
 
-/// Mean IoU % of one run from the first ground-truth box.
-fn mean_iou(c: &Clip, cfg: &TrackerConfig) -> f64 {
+/// One run of `cfg` on the clip from its first ground-truth box, CPU backend.
+fn track(c: &Clip, cfg: &TrackerConfig) -> RunResult {
     let opts = RunOptions {
         backend: Backend::Cpu,
         strict: true,
         quiet: true,
     };
-    let r = run(
+    run(
         cfg,
         c.gt[0].unwrap(),
         FrameSource::memory(&c.frames),
         opts,
         |_| {},
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// Mean IoU % of one run from the first ground-truth box.
+fn mean_iou(c: &Clip, cfg: &TrackerConfig) -> f64 {
+    let r = track(c, cfg);
     100.0 * score(&c.gt, &r.reported(), &r.boxes()).mean_iou
 }
 
@@ -53,19 +58,7 @@ fn mean_iou(c: &Clip, cfg: &TrackerConfig) -> f64 {
 /// frames with IoU ≥ 0.5, frames with IoU 0 reported lost, frames with IoU 0), frame 0 (the
 /// box given) left out; and the run's boxes.
 fn flags(c: &Clip, cfg: &TrackerConfig) -> ([usize; 4], Vec<BBox>) {
-    let opts = RunOptions {
-        backend: Backend::Cpu,
-        strict: true,
-        quiet: true,
-    };
-    let r = run(
-        cfg,
-        c.gt[0].unwrap(),
-        FrameSource::memory(&c.frames),
-        opts,
-        |_| {},
-    )
-    .unwrap();
+    let r = track(c, cfg);
     let mut n = [0; 4];
     for (t, g) in r.tracks.iter().zip(&c.gt).skip(1) {
         let Some(g) = g else { continue };
@@ -199,8 +192,8 @@ fn assert_clip_floor(name: &str, floor: f64) {
     );
 }
 
-// The nine clips from OTB-100, UAV123 and LaSOT the default was not built on. Measured
-// means of seeds 0–2 (per seed in brackets); OPE seeds 0–4 in README.md.
+// The nine clips from OTB-100, UAV123 and LaSOT the default was not built on: each test's
+// doc gives what seeds 0, 1 and 2 measured; OPE seeds 0–4 in README.md.
 
 /// 31.6 / 36.6 / 33.2 %.
 #[test]
