@@ -5,7 +5,9 @@ with a repeated id, and `config()` against `llnf-track config --json`."""
 import json
 import os
 import shutil
+import struct
 import subprocess
+import zlib
 
 import numpy as np
 import pytest
@@ -37,16 +39,57 @@ def assert_as_cli(py, cli_out):
     assert np.abs(scores.astype(np.float64) - cs).max() <= 0.5e-4 + 1e-6
 
 
-def test_found_and_score_equal_the_cli_scores_csv(cli, tmp_path):
-    # VOT-bag: the bag is lost and found again, so the found column holds both values
-    seq = otb("VOT-bag")
-    want = cli_track(cli, seq, tmp_path / "bag.txt")
-    assert want[1].any() and not want[1].all(), "VOT-bag has found and lost frames"
+def write_png(path, rgb):
+    """An 8-bit RGB PNG of an H×W×3 uint8 array (lossless, without Pillow)."""
+    h, w = rgb.shape[:2]
+    raw = b"".join(b"\x00" + rgb[y].tobytes() for y in range(h))
+
+    def chunk(kind, data):
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+
+    with open(path, "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n")
+        f.write(chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)))
+        f.write(chunk(b"IDAT", zlib.compress(raw, 6)))
+        f.write(chunk(b"IEND", b""))
+
+
+# The hidden frames of the clip below: the target's box, grown to twice its size, painted
+# flat grey on each.
+HIDDEN = range(25, 45)
+
+
+def covered_clip(crossing, root, n=60):
+    """Crossing's first `n` frames as an OTB folder of PNG files, the walker painted over on
+    the HIDDEN frames: a clip whose found column must hold both values, whatever the
+    tracker's accuracy (a target that is not in view is lost)."""
+    gt = [[float(v) for v in line.replace("\t", ",").split(",")]
+          for line in (crossing / "groundtruth_rect.txt").read_text().splitlines()[:n]]
+    (root / "img").mkdir(parents=True)
+    for k, f in enumerate(frames_of(crossing, n)):
+        if k in HIDDEN:
+            f = f.copy()
+            x, y, w, h = gt[k]
+            x0, y0 = max(int(x - 1 - w / 2), 0), max(int(y - 1 - h / 2), 0)
+            f[y0:int(y - 1 + 1.5 * h) + 1, x0:int(x - 1 + 1.5 * w) + 1] = 128
+        write_png(root / "img" / f"{k + 1:04d}.png", f)
+    (root / "groundtruth_rect.txt").write_text(",".join(f"{v:g}" for v in gt[0]) + "\n")
+    return root
+
+
+def test_found_and_score_equal_the_cli_scores_csv(crossing, cli, tmp_path):
+    # a clip in which the target is hidden for 20 frames, so the found column holds both
+    # values
+    seq = covered_clip(crossing, tmp_path / "covered")
+    want = cli_track(cli, seq, tmp_path / "covered.txt")
+    assert want[1][:HIDDEN.start].all(), "the walker is found before it is covered"
+    assert not want[1][HIDDEN.start + 1:HIDDEN.stop].any(), "a covered target is lost"
     # from the path
     got = llnf_track.track(seq, backend="cpu")
     assert_as_cli(got, want)
     # frame by frame through Tracker: its found and score after each update
-    frames = frames_of(seq)
+    frames = [llnf_track.load_frame(p) for p in sorted((seq / "img").glob("*.png"))]
     t = llnf_track.Tracker(backend="cpu")
     t.init(frames[0], gt_box0(seq))
     found, scores = [t.found], [t.score]
