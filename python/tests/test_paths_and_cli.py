@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import llnf_track
-from conftest import frames_of, gt_box0, otb
+from conftest import frames_of, gt_box0
 
 
 def cli_track(cli, source, out, *args):
