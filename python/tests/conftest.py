@@ -52,17 +52,23 @@ def cli():
     pytest.fail(f"no llnf-track binary (tried {[str(c) for c in cands]}); cargo build --release")
 
 
+def gt_boxes(seq, n=None):
+    """The first `n` ground-truth boxes of an OTB folder, as written (1-based pixels)."""
+    lines = (seq / "groundtruth_rect.txt").read_text().splitlines()[:n]
+    return [tuple(float(v) for v in line.replace("\t", ",").split(",")) for line in lines]
+
+
 def gt_box0(seq):
     """The first ground-truth box of an OTB folder, moved to 0-based pixels."""
-    line = (seq / "groundtruth_rect.txt").read_text().splitlines()[0]
-    x, y, w, h = (float(v) for v in line.replace("\t", ",").split(","))
+    x, y, w, h = gt_boxes(seq, 1)[0]
     return (x - 1.0, y - 1.0, w, h)
 
 
 def frames_of(seq, n=None):
+    """The first `n` frames of an OTB folder (its JPEG or PNG files, by name)."""
     import llnf_track
 
-    files = sorted((seq / "img").glob("*.jpg"))[:n]
+    files = sorted(f for f in (seq / "img").iterdir() if f.suffix in (".jpg", ".png"))[:n]
     return [llnf_track.load_frame(f) for f in files]
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import llnf_track
-from conftest import frames_of, gt_box0
+from conftest import frames_of, gt_box0, gt_boxes
 
 
 def cli_track(cli, source, out, *args):
@@ -64,8 +64,7 @@ def covered_clip(crossing, root, n=60):
     """Crossing's first `n` frames as an OTB folder of PNG files, the walker painted over on
     the HIDDEN frames: a clip whose found column must hold both values, whatever the
     tracker's accuracy (a target that is not in view is lost)."""
-    gt = [[float(v) for v in line.replace("\t", ",").split(",")]
-          for line in (crossing / "groundtruth_rect.txt").read_text().splitlines()[:n]]
+    gt = gt_boxes(crossing, n)
     (root / "img").mkdir(parents=True)
     for k, f in enumerate(frames_of(crossing, n)):
         if k in HIDDEN:
@@ -89,7 +88,7 @@ def test_found_and_score_equal_the_cli_scores_csv(crossing, cli, tmp_path):
     got = llnf_track.track(seq, backend="cpu")
     assert_as_cli(got, want)
     # frame by frame through Tracker: its found and score after each update
-    frames = [llnf_track.load_frame(p) for p in sorted((seq / "img").glob("*.png"))]
+    frames = frames_of(seq)
     t = llnf_track.Tracker(backend="cpu")
     t.init(frames[0], gt_box0(seq))
     found, scores = [t.found], [t.score]
