@@ -56,9 +56,8 @@ print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
 PY
 }
 
-# the two folds of the 13 clips: thresholds are chosen on A and confirmed on B
-fold_a="Crossing Girl Dog Skating2-1 Vase UAV-person11 Woman"
-
+# one row per mechanism: the 13 clips and their two folds (scripts/folds.py holds them:
+# thresholds are chosen on A and confirmed on B)
 mechanism() { # name, eval args...
   local name=$1
   shift
@@ -67,27 +66,7 @@ mechanism() { # name, eval args...
   sre=$(mktemp --suffix .json)
   "$bin" eval "${clips[@]}" --backend cpu -q --seed "${OPE_SEEDS:-0-2}" --json "$ope" "$@" > /dev/null
   "$bin" eval "${clips[@]}" --backend cpu -q --seed 0 --protocol sre --json "$sre" "$@" > /dev/null
-  python3 - "$name" "$ope" "$sre" "$fold_a" <<'PY'
-import json, sys
-from statistics import mean
-name, ope, sre, fold_a = sys.argv[1:]
-fold_a = set(fold_a.split())
-def per(path):
-    d = json.load(open(path))
-    out = {}
-    for s in d['sequences']:
-        out.setdefault(s['name'], []).append(100 * s['mean_iou'])
-    return {k: mean(v) for k, v in out.items()}, d['failure_detection'][0]
-o, fo = per(ope)
-s, fs = per(sre)
-def folds(m):
-    a = [v for k, v in m.items() if k in fold_a]
-    b = [v for k, v in m.items() if k not in fold_a]
-    return f"{mean(m.values()):.1f} | {mean(a):.1f} | {mean(b):.1f}"
-z = fo['iou0_flagged_lost'] + fs['iou0_flagged_lost'], fo['iou0_frames'] + fs['iou0_frames']
-g = fo['iou50_flagged_lost'] + fs['iou50_flagged_lost'], fo['iou50_frames'] + fs['iou50_frames']
-print(f"| {name} | {folds(o)} | {folds(s)} | {100 * z[0] / max(z[1], 1):.1f} | {100 * g[0] / max(g[1], 1):.1f} |", flush=True)
-PY
+  python3 "$(dirname "$0")/folds.py" --row "$name" "$ope" "$sre"
   rm -f "$ope" "$sre"
 }
 
