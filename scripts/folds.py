@@ -34,6 +34,21 @@ def load(path):
     return per, flags[0]
 
 
+FLAG_KEYS = ("iou0_flagged_lost", "iou0_frames", "iou50_flagged_lost", "iou50_frames")
+
+
+def flag_rates(*flags):
+    """The shares (%) of the IoU-0 frames and of the IoU >= 0.5 frames flagged lost, pooled
+    over the runs' `failure_detection` counts; None where a run has none."""
+    if not all(all(k in f for k in FLAG_KEYS) for f in flags):
+        return None
+    n = {k: sum(f[k] for f in flags) for k in FLAG_KEYS}
+    return (
+        100 * n["iou0_flagged_lost"] / max(n["iou0_frames"], 1),
+        100 * n["iou50_flagged_lost"] / max(n["iou50_frames"], 1),
+    )
+
+
 def fold_means(per, protocol):
     """The 13 clips' mean, fold A's, fold B's and the largest seed spread; None where a fold
     has a clip missing."""
@@ -63,10 +78,9 @@ def compare(paths):
                 f"{path}: {protocol} 13 clips {f[0]:.1f}  A {f[1]:.1f}  B {f[2]:.1f}"
                 f"  largest seed spread {f[3]:.1f}"
             )
-        if flags.get("iou0_frames"):
-            z = 100 * flags["iou0_flagged_lost"] / flags["iou0_frames"]
-            g = 100 * flags["iou50_flagged_lost"] / max(flags["iou50_frames"], 1)
-            print(f"{path}: IoU 0 flagged lost {z:.1f} %, IoU >= 0.5 flagged lost {g:.1f} %")
+        rates = flag_rates(flags)
+        if rates:
+            print(f"{path}: IoU 0 flagged lost {rates[0]:.1f} %, IoU >= 0.5 flagged lost {rates[1]:.1f} %")
     if len(runs) < 2:
         return
     keys = sorted({k for per, _ in runs for k in per}, key=lambda k: (k[0], k[1] not in FOLD_A, k[1]))
@@ -84,10 +98,10 @@ def compare(paths):
             else:
                 cells.append("")
                 means.append(None)
+        # one change per later run, blank where either run lacks the clip
         changes = [
-            f"{round(m - means[0], 1) + 0.0:+.1f}"
+            f"{round(m - means[0], 1) + 0.0:+.1f}" if m is not None and means[0] is not None else "·"
             for m in means[1:]
-            if m is not None and means[0] is not None
         ]
         print(f"| {protocol} | {clip} | {fold} | " + " | ".join(cells) + f" | {' '.join(changes)} |")
 
@@ -102,13 +116,10 @@ def row(name, ope, sre):
         if f is None:
             sys.exit(f"folds.py: {ope if protocol == 'ope' else sre}: not all of the 13 clips")
         cells.append(f"{f[0]:.1f} | {f[1]:.1f} | {f[2]:.1f}")
-    z = fo["iou0_flagged_lost"] + fs["iou0_flagged_lost"], fo["iou0_frames"] + fs["iou0_frames"]
-    g = fo["iou50_flagged_lost"] + fs["iou50_flagged_lost"], fo["iou50_frames"] + fs["iou50_frames"]
-    print(
-        f"| {name} | {cells[0]} | {cells[1]} | {100 * z[0] / max(z[1], 1):.1f}"
-        f" | {100 * g[0] / max(g[1], 1):.1f} |",
-        flush=True,
-    )
+    rates = flag_rates(fo, fs)
+    if rates is None:
+        sys.exit(f"folds.py: {ope} or {sre}: no `failure_detection` counts")
+    print(f"| {name} | {cells[0]} | {cells[1]} | {rates[0]:.1f} | {rates[1]:.1f} |", flush=True)
 
 
 def main(argv):
