@@ -4,7 +4,8 @@
 //! or deforms is followed while lost instead of held where it was (Skating2-1, with
 //! `cf_follow_lost`, off by default: it follows an occluder too, see tests/occlusion.rs), and
 //! a target still under the box held while the track is lost is reported found (Dog,
-//! UAV-person11, `cf_found_near`).
+//! UAV-person11, `cf_found_near`), and a distractor of the target's colours no longer pulls
+//! the box off her (Woman, `cf_distractor`).
 //! The nine clips' mean IoU over seeds 0–2 against floors. Floors a few points under what
 //! was measured; CPU backend; SKIP without `../shared/data`.
 
@@ -109,8 +110,7 @@ fn a_turning_target_is_followed_not_held() {
 /// The swarm learnt a velocity from a window that drifted on that flat response and ran
 /// ahead, the window with it, onto another sprinter on some seeds (0-2: 13.4 / 68.9 / 2.3 %).
 /// With the prediction's move clamped to half a side a frame (the default), no seed tips
-/// (46.3 / 68.9 / 68.9 %; 68.4 / 72.3 / 69.4 % against 26.4 / 72.3 / 21.3 % free without
-/// the colour correction).
+/// (68.3 / 72.3 / 69.3 % against 17.2 / 72.3 / 40.5 % free).
 #[test]
 fn a_runaway_prediction_does_not_tip_the_run_with_the_seed() {
     let Some(c) = clip(
@@ -195,10 +195,10 @@ fn assert_clip_floor(name: &str, floor: f64) {
 // The nine clips from OTB-100, UAV123 and LaSOT the default was not built on: each test's
 // doc gives what seeds 0, 1 and 2 measured; OPE seeds 0–4 in README.md.
 
-/// 31.6 / 36.6 / 33.2 %.
+/// 37.6 / 34.9 / 38.0 %.
 #[test]
 fn clip_floor_dog() {
-    assert_clip_floor("Dog", 31.0);
+    assert_clip_floor("Dog", 34.0);
 }
 
 /// 16.2 / 28.2 / 34.5 %: the seed decides where the turning skater is lost.
@@ -207,25 +207,46 @@ fn clip_floor_skating2_1() {
     assert_clip_floor("Skating2-1", 23.0);
 }
 
-/// 48.5 / 52.6 / 54.5 %.
+/// 56.0 / 53.4 / 52.5 %.
 #[test]
 fn clip_floor_vase() {
-    assert_clip_floor("Vase", 49.0);
+    assert_clip_floor("Vase", 51.0);
 }
 
-/// 22.4 / 22.7 / 22.1 %: lost at frame ~50 and never found again.
+/// 22.6 / 22.6 / 22.1 %: lost at frame ~50 and never found again.
 #[test]
 fn clip_floor_uav_person11() {
     assert_clip_floor("UAV-person11", 21.0);
 }
 
-/// 68.1 / 50.6 / 42.8 %: where the loss under the car ends decides the run.
+/// Woman walks past cars, and the LLNF scores boxes a side or more away from her at about
+/// half her contrast (the filter at 0.07 of its reference). With the colour at its full
+/// weight the track is lost under a car and where the loss ends decides the run (seeds 0–2:
+/// 68.1 / 50.6 / 42.8 %). With the colour's weight falling while that excess lasts
+/// (`cf_distractor`, the default): 72.6 / 77.5 / 76.2 %.
 #[test]
-fn clip_floor_woman() {
-    assert_clip_floor("Woman", 50.0);
+fn a_distractor_of_the_targets_colours_moves_the_weight_to_the_filter() {
+    let Some(c) = clip(
+        "Woman",
+        "a_distractor_of_the_targets_colours_moves_the_weight_to_the_filter",
+    ) else {
+        return;
+    };
+    let weighed: Vec<f64> = (0..3).map(|s| mean_iou(&c, &with(s, &[]))).collect();
+    let full: Vec<f64> = (0..3)
+        .map(|s| mean_iou(&c, &with(s, &[("cf_distractor", "0")])))
+        .collect();
+    eprintln!("Woman seeds 0-2: weighed {weighed:.1?} %, full colour {full:.1?} %");
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let min = weighed.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(min >= WOMAN_FLOOR, "weighed: {weighed:.1?}");
+    assert!(
+        mean(&full) <= mean(&weighed) - 10.0,
+        "the full colour loses too little to test it: {full:.1?} against {weighed:.1?}"
+    );
 }
 
-/// 68.4 / 72.3 / 69.4 %.
+/// 68.3 / 72.3 / 69.3 %.
 #[test]
 fn clip_floor_bolt2() {
     assert_clip_floor("Bolt2", 67.0);
@@ -237,13 +258,13 @@ fn clip_floor_kitesurf() {
     assert_clip_floor("KiteSurf", 27.0);
 }
 
-/// 82.2 / 81.8 / 82.0 %.
+/// 81.2 / 81.3 / 81.6 %.
 #[test]
 fn clip_floor_lasot_airplane_1() {
     assert_clip_floor("LaSOT-airplane-1-500", 80.0);
 }
 
-/// 33.8 / 33.8 / 33.5 %: the diver's box changes its aspect, the tracker's keeps the first.
+/// 33.8 / 33.9 / 34.2 %: the diver's box changes its aspect, the tracker's keeps the first.
 #[test]
 fn clip_floor_diving() {
     assert_clip_floor("Diving", 32.0);
@@ -251,3 +272,4 @@ fn clip_floor_diving() {
 
 const SKATING_FLOOR: f64 = 34.0;
 const BOLT_FLOOR: f64 = 44.0;
+const WOMAN_FLOOR: f64 = 70.0;

@@ -186,6 +186,10 @@ pub struct ColourCueConfig {
     pub weak: f32,
     /// `cf_reacquire_scale_colour_gain`.
     pub size_gain: f32,
+    /// `cf_distractor`.
+    pub distractor: f32,
+    /// `cf_distractor_margin`.
+    pub distractor_margin: f32,
 }
 
 impl Default for ColourCueConfig {
@@ -194,6 +198,8 @@ impl Default for ColourCueConfig {
             weight: 0.15,
             weak: 0.5,
             size_gain: 0.1,
+            distractor: 4.0,
+            distractor_margin: 0.3,
         }
     }
 }

@@ -66,7 +66,7 @@ impl FusedEstimator {
         let cells = filter.cells();
         let mut e = FusedEstimator {
             cfg,
-            cues: Cues::new(filter, &cfg.cues),
+            cues: Cues::new(filter, &cfg),
             scale: l.scale(&cfg),
             cells,
             win: l.window(),
@@ -147,6 +147,19 @@ impl FusedEstimator {
         self.cues.peak(&mut v)
     }
 
+    /// The first window's peak `best` of a frame not lost: the cues see what scores high
+    /// away from it ([`Cues::distractors`]).
+    fn distractors(&mut self, f: &Fusion, best: &Peak) {
+        let (geom, size) = (self.geom(best.window.0, best.window.1), self.size());
+        let v = View {
+            fusion: f,
+            grey: &mut self.grey,
+            geom,
+            size,
+        };
+        self.cues.distractors(&v, best);
+    }
+
     /// Whether the window at `(cx, cy)` at the current size can be skipped: some cue's
     /// cheap bound says no peak there beats `cur` ([`Cues::cannot_beat`]).
     fn cannot_beat(
@@ -187,6 +200,9 @@ impl FusedEstimator {
         let (pred, llnf_box) = (&f.pred, &f.llnf_box);
         let mut best = self.peak(f, pred.cx(), pred.cy());
         self.cues.begin(&best);
+        if !f.lost {
+            self.distractors(f, &best);
+        }
         let g = self.geom(pred.cx(), pred.cy());
         let far = (llnf_box.cx() - pred.cx()).abs() > 0.25 * g.src_w
             || (llnf_box.cy() - pred.cy()).abs() > 0.25 * g.src_h;

@@ -21,7 +21,7 @@
 use super::input::Fusion;
 use crate::cf::filter::{parabola_offset, signed};
 use crate::cf::hog::{GreyPlane, PatchGeom};
-use crate::config::CueConfigs;
+use crate::config::CfConfig;
 
 pub(super) mod colour;
 pub(super) mod filter;
@@ -151,6 +151,11 @@ pub(super) trait Cue: Send + Sync {
 
     /// Training left for later by [`learn`](Cue::learn) (runs before the cue is next read).
     fn train_pending(&mut self) {}
+
+    /// A frame not lost: `far` is its best part of the confidence at a box one mean side or
+    /// more from the first window's fused peak, `flag_far` the flag cue's (not called on
+    /// the flag cue).
+    fn distractor(&mut self, _far: f32, _flag_far: f32) {}
 }
 
 /// One window's best position.
@@ -182,10 +187,11 @@ pub(super) const FLAG: usize = 0;
 impl Cues {
     /// The list: the filter (which carries the found flag), then one cue per slice of
     /// `cfg`.
-    pub(super) fn new(flag: filter::FilterCue, cfg: &CueConfigs) -> Cues {
+    pub(super) fn new(flag: filter::FilterCue, cfg: &CfConfig) -> Cues {
+        let rate = cfg.confidence.ref_rate;
         let list: Vec<Box<dyn Cue>> = vec![
             Box::new(flag),
-            Box::new(colour::ColourCue::new(&cfg.colour)),
+            Box::new(colour::ColourCue::new(&cfg.cues.colour, rate)),
         ];
         assert!(list.len() <= MAX_CUES);
         Cues {
@@ -245,6 +251,36 @@ impl Cues {
             cells: (sx, sy),
             window: (g.cx, g.cy),
             values,
+        }
+    }
+
+    /// The first window's peak `near` of a frame not lost, the window `v` the last one
+    /// scored: each cue's best part of the confidence over the cells one mean side of the
+    /// box or more from the peak, told to the cues other than the flag's with the flag
+    /// cue's ([`Cue::distractor`]). No cell that far: nothing is told.
+    pub(super) fn distractors(&mut self, v: &View, near: &Peak) {
+        let cw = v.geom.cells_w;
+        let side = 0.5 * (v.size.0 + v.size.1);
+        let mut far = [f32::NEG_INFINITY; MAX_CUES];
+        for k in 0..cw * v.geom.cells_h {
+            let (x, y) = v.cell_centre(k % cw, k / cw);
+            if (x - near.cx).hypot(y - near.cy) < side {
+                continue;
+            }
+            for ((f, cue), s) in far.iter_mut().zip(&self.list).zip(&self.scores) {
+                if let Some(q) = cue.confidence(s[k]) {
+                    *f = f.max(q);
+                }
+            }
+        }
+        let flag_far = far[FLAG];
+        if !flag_far.is_finite() {
+            return;
+        }
+        for (k, cue) in self.list.iter_mut().enumerate() {
+            if k != FLAG && cue.active() && far[k].is_finite() {
+                cue.distractor(far[k], flag_far);
+            }
         }
     }
 

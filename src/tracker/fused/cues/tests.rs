@@ -169,3 +169,90 @@ fn a_cue_of_weight_zero_is_not_read() {
     assert_eq!(c.below(&p, Gate::Doubt), 0);
     assert_eq!(c.weakest(&p), 0.9);
 }
+
+/// A cue that records what [`Cue::distractor`] tells it.
+struct Told {
+    fixed: Fixed,
+    told: std::sync::Arc<std::sync::Mutex<Vec<(f32, f32)>>>,
+}
+
+impl Cue for Told {
+    fn weight(&self) -> f32 {
+        self.fixed.weight()
+    }
+    fn score(&mut self, v: &mut View, out: &mut [f32]) {
+        self.fixed.score(v, out)
+    }
+    fn floor(&self, gate: Gate) -> Floor {
+        self.fixed.floor(gate)
+    }
+    fn beats(&self, cur: f32) -> f32 {
+        self.fixed.beats(cur)
+    }
+    fn confidence(&self, x: f32) -> Option<f32> {
+        self.fixed.confidence(x)
+    }
+    fn distractor(&mut self, far: f32, flag_far: f32) {
+        self.told.lock().unwrap().push((far, flag_far));
+    }
+}
+
+/// The distractor's measure: each cue's best value one mean side or more from the fused
+/// peak, the flag cue's beside it; a higher value nearer the peak is not a distractor.
+#[test]
+fn a_cue_is_told_the_best_values_one_side_from_the_peak() {
+    let (mut a, mut b) = (vec![0.0; 16], vec![0.0; 16]);
+    // the peak at the window's centre (cell 0); 2 px a cell, the box 4 × 4 px: cells two
+    // columns or two rows away are one side (4 px) from it, cell 5 (diagonal) is not
+    (a[0], b[0]) = (0.9, 0.9);
+    b[5] = 0.95;
+    a[2] = 0.3;
+    b[10] = 0.7;
+    a[8] = 0.2;
+    let told = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let mut c = cues(vec![
+        Box::new(Fixed {
+            weight: 0.75,
+            scores: a,
+            floor: 0.5,
+        }),
+        Box::new(Told {
+            fixed: Fixed {
+                weight: 0.25,
+                scores: b,
+                floor: 0.5,
+            },
+            told: told.clone(),
+        }),
+    ]);
+    let p = peak_of(&mut c);
+    assert_eq!((p.cx, p.cy), (4.0, 4.0));
+    let frame = Frame::from_rgb(8, 8, vec![0; 8 * 8 * 3]).unwrap();
+    let contrast = |_: &BBox| 0.0;
+    let f = Fusion {
+        frame: &frame,
+        pred: BBox::new(0.0, 0.0, 4.0, 4.0),
+        llnf_box: BBox::new(0.0, 0.0, 4.0, 4.0),
+        contrast: &contrast,
+        init_score: 1.0,
+        lost: false,
+        width: 8,
+        height: 8,
+    };
+    let mut grey = GreyPlane::default();
+    let v = View {
+        fusion: &f,
+        grey: &mut grey,
+        geom: PatchGeom {
+            cx: 4.0,
+            cy: 4.0,
+            src_w: 8.0,
+            src_h: 8.0,
+            cells_w: 4,
+            cells_h: 4,
+        },
+        size: (4.0, 4.0),
+    };
+    c.distractors(&v, &p);
+    assert_eq!(*told.lock().unwrap(), vec![(0.7, 0.3)]);
+}
