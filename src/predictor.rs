@@ -47,9 +47,6 @@ pub struct PredictorConfig {
     /// frame (0 = no clamp). Applied by the tracker's motion stage, not the swarm: the
     /// swarm's state keeps eq. 10's prediction.
     pub max_step: f32,
-    /// While the target is not observed, the position coasts on the last velocity times
-    /// this factor per frame (0 = hold the last state, 0..1).
-    pub coast: f32,
 }
 
 impl Default for PredictorConfig {
@@ -62,7 +59,6 @@ impl Default for PredictorConfig {
             velocity_gain: 1.0,
             max_scale_step: 1.1,
             max_step: 0.0,
-            coast: 0.0,
         }
     }
 }
@@ -231,19 +227,11 @@ impl PredictorSwarm {
     /// predictors (eq. 11).
     pub fn observe(&mut self, b: Option<&BBox>, rng: &mut Rng) {
         let Some(b) = b else {
-            // coast: damped constant velocity on the position, size held
-            let c = self.cfg.coast;
+            // the last state held, its centre kept in the frame, and no velocity
             let mut x = self.xt;
-            x[0] = (x[0] + c * (self.xt[0] - self.xt1[0])).clamp(0.0, 1.0);
-            x[1] = (x[1] + c * (self.xt[1] - self.xt1[1])).clamp(0.0, 1.0);
-            // the next step's velocity is c times this one's
-            self.xt1 = [
-                x[0] - c * (x[0] - self.xt[0]),
-                x[1] - c * (x[1] - self.xt[1]),
-                self.xt[2],
-                self.xt[3],
-            ];
-            self.xt = x;
+            x[0] = x[0].clamp(0.0, 1.0);
+            x[1] = x[1].clamp(0.0, 1.0);
+            (self.xt, self.xt1) = (x, x);
             return;
         };
         let x = [

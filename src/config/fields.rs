@@ -211,7 +211,18 @@ const REMOVED: &[(&str, &str)] = &[
         "centroid_size_clamp",
         "the centroid estimator's size is always its object samples'; the paper preset had it off",
     ),
+    ("weight_rgb", FEATURE_WEIGHTS),
+    ("weight_h", FEATURE_WEIGHTS),
+    ("weight_s", FEATURE_WEIGHTS),
+    ("weight_v", FEATURE_WEIGHTS),
+    (
+        "predictor_coast",
+        "an unobserved frame holds the swarm's last state; both presets had no coast",
+    ),
 ];
+
+const FEATURE_WEIGHTS: &str =
+    "the rules weigh every feature alike; both presets had every weight at 1";
 const COLOUR_NORM: &str = "the per-frame colour correction is no longer part of the tracker";
 const RECHECK: &str = "the re-check of a track found again is no longer part of the tracker";
 const REFRESH: &str = "the model refresh is no longer part of the tracker";
@@ -387,7 +398,7 @@ mod tests {
         let e = set(&mut c, "raduis", "2").unwrap_err();
         assert!(e.ends_with(r#"did you mean "radius"?"#), "{e}");
         // equally near names are all offered
-        assert_eq!(suggest("weight_x"), ["weight_h", "weight_s", "weight_v"]);
+        assert_eq!(suggest("pso_cx"), ["pso_c1", "pso_c2"]);
         // a field an earlier version had is named as removed, whatever is near it
         let e = set(&mut c, "colour_norm", "off").unwrap_err();
         assert_eq!(

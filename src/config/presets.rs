@@ -39,7 +39,6 @@ pub fn paper() -> TrackerConfig {
         llnf: LlnfConfig {
             sigma: SigmaMode::Max,
             sigma_floor: 0.01,
-            feature_weights: [1.0; 6],
             threshold: 0.5,
         },
         search: SearchConfig {
@@ -102,7 +101,6 @@ pub fn default() -> TrackerConfig {
             sigma: SigmaMode::Quantile(0.9),
             sigma_floor: 0.02,
             threshold: 0.5,
-            ..paper.llnf
         },
         search: SearchConfig {
             estimator: Estimator::Search,

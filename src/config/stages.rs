@@ -47,15 +47,13 @@ pub struct ClusteringConfig {
     pub fitness: FitnessWeights,
 }
 
-/// The LLNF's rules (eq. 7–9; stage `llnf`, and the features' weights).
+/// The LLNF's rules (eq. 7–9; stage `llnf`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct LlnfConfig {
     /// `sigma_quantile`.
     pub sigma: SigmaMode,
     /// `sigma_floor`.
     pub sigma_floor: f32,
-    /// `weight_rgb`, `weight_h`, `weight_s`, `weight_v`.
-    pub feature_weights: [f32; 6],
     /// `threshold`.
     pub threshold: f32,
 }

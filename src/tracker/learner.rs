@@ -99,7 +99,7 @@ impl Learner {
     pub(super) fn rules(&self, feats: &[Feature], labels: &[f32], centres: &[Feature]) -> Llnf {
         let asg = assign(feats, centres, self.circular);
         let l = &self.llnf_cfg;
-        let mut model = Llnf::from_clusters(
+        Llnf::from_clusters(
             feats,
             labels,
             centres,
@@ -107,8 +107,6 @@ impl Learner {
             l.sigma,
             l.sigma_floor,
             self.circular,
-        );
-        model.weight_dimensions(&l.feature_weights);
-        model
+        )
     }
 }

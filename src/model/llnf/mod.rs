@@ -156,18 +156,6 @@ impl Llnf {
             circular_hue,
         }
     }
-
-    /// Scale every rule's Σ⁻¹ per dimension (a weight of 0 ignores that feature).
-    pub fn weight_dimensions(&mut self, w: &Feature) {
-        if w.iter().all(|&x| x == 1.0) {
-            return;
-        }
-        for r in &mut self.rules {
-            for d in 0..FEAT_DIM {
-                r.inv_var[d] *= w[d];
-            }
-        }
-    }
 }
 
 /// Partial sums per lane in the second pass of eq. 9 (a multiple of every vector width
