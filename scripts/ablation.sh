@@ -80,6 +80,7 @@ default)
     "**default**|"
     "no correlation filter: the LLNF search alone (\`cf=0\`)|--set cf=0"
     "no LLNF colour cue in the fusion (\`cf_merge=0\`)|--set cf_merge=0"
+    "the colour's weight kept where it sees a distractor (\`cf_distractor=0\`)|--set cf_distractor=0"
     "no scale filter (\`cf_scale_steps=1\`)|--set cf_scale_steps=1"
     "a scale patch per scale, not 11 interpolated (\`cf_scale_samples=0\`)|--set cf_scale_samples=0"
     "no extent check (\`cf_extent_tol=-1\`)|--set cf_extent_tol=-1"

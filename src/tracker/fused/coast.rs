@@ -6,10 +6,11 @@
 //! candidate held to what ends any loss (see `FusedEstimator::estimate`).
 //!
 //! Not the predictor swarm's motion: the swarm holds its state while lost (coasting there,
-//! `predictor_coast`, moves the one window away from the held box, and in a replica of
-//! the occlusion test's scene 0.8 lost the target that 0.5 and 0.95 found again), and its damped constant velocity (gain 0.7) carries
-//! a prediction iterated `k` frames at most 2.3 frames' displacement ahead: behind a
-//! passer-by the target walks on for 20 frames and more.
+//! a knob that was removed, moved the one window away from the held box, and in a replica
+//! of the occlusion test's scene 0.8 lost the target that 0.5 and 0.95 found again), and
+//! its damped constant velocity (gain 0.7) carries a prediction iterated `k` frames at most
+//! 2.3 frames' displacement ahead: behind a passer-by the target walks on for 20 frames and
+//! more.
 
 use super::cues::{Gate, Peak};
 use super::{FusedEstimator, Fusion};
