@@ -119,12 +119,8 @@ fn a_runaway_prediction_does_not_tip_the_run_with_the_seed() {
     ) else {
         return;
     };
-    let clamped: Vec<f64> = (0..3).map(|s| mean_iou(&c, &with(s, &[]))).collect();
-    let free: Vec<f64> = (0..3)
-        .map(|s| mean_iou(&c, &with(s, &[("predictor_max_step", "0")])))
-        .collect();
+    let (clamped, free) = seeds_0_2(&c, &[("predictor_max_step", "0")]);
     eprintln!("Bolt2 seeds 0-2: clamped {clamped:.1?} %, free {free:.1?} %");
-    let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
     assert!(min(&clamped) >= BOLT_FLOOR, "clamped: {clamped:.1?}");
     assert!(
         min(&free) < 30.0,
@@ -175,6 +171,17 @@ fn a_target_under_the_held_box_is_reported_found() {
         shown[2],
         shown[3]
     );
+}
+
+/// The mean IoU % of seeds 0, 1 and 2: the default's, and with `sets`.
+fn seeds_0_2(c: &Clip, sets: &[(&str, &str)]) -> (Vec<f64>, Vec<f64>) {
+    let default = (0..3).map(|s| mean_iou(c, &with(s, &[]))).collect();
+    let changed = (0..3).map(|s| mean_iou(c, &with(s, sets))).collect();
+    (default, changed)
+}
+
+fn min(v: &[f64]) -> f64 {
+    v.iter().cloned().fold(f64::INFINITY, f64::min)
 }
 
 /// The mean IoU % of seeds 0–2 on a clip at least `floor` (a few points under what was
@@ -232,14 +239,10 @@ fn a_distractor_of_the_targets_colours_moves_the_weight_to_the_filter() {
     ) else {
         return;
     };
-    let weighed: Vec<f64> = (0..3).map(|s| mean_iou(&c, &with(s, &[]))).collect();
-    let full: Vec<f64> = (0..3)
-        .map(|s| mean_iou(&c, &with(s, &[("cf_distractor", "0")])))
-        .collect();
+    let (weighed, full) = seeds_0_2(&c, &[("cf_distractor", "0")]);
     eprintln!("Woman seeds 0-2: weighed {weighed:.1?} %, full colour {full:.1?} %");
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let min = weighed.iter().cloned().fold(f64::INFINITY, f64::min);
-    assert!(min >= WOMAN_FLOOR, "weighed: {weighed:.1?}");
+    assert!(min(&weighed) >= WOMAN_FLOOR, "weighed: {weighed:.1?}");
     assert!(
         mean(&full) <= mean(&weighed) - 10.0,
         "the full colour loses too little to test it: {full:.1?} against {weighed:.1?}"

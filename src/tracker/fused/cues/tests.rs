@@ -37,8 +37,8 @@ fn cues(list: Vec<Box<dyn Cue>>) -> Cues {
     }
 }
 
-/// The peak of a 4×4 window whose cues are `a` (weight 0.75) and `b` (0.25).
-fn peak_of(c: &mut Cues) -> Peak {
+/// `run` on a 4×4-cell window of 8×8 px centred at (4, 4), the box 4×4 px.
+fn in_window<R>(run: impl FnOnce(&mut View) -> R) -> R {
     let frame = Frame::from_rgb(8, 8, vec![0; 8 * 8 * 3]).unwrap();
     let contrast = |_: &BBox| 0.0;
     let f = Fusion {
@@ -66,7 +66,12 @@ fn peak_of(c: &mut Cues) -> Peak {
         geom,
         size: (4.0, 4.0),
     };
-    c.peak(&mut v)
+    run(&mut v)
+}
+
+/// The peak of a 4×4 window whose cues are `a` (weight 0.75) and `b` (0.25).
+fn peak_of(c: &mut Cues) -> Peak {
+    in_window(|v| c.peak(v))
 }
 
 fn two(a: Vec<f32>, b: Vec<f32>, floors: (f32, f32)) -> Cues {
@@ -225,34 +230,11 @@ fn a_cue_is_told_the_best_values_one_side_from_the_peak() {
             told: told.clone(),
         }),
     ]);
-    let p = peak_of(&mut c);
+    let p = in_window(|v| {
+        let p = c.peak(v);
+        c.distractors(v, &p);
+        p
+    });
     assert_eq!((p.cx, p.cy), (4.0, 4.0));
-    let frame = Frame::from_rgb(8, 8, vec![0; 8 * 8 * 3]).unwrap();
-    let contrast = |_: &BBox| 0.0;
-    let f = Fusion {
-        frame: &frame,
-        pred: BBox::new(0.0, 0.0, 4.0, 4.0),
-        llnf_box: BBox::new(0.0, 0.0, 4.0, 4.0),
-        contrast: &contrast,
-        init_score: 1.0,
-        lost: false,
-        width: 8,
-        height: 8,
-    };
-    let mut grey = GreyPlane::default();
-    let v = View {
-        fusion: &f,
-        grey: &mut grey,
-        geom: PatchGeom {
-            cx: 4.0,
-            cy: 4.0,
-            src_w: 8.0,
-            src_h: 8.0,
-            cells_w: 4,
-            cells_h: 4,
-        },
-        size: (4.0, 4.0),
-    };
-    c.distractors(&v, &p);
     assert_eq!(*told.lock().unwrap(), vec![(0.7, 0.3)]);
 }
