@@ -7,8 +7,8 @@
 //!
 //! Its weight falls where the colour sees a distractor that the filter does not
 //! ([`Distractor`]): a clip with another object of the target's colours nearby (the cars
-//! Woman passes, the dog's surroundings) is tracked on the filter's shape more, one whose
-//! colour stands alone (a runner among others in other colours) keeps the colour in full.
+//! Woman passes) is tracked on the filter's shape more, one whose colour stands alone (a
+//! runner among others in other colours) keeps the colour in full.
 //!
 //! On the CPU: one lookup of the LLNF grid's integral image per cell (the LLNF outputs
 //! themselves come from the GPU kernels when there is one); the distractor's measure is one
