@@ -274,5 +274,5 @@ fn clip_floor_diving() {
 }
 
 const SKATING_FLOOR: f64 = 34.0;
-const BOLT_FLOOR: f64 = 44.0;
+const BOLT_FLOOR: f64 = 65.0;
 const WOMAN_FLOOR: f64 = 70.0;
